@@ -1,0 +1,1 @@
+"""cropwing autopilot: the flight software process (MAVLink vehicle, navigator, guidance, control)."""

@@ -1,0 +1,1 @@
+"""cropwing ground side: survey planner, MAVLink client, fly/replay/report tools."""
