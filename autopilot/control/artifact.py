@@ -1,0 +1,225 @@
+"""The stored design artifact: everything the flight loop needs, written by `cropwing design`.
+
+The flight loop never imports `sim` (DESIGN.md section 1); it reads trim, linear models, gains,
+tube sets and terminal sets from a JSON file under ``autopilot/control/artifacts/``. Arrays are stored
+as nested lists; this module turns them back into numpy arrays. Units: SI, radians. Linear models are
+discrete (zero-order hold, sample time ``ts_s``) in deviation coordinates about trim; longitudinal
+states (u, alpha, theta, q, h), inputs (throttle, elevator); lateral states (v, p, r, phi), input
+(aileron).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import MISSING, asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+ARTIFACT_DIR = Path(__file__).resolve().parent / "artifacts"
+FORMAT_VERSION = 1
+
+
+class ArtifactError(ValueError):
+    """A design artifact is missing, unreadable or inconsistent."""
+
+
+@dataclass(frozen=True)
+class Trim:
+    """Level-flight trim (SI, rad): body air velocity (u, w), attitude, surface and throttle settings."""
+
+    airspeed_mps: float
+    altitude_m: float
+    u_mps: float
+    w_mps: float
+    alpha_rad: float
+    theta_rad: float
+    elevator_rad: float
+    throttle: float
+    aileron_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Absolute actuator budgets (rad, throttle 0..1) and the roll-reference limit.
+
+    The elevon budget is split between the two axes so that |elevator| + |aileron| <= 25 deg holds
+    for any pair the two (decoupled) controllers may choose: elevator in [elevator_min, elevator_max],
+    |aileron| <= aileron_max, with max(|elevator_min|, |elevator_max|) + aileron_max <= 25 deg.
+    """
+
+    elevator_min_rad: float
+    elevator_max_rad: float
+    aileron_max_rad: float
+    throttle_min: float
+    throttle_max: float
+    roll_limit_rad: float
+
+
+@dataclass(frozen=True)
+class PidGains:
+    """Successive-loop-closure gains (Beard & McLain ch. 6); SI, rad.
+
+    course: roll_rad = kp_course * course_err_rad + ki_course * integral; roll: aileron_rad =
+    kp_roll * roll_err - kd_roll * p; pitch: elevator_rad = trim + kp_pitch * pitch_err - kd_pitch * q;
+    altitude: pitch_ref = trim + kp_alt * alt_err_m + ki_alt * integral; airspeed: throttle = trim +
+    kp_speed * speed_err + ki_speed * integral.
+    """
+
+    kp_course: float
+    ki_course: float
+    kp_roll: float
+    kd_roll: float
+    kp_pitch: float
+    kd_pitch: float
+    kp_alt: float
+    ki_alt: float
+    kp_speed: float
+    ki_speed: float
+    pitch_dev_limit_rad: float = 0.35
+
+
+@dataclass(frozen=True)
+class AxisDesign:
+    """One axis of the tube MPC design, in deviation coordinates about trim (SI, rad).
+
+    ad, bd: discrete model (ts_s). x_max: symmetric state box half-widths of X. u_min, u_max: input box U
+    (deviations). q, r: stage weights (physical units); p: DARE terminal weight; k_lqr: the LQR gain
+    for (q, r) (u = k_lqr x); k_tube: the robust tube gain (u = v + k_tube (x - z)). w_max: box W
+    half-widths. mrpi_s, mrpi_alpha: Rakovic's s and alpha. f_support: h_F(e_j) of the mRPI outer
+    approximation F, per state. kf_support: h_KF(e_l) per input. z_max / z_min, v_min / v_max:
+    tightened boxes Z = X - F, V = U - KF. stage_f_support (N x n), stage_kf_support (N x m):
+    supports of F_i = sum_{l<i} A_K^l W for Chisci's stage-wise tightening. hf, hf_rhs: terminal set
+    {z : hf z <= hf_rhs} (maximal positively invariant set of A + B k_lqr in Z, V). horizon: N.
+    """
+
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    ts_s: float
+    ad: np.ndarray
+    bd: np.ndarray
+    x_max: np.ndarray
+    u_min: np.ndarray
+    u_max: np.ndarray
+    q: np.ndarray
+    r: np.ndarray
+    p: np.ndarray
+    k_lqr: np.ndarray
+    k_tube: np.ndarray
+    w_max: np.ndarray
+    mrpi_s: int
+    mrpi_alpha: float
+    f_support: np.ndarray
+    kf_support: np.ndarray
+    z_max: np.ndarray
+    z_min: np.ndarray
+    v_min: np.ndarray
+    v_max: np.ndarray
+    stage_f_support: np.ndarray
+    stage_kf_support: np.ndarray
+    hf: np.ndarray
+    hf_rhs: np.ndarray
+    horizon: int = 15
+
+
+@dataclass(frozen=True)
+class Artifact:
+    """A complete design: trim, limits, PID gains, and (once designed) both MPC axes."""
+
+    airframe: str
+    weights: str
+    input_hash: str
+    trim: Trim
+    limits: Limits
+    pid: PidGains
+    lon: AxisDesign | None = None
+    lat: AxisDesign | None = None
+    summary: dict = field(default_factory=dict)
+
+
+def _axis_to_json(axis: AxisDesign) -> dict:
+    out = {}
+    for f in fields(axis):
+        value = getattr(axis, f.name)
+        out[f.name] = value.tolist() if isinstance(value, np.ndarray) else (
+            list(value) if isinstance(value, tuple) else value)
+    return out
+
+
+def _axis_from_json(data: dict) -> AxisDesign:
+    kwargs = {}
+    for f in fields(AxisDesign):
+        if f.name not in data:
+            if f.default is not MISSING:
+                continue
+            raise ArtifactError(f"artifact axis lacks field {f.name!r}")
+        value = data[f.name]
+        if f.name in ("states", "inputs"):
+            kwargs[f.name] = tuple(value)
+        elif isinstance(value, list):
+            kwargs[f.name] = np.asarray(value, dtype=float)
+        else:
+            kwargs[f.name] = value
+    return AxisDesign(**kwargs)
+
+
+def to_json(artifact: Artifact) -> str:
+    """Serialise an artifact to JSON text (stable key order, so equal designs give equal files)."""
+    data = {
+        "format": FORMAT_VERSION,
+        "airframe": artifact.airframe,
+        "weights": artifact.weights,
+        "input_hash": artifact.input_hash,
+        "trim": asdict(artifact.trim),
+        "limits": asdict(artifact.limits),
+        "pid": asdict(artifact.pid),
+        "lon": None if artifact.lon is None else _axis_to_json(artifact.lon),
+        "lat": None if artifact.lat is None else _axis_to_json(artifact.lat),
+        "summary": artifact.summary,
+    }
+    return json.dumps(data, indent=1, sort_keys=True) + "\n"
+
+
+def from_json(text: str, source: str = "<artifact>") -> Artifact:
+    """Parse artifact JSON text; raises ArtifactError naming the source on anything malformed."""
+    try:
+        data = json.loads(text)
+        if data.get("format") != FORMAT_VERSION:
+            raise ArtifactError(f"{source}: artifact format {data.get('format')!r}, "
+                                f"expected {FORMAT_VERSION}")
+        return Artifact(
+            airframe=str(data["airframe"]),
+            weights=str(data["weights"]),
+            input_hash=str(data["input_hash"]),
+            trim=Trim(**data["trim"]),
+            limits=Limits(**data["limits"]),
+            pid=PidGains(**data["pid"]),
+            lon=None if data.get("lon") is None else _axis_from_json(data["lon"]),
+            lat=None if data.get("lat") is None else _axis_from_json(data["lat"]),
+            summary=dict(data.get("summary") or {}),
+        )
+    except ArtifactError:
+        raise
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ArtifactError(f"{source}: malformed design artifact ({exc})") from exc
+
+
+def artifact_path(airframe: str = "mh850", weights: str = "default") -> Path:
+    """Where the shipped artifact for (airframe, weights) lives: mh850.json, mh850-paper.json, ..."""
+    suffix = "" if weights == "default" else f"-{weights}"
+    return ARTIFACT_DIR / f"{airframe}{suffix}.json"
+
+
+def load(path: str | Path | None = None, *, airframe: str = "mh850", weights: str = "default") -> Artifact:
+    """Load an artifact from ``path`` or from the shipped one for (airframe, weights)."""
+    p = Path(path) if path is not None else artifact_path(airframe, weights)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ArtifactError(f"cannot read design artifact {str(p)!r}: {exc.strerror}") from exc
+    return from_json(text, source=str(p))
+
+
+def save(artifact: Artifact, path: str | Path) -> None:
+    """Write an artifact as JSON."""
+    Path(path).write_text(to_json(artifact))

@@ -1,0 +1,72 @@
+"""What every controller shares: the board-tick clock from ``state.time_s``, the course PI that makes
+the roll reference, elevon mixing and a count of surface demands beyond +-25 deg.
+
+A concrete controller implements ``_inner``: airspeed, altitude and roll references in, throttle,
+elevator and aileron (absolute, rad) out. ``step_attitude`` exposes that inner loop so roll steps can
+be flown without the course loop.
+"""
+
+from __future__ import annotations
+
+from autopilot.control.api import ActuatorCommand, ControllerStatus, Setpoint, VehicleState
+from autopilot.control.artifact import Artifact
+from autopilot.control.heading import CoursePI
+from autopilot.control.mixing import SURFACE_LIMIT_RAD, mix, mix_unclipped
+
+#: board period assumed on the first tick, before two timestamps exist (s)
+DEFAULT_DT_S = 0.05
+
+
+class BaseController:
+    """Common shell of the PID, LQR and TRMPC cores (pure: no clock reads, no I/O)."""
+
+    name = "base"
+
+    def __init__(self, artifact: Artifact):
+        self.artifact = artifact
+        self.status = ControllerStatus()
+        self.course_pi = CoursePI(artifact.pid.kp_course, artifact.pid.ki_course,
+                                  artifact.limits.roll_limit_rad)
+        #: board ticks whose mixed surface demand exceeded +-25 deg before clipping
+        self.surface_clips = 0
+        self._last_time_s: float | None = None
+
+    def reset(self) -> None:
+        self.status = ControllerStatus()
+        self.course_pi.reset()
+        self.surface_clips = 0
+        self._last_time_s = None
+        self._reset_inner()
+
+    def _dt(self, time_s: float) -> float:
+        last, self._last_time_s = self._last_time_s, time_s
+        if last is None or not (0.0 < time_s - last < 1.0):
+            return DEFAULT_DT_S
+        return time_s - last
+
+    def step(self, state: VehicleState, setpoint: Setpoint) -> ActuatorCommand:
+        dt = self._dt(state.time_s)
+        roll_ref = self.course_pi.step(setpoint.course_rad, state.course_rad, dt,
+                                       setpoint.roll_feedforward_rad)
+        return self._command(state, setpoint.airspeed_mps, setpoint.altitude_m, roll_ref, dt)
+
+    def step_attitude(self, state: VehicleState, airspeed_ref_mps: float, altitude_ref_m: float,
+                      roll_ref_rad: float) -> ActuatorCommand:
+        """One board tick of the inner loops only (roll reference given directly, rad)."""
+        return self._command(state, airspeed_ref_mps, altitude_ref_m, roll_ref_rad, self._dt(state.time_s))
+
+    def _command(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
+                 dt: float) -> ActuatorCommand:
+        throttle, elevator, aileron = self._inner(state, airspeed_ref, altitude_ref, roll_ref, dt)
+        right_raw, left_raw = mix_unclipped(elevator, aileron)
+        if max(abs(right_raw), abs(left_raw)) > SURFACE_LIMIT_RAD + 1e-9:
+            self.surface_clips += 1
+        right, left = mix(elevator, aileron)
+        return ActuatorCommand(right, left, min(max(throttle, 0.0), 1.0))
+
+    def _inner(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
+               dt: float) -> tuple[float, float, float]:
+        raise NotImplementedError
+
+    def _reset_inner(self) -> None:
+        raise NotImplementedError

@@ -1,0 +1,1 @@
+"""Offline controller design (may import `sim`): trim/linearise, LMI gain, tube sets, terminal sets."""

@@ -1,0 +1,58 @@
+"""Successive-loop-closure gains (Beard & McLain ch. 6) from the continuous linear models.
+
+Transfer-function coefficients are read off the continuous Jacobians in the project's state order,
+lon (u, alpha, theta, q, h | throttle, elevator), lat (v, p, r, phi | aileron):
+a_phi1 = -A_lat[p, p], a_phi2 = B_lat[p, aileron]; a_theta1 = -A_lon[q, q], a_theta2 = -A_lon[q, alpha],
+a_theta3 = B_lon[q, elevator]; a_V1 = -A_lon[u, u], a_V2 = B_lon[u, throttle].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.control.artifact import PidGains
+
+GRAVITY = 9.80665
+
+
+@dataclass(frozen=True)
+class LoopBandwidths:
+    """Design choices (rad/s, dimensionless): inner loop natural frequencies and separations, damping."""
+
+    omega_roll: float = 12.0
+    course_separation: float = 20.0
+    omega_pitch: float = 25.0
+    altitude_separation: float = 30.0
+    omega_speed: float = 2.0
+    zeta: float = 0.707
+
+
+def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np.ndarray, airspeed_mps: float,
+              bw: LoopBandwidths = LoopBandwidths()) -> PidGains:
+    """Gains for the PID baseline from continuous (A, B) in the project's state order (SI, rad)."""
+    a_phi1, a_phi2 = -a_lat[1, 1], b_lat[1, 0]
+    a_th1, a_th2, a_th3 = -a_lon[3, 3], -a_lon[3, 1], b_lon[3, 1]
+    a_v1, a_v2 = -a_lon[0, 0], b_lon[0, 0]
+    z = bw.zeta
+    kp_roll = bw.omega_roll ** 2 / a_phi2
+    kd_roll = (2 * z * bw.omega_roll - a_phi1) / a_phi2
+    w_chi = bw.omega_roll / bw.course_separation
+    kp_course = 2 * z * w_chi * airspeed_mps / GRAVITY
+    ki_course = w_chi ** 2 * airspeed_mps / GRAVITY
+    kp_pitch = (bw.omega_pitch ** 2 - a_th2) / a_th3
+    kd_pitch = (2 * z * bw.omega_pitch - a_th1) / a_th3
+    k_dc = kp_pitch * a_th3 / (a_th2 + kp_pitch * a_th3)
+    if not math.isfinite(k_dc) or k_dc <= 0.05:
+        raise ValueError(f"pitch loop DC gain {k_dc:.3g} too small: raise omega_pitch ({bw.omega_pitch})")
+    w_h = bw.omega_pitch / bw.altitude_separation
+    kp_alt = 2 * z * w_h / (k_dc * airspeed_mps)
+    ki_alt = w_h ** 2 / (k_dc * airspeed_mps)
+    kp_speed = (2 * z * bw.omega_speed - a_v1) / a_v2
+    ki_speed = bw.omega_speed ** 2 / a_v2
+    return PidGains(kp_course=float(kp_course), ki_course=float(ki_course), kp_roll=float(kp_roll),
+                    kd_roll=float(kd_roll), kp_pitch=float(kp_pitch), kd_pitch=float(kd_pitch),
+                    kp_alt=float(kp_alt), ki_alt=float(ki_alt), kp_speed=float(kp_speed),
+                    ki_speed=float(ki_speed))

@@ -1,0 +1,34 @@
+"""Elevon mixing (Beard & McLain): delta_e = (R + L) / 2, delta_a = (R - L) / 2.
+
+All angles in radians, positive trailing edge down. Each surface saturates at +-25 deg; mixing
+clips after combining because that is where the physical limit lives.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: physical deflection limit of each elevon (rad)
+SURFACE_LIMIT_RAD = math.radians(25.0)
+
+
+def mix(elevator_rad: float, aileron_rad: float) -> tuple[float, float]:
+    """Virtual elevator/aileron (rad) -> (right, left) elevon deflections (rad), each clipped to +-25 deg."""
+    right = elevator_rad + aileron_rad
+    left = elevator_rad - aileron_rad
+    return clip_surface(right), clip_surface(left)
+
+
+def mix_unclipped(elevator_rad: float, aileron_rad: float) -> tuple[float, float]:
+    """(right, left) demand before saturation (rad); used to count surface-limit violations."""
+    return elevator_rad + aileron_rad, elevator_rad - aileron_rad
+
+
+def unmix(right_rad: float, left_rad: float) -> tuple[float, float]:
+    """(right, left) elevon deflections (rad) -> (elevator, aileron) (rad)."""
+    return 0.5 * (right_rad + left_rad), 0.5 * (right_rad - left_rad)
+
+
+def clip_surface(delta_rad: float) -> float:
+    """Clip one surface deflection to +-SURFACE_LIMIT_RAD."""
+    return min(max(delta_rad, -SURFACE_LIMIT_RAD), SURFACE_LIMIT_RAD)

@@ -1,0 +1,64 @@
+"""PID baseline: successive loop closure (Beard & McLain ch. 6) with trim feed-forward.
+
+course -> roll (PI, in the shared base), roll -> aileron (PD), altitude -> pitch (PI), pitch ->
+elevator (PD), airspeed -> throttle (PI). Every integrator has conditional-integration anti-windup:
+it freezes while its loop's output is saturated in the direction the error pushes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from autopilot.control.api import VehicleState
+from autopilot.control.artifact import Artifact, PidGains
+from autopilot.control.base import BaseController
+
+
+@dataclass(slots=True)
+class _PI:
+    """out = center + kp e + ki integral(e), clipped to [lo, hi]; anti-windup by conditional integration."""
+
+    kp: float
+    ki: float
+    lo: float
+    hi: float
+    integral: float = 0.0
+
+    def step(self, err: float, dt: float, center: float) -> float:
+        unsat = center + self.kp * err + self.ki * (self.integral + err * dt)
+        if self.lo <= unsat <= self.hi or (unsat > self.hi and self.ki * err < 0) or (
+                unsat < self.lo and self.ki * err > 0):
+            self.integral += err * dt
+        return min(max(center + self.kp * err + self.ki * self.integral, self.lo), self.hi)
+
+
+class PidController(BaseController):
+    """The PID baseline on the Controller protocol (api.py)."""
+
+    name = "pid"
+
+    def __init__(self, artifact: Artifact, gains: PidGains | None = None):
+        super().__init__(artifact)
+        self.gains = gains or artifact.pid
+        trim, lim = artifact.trim, artifact.limits
+        if gains is not None:
+            self.course_pi.kp, self.course_pi.ki = gains.kp_course, gains.ki_course
+        g = self.gains
+        self._alt = _PI(g.kp_alt, g.ki_alt, trim.theta_rad - g.pitch_dev_limit_rad,
+                        trim.theta_rad + g.pitch_dev_limit_rad)
+        self._speed = _PI(g.kp_speed, g.ki_speed, lim.throttle_min, lim.throttle_max)
+
+    def _reset_inner(self) -> None:
+        self._alt.integral = 0.0
+        self._speed.integral = 0.0
+
+    def _inner(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
+               dt: float) -> tuple[float, float, float]:
+        g, trim, lim = self.gains, self.artifact.trim, self.artifact.limits
+        aileron = g.kp_roll * (roll_ref - state.roll_rad) - g.kd_roll * state.p_radps
+        aileron = min(max(aileron, -lim.aileron_max_rad), lim.aileron_max_rad)
+        pitch_ref = self._alt.step(altitude_ref - state.altitude_m, dt, trim.theta_rad)
+        elevator = trim.elevator_rad + g.kp_pitch * (pitch_ref - state.pitch_rad) - g.kd_pitch * state.q_radps
+        elevator = min(max(elevator, lim.elevator_min_rad), lim.elevator_max_rad)
+        throttle = self._speed.step(airspeed_ref - state.airspeed_mps, dt, trim.throttle)
+        return throttle, elevator, aileron
