@@ -1,0 +1,459 @@
+"""The scripting GCS: one MAVLink vehicle reached through pymavlink (the I/O shell).
+
+A background thread reads the link, keeps the latest state (heartbeat, home, health, mission
+progress), records every packet in both directions to an optional tlog, and hands messages to
+subscribers. A second thread sends the GCS HEARTBEAT at 1 Hz, which is what lets a vehicle that
+listens learn our address and keeps its GCS-loss failsafe quiet. Mission transfers, commands and
+parameters are request/answer exchanges run in the caller's thread with timeouts and retries; their
+protocol logic lives in the pure modules :mod:`gcs.client.mission_transfer` and
+:mod:`gcs.client.params`.
+
+Units: seconds for timeouts, degrees and metres where a user types them (``wait_ready`` home etc.).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import queue
+import threading
+import time
+from collections.abc import AsyncIterator, Callable, Iterable
+from dataclasses import dataclass, field
+
+from gcs.client import modes
+from gcs.client.mission_transfer import MissionDownload, MissionUpload, Target, TransferFailed
+from gcs.client.params import ParamListCollector, decode, encode, param_id, values_equal
+from gcs.client.urls import parse_url
+from gcs.mavlink import mavlink, mavutil
+from gcs.tlog import TlogWriter
+
+MAV_TYPE_GCS = 6
+MAV_AUTOPILOT_INVALID = 8
+SENSOR_GPS = 32
+MISSION_STATE_COMPLETE = 5
+RESULT_NAMES = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED", 4: "FAILED",
+                5: "IN_PROGRESS", 6: "CANCELLED"}
+
+
+class VehicleError(RuntimeError):
+    """Something the vehicle refused or never answered; the message says what."""
+
+
+class CommandRejected(VehicleError):
+    def __init__(self, command: int, result: int):
+        self.command, self.result = command, result
+        super().__init__(f"vehicle answered command {command} with {RESULT_NAMES.get(result, result)}")
+
+
+@dataclass
+class MissionProgress:
+    """Where the vehicle is in its mission (from MISSION_CURRENT and MISSION_ITEM_REACHED)."""
+
+    current: int = -1
+    total: int = 0
+    state: int = 0
+    reached: set[int] = field(default_factory=set)
+
+    @property
+    def finished(self) -> bool:
+        return self.state == MISSION_STATE_COMPLETE
+
+
+class Vehicle:
+    """A connection to one vehicle. Use :func:`connect`; close with :meth:`close` (or ``with``)."""
+
+    def __init__(self, url: str, tlog: str | None = None, source_system: int = 255,
+                 source_component: int = 190, heartbeat_hz: float = 1.0):
+        device = parse_url(url)
+        self.url = url
+        self._conn = mavutil.mavlink_connection(device.device, baud=device.baud,
+                                                source_system=source_system,
+                                                source_component=source_component)
+        self.own_system, self.own_component = source_system, source_component
+        self._tlog = TlogWriter(tlog) if tlog else None
+        self._send_lock = threading.Lock()
+        self._state_lock = threading.Lock()
+        self._listeners: list[Callable] = []
+        self._stop = threading.Event()
+        self.target_system: int | None = None
+        self.target_component = 1
+        self.autopilot = modes.MAV_AUTOPILOT_ARDUPILOTMEGA
+        self.heartbeat = None
+        self.home = None
+        self.sys_status = None
+        self.latest: dict[str, object] = {}
+        self.progress = MissionProgress()
+        self._have_target = threading.Event()
+        self._reader = threading.Thread(target=self._read_loop, name="mavlink-read", daemon=True)
+        self._beater = threading.Thread(target=self._heartbeat_loop, args=(1.0 / heartbeat_hz,),
+                                        name="mavlink-heartbeat", daemon=True)
+        self._reader.start()
+        self._beater.start()
+
+    # ----------------------------------------------------------------- link plumbing
+    def close(self) -> None:
+        self._stop.set()
+        for thread in (self._reader, self._beater):
+            if thread.is_alive() and thread is not threading.current_thread():
+                thread.join(timeout=2.0)
+        self._conn.close()
+        if self._tlog:
+            self._tlog.close()
+
+    def __enter__(self) -> Vehicle:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def send(self, msg) -> None:
+        """Send one message (a pymavlink message object) and record it in the tlog."""
+        with self._send_lock:
+            self._conn.mav.send(msg)
+            if self._tlog:
+                self._tlog.write(int(time.time() * 1e6), msg.get_msgbuf())
+
+    def _heartbeat_loop(self, period: float) -> None:
+        while not self._stop.is_set():
+            try:
+                self.send(mavlink.MAVLink_heartbeat_message(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0,
+                                                            mavlink.MAV_STATE_ACTIVE, 3))
+            except OSError:
+                pass  # no peer yet on a listening link, or the link is closing
+            self._stop.wait(period)
+
+    def _read_loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                msg = self._conn.recv_match(blocking=True, timeout=0.1)
+            except (OSError, ValueError):
+                if self._stop.is_set():
+                    return
+                continue
+            if msg is None or msg.get_type() == "BAD_DATA":
+                continue
+            if self._tlog:
+                self._tlog.write(int(time.time() * 1e6), msg.get_msgbuf())
+            self._update_state(msg)
+            for listener in list(self._listeners):
+                listener(msg)
+
+    def _update_state(self, msg) -> None:
+        kind = msg.get_type()
+        src = msg.get_srcSystem()
+        if kind == "HEARTBEAT" and self.target_system is None and msg.type != MAV_TYPE_GCS \
+                and msg.autopilot != MAV_AUTOPILOT_INVALID and src != 0:
+            self.target_system, self.target_component = src, msg.get_srcComponent()
+            self.autopilot = msg.autopilot
+            self._have_target.set()
+        if src != self.target_system:
+            return
+        with self._state_lock:
+            self.latest[kind] = msg
+            if kind == "HEARTBEAT" and msg.get_srcComponent() == self.target_component:
+                self.heartbeat = msg
+            elif kind == "HOME_POSITION":
+                self.home = msg
+            elif kind == "SYS_STATUS":
+                self.sys_status = msg
+            elif kind == "MISSION_CURRENT":
+                self.progress.current = msg.seq
+                self.progress.total = msg.total
+                self.progress.state = msg.mission_state
+            elif kind == "MISSION_ITEM_REACHED":
+                self.progress.reached.add(msg.seq)
+
+    def add_listener(self, callback: Callable) -> Callable[[], None]:
+        """Call ``callback(msg)`` from the reader thread for every message; returns the remover."""
+        self._listeners.append(callback)
+        return lambda: self._listeners.remove(callback) if callback in self._listeners else None
+
+    def subscribe(self, types: str | Iterable[str], callback: Callable) -> Callable[[], None]:
+        """Call ``callback(msg)`` for the vehicle's messages of the given type names."""
+        wanted = {types} if isinstance(types, str) else set(types)
+
+        def listener(msg):
+            if msg.get_srcSystem() == self.target_system and msg.get_type() in wanted:
+                callback(msg)
+        return self.add_listener(listener)
+
+    async def messages(self, types: str | Iterable[str]) -> AsyncIterator:
+        """Async iterator over the vehicle's messages of the given types (for asyncio scripts)."""
+        loop = asyncio.get_running_loop()
+        inbox: asyncio.Queue = asyncio.Queue()
+        remove = self.subscribe(types, lambda msg: loop.call_soon_threadsafe(inbox.put_nowait, msg))
+        try:
+            while True:
+                yield await inbox.get()
+        finally:
+            remove()
+
+    def _target(self) -> Target:
+        if self.target_system is None:
+            raise VehicleError("no vehicle heartbeat yet (call wait_heartbeat first)")
+        return Target(self.target_system, self.target_component, self.own_system, self.own_component)
+
+    # ----------------------------------------------------------------- readiness
+    def wait_heartbeat(self, timeout: float = 15.0) -> None:
+        if not self._have_target.wait(timeout):
+            raise VehicleError(f"no vehicle heartbeat on {self.url} within {timeout:g} s")
+
+    def wait_ready(self, timeout: float = 30.0, need_gps: bool = True) -> None:
+        """Wait for a heartbeat, the home position and, with ``need_gps``, a healthy GPS.
+
+        Asks for HOME_POSITION with REQUEST_MESSAGE every 2 s until it comes (as MAVSDK does).
+        """
+        end = time.monotonic() + timeout
+        self.wait_heartbeat(timeout)
+        next_ask = 0.0
+        while time.monotonic() < end:
+            if self.home is None and time.monotonic() >= next_ask:
+                self.send(self._command_long_msg(mavlink.MAV_CMD_REQUEST_MESSAGE,
+                                                 [mavlink.MAVLINK_MSG_ID_HOME_POSITION]))
+                next_ask = time.monotonic() + 2.0
+            if self.home is not None and (not need_gps or self.gps_ok()):
+                return
+            time.sleep(0.05)
+        missing = "home position" if self.home is None else "GPS health"
+        raise VehicleError(f"vehicle not ready within {timeout:g} s: no {missing}")
+
+    def gps_ok(self) -> bool:
+        status = self.sys_status
+        if status is None:
+            return False
+        bits = status.onboard_control_sensors_present & status.onboard_control_sensors_health
+        return bool(bits & SENSOR_GPS)
+
+    # ----------------------------------------------------------------- vehicle state
+    @property
+    def armed(self) -> bool:
+        hb = self.heartbeat
+        return bool(hb and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+
+    @property
+    def mode(self) -> str:
+        hb = self.heartbeat
+        return modes.mode_name(hb.custom_mode, self.autopilot) if hb else "UNKNOWN"
+
+    # ----------------------------------------------------------------- commands
+    def _command_long_msg(self, command: int, params: list[float]):
+        p = list(params) + [0.0] * (7 - len(params))
+        return mavlink.MAVLink_command_long_message(self.target_system or 0, self.target_component,
+                                                    command, 0, *p)
+
+    def command(self, command: int, params: list[float] | None = None, timeout: float = 1.0,
+                retries: int = 3) -> int:
+        """Send COMMAND_LONG and wait for its COMMAND_ACK; re-send on timeout (same bytes).
+
+        Returns the MAV_RESULT; raises :class:`CommandRejected` unless it is ACCEPTED and
+        :class:`VehicleError` when no ack comes after ``retries`` re-sends. IN_PROGRESS restarts
+        the wait.
+        """
+        self._target()
+        acks: queue.Queue = queue.Queue()
+        remove = self.subscribe("COMMAND_ACK", lambda m: acks.put(m) if m.command == command else None)
+        try:
+            msg = self._command_long_msg(command, params or [])
+            for _ in range(retries + 1):
+                self.send(msg)
+                deadline = time.monotonic() + timeout
+                while (left := deadline - time.monotonic()) > 0:
+                    try:
+                        ack = acks.get(timeout=left)
+                    except queue.Empty:
+                        break
+                    if ack.result == mavlink.MAV_RESULT_IN_PROGRESS:
+                        deadline = time.monotonic() + timeout
+                        continue
+                    if ack.result != mavlink.MAV_RESULT_ACCEPTED:
+                        raise CommandRejected(command, ack.result)
+                    return ack.result
+            raise VehicleError(f"no COMMAND_ACK for command {command} after {retries + 1} tries")
+        finally:
+            remove()
+
+    def arm(self, force: bool = False) -> None:
+        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1, 21196 if force else 0])
+
+    def disarm(self, force: bool = False) -> None:
+        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [0, 21196 if force else 0])
+
+    def set_mode(self, name: str) -> None:
+        """Switch to mode ``name`` with DO_SET_MODE (raises UnknownMode for a name it lacks)."""
+        number = modes.mode_number(name, self.autopilot)
+        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if self.autopilot == modes.MAV_AUTOPILOT_PX4:
+            self.command(mavlink.MAV_CMD_DO_SET_MODE, [base, (number >> 16) & 0xFF, (number >> 24) & 0xFF])
+        else:
+            self.command(mavlink.MAV_CMD_DO_SET_MODE, [base, number])
+
+    def start_mission(self) -> None:
+        """AUTO (MISSION under PX4) from the current item, then MISSION_START, as MAVSDK does."""
+        self.set_mode("AUTO")
+        self.command(mavlink.MAV_CMD_MISSION_START, [0, 0])
+
+    def return_to_launch(self) -> None:
+        try:
+            self.command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+        except CommandRejected as exc:
+            if exc.result != mavlink.MAV_RESULT_UNSUPPORTED:
+                raise
+            self.set_mode("RTL")
+
+    # ----------------------------------------------------------------- missions
+    def _run_transfer(self, transfer, overall_timeout: float):
+        inbox: queue.Queue = queue.Queue()
+        remove = self.add_listener(inbox.put)
+        try:
+            for msg in transfer.start(time.monotonic()):
+                self.send(msg)
+            end = time.monotonic() + overall_timeout
+            while not transfer.done:
+                now = time.monotonic()
+                if now > end:
+                    raise TransferFailed(f"mission transfer did not finish within {overall_timeout:g} s")
+                try:
+                    msg = inbox.get(timeout=max(0.0, min(transfer.deadline - now, 0.2)))
+                    out = transfer.on_message(msg, time.monotonic())
+                except queue.Empty:
+                    out = transfer.poll(time.monotonic())
+                for m in out:
+                    self.send(m)
+            if transfer.error:
+                raise TransferFailed(transfer.error)
+            return transfer
+        finally:
+            remove()
+
+    def upload_mission(self, items: list, mission_type: int = 0, timeout: float = 1.5,
+                       retries: int = 5) -> None:
+        """Upload ``items`` (objects with MISSION_ITEM_INT fields: frame, command, current,
+        autocontinue, param1..4, x, y as degE7 ints, z in metres); raises TransferFailed."""
+        transfer = MissionUpload(items, self._target(), mission_type, timeout, retries)
+        self._run_transfer(transfer, overall_timeout=30.0 + 2.0 * len(items) * timeout)
+
+    def download_mission(self, mission_type: int = 0, timeout: float = 1.5, retries: int = 5) -> list:
+        """The vehicle's items as MISSION_ITEM_INT messages, in seq order."""
+        transfer = MissionDownload(self._target(), mission_type, timeout, retries)
+        return self._run_transfer(transfer, overall_timeout=120.0).items
+
+    def clear_mission(self, mission_type: int = 0, timeout: float = 1.5, retries: int = 5) -> None:
+        self._request_until(
+            mavlink.MAVLink_mission_clear_all_message(self.target_system, self.target_component,
+                                                      mission_type),
+            lambda m: m.get_type() == "MISSION_ACK" and getattr(m, "mission_type", 0) == mission_type,
+            timeout, retries, "MISSION_CLEAR_ALL", check=lambda m: m.type == 0)
+
+    def set_current(self, seq: int, timeout: float = 1.5, retries: int = 5) -> None:
+        self._request_until(
+            mavlink.MAVLink_mission_set_current_message(self.target_system, self.target_component, seq),
+            lambda m: m.get_type() == "MISSION_CURRENT" and m.seq == seq, timeout, retries,
+            f"MISSION_SET_CURRENT({seq})")
+
+    def _request_until(self, msg, matches: Callable, timeout: float, retries: int, what: str,
+                       check: Callable | None = None):
+        self._target()
+        answers: queue.Queue = queue.Queue()
+        remove = self.add_listener(
+            lambda m: answers.put(m) if m.get_srcSystem() == self.target_system and matches(m) else None)
+        try:
+            for _ in range(retries + 1):
+                self.send(msg)
+                try:
+                    answer = answers.get(timeout=timeout)
+                except queue.Empty:
+                    continue
+                if check is not None and not check(answer):
+                    raise VehicleError(f"vehicle refused {what}")
+                return answer
+            raise VehicleError(f"no answer to {what} after {retries + 1} tries")
+        finally:
+            remove()
+
+    def wait_mission_complete(self, timeout: float, on_progress: Callable | None = None,
+                              poll_s: float = 0.1) -> MissionProgress:
+        """Block until MISSION_CURRENT says COMPLETE; ``on_progress(progress)`` on each change."""
+        end = time.monotonic() + timeout
+        last = None
+        while time.monotonic() < end:
+            with self._state_lock:
+                snapshot = (self.progress.current, self.progress.total, self.progress.state,
+                            len(self.progress.reached))
+            if snapshot != last and on_progress:
+                on_progress(self.progress)
+            last = snapshot
+            if self.progress.finished:
+                return self.progress
+            time.sleep(poll_s)
+        raise VehicleError(f"mission not complete within {timeout:g} s "
+                           f"(at item {self.progress.current} of {self.progress.total})")
+
+    # ----------------------------------------------------------------- parameters
+    def list_params(self, timeout: float = 30.0, quiet_s: float = 1.0) -> dict[str, float | int]:
+        """All parameters: PARAM_REQUEST_LIST, then PARAM_REQUEST_READ for any index the stream lost."""
+        target = self._target()
+        collector = ParamListCollector(self.autopilot)
+        inbox: queue.Queue = queue.Queue()
+        remove = self.subscribe("PARAM_VALUE", inbox.put)
+        try:
+            self.send(mavlink.MAVLink_param_request_list_message(target.system, target.component))
+            end = time.monotonic() + timeout
+            while time.monotonic() < end:
+                try:
+                    collector.add(inbox.get(timeout=quiet_s))
+                    if collector.complete:
+                        self.param_types = collector.types()
+                        return collector.values()
+                    continue
+                except queue.Empty:
+                    pass
+                missing = collector.missing()
+                if collector.count is None:
+                    self.send(mavlink.MAVLink_param_request_list_message(target.system, target.component))
+                for index in missing[:10]:
+                    self.send(mavlink.MAVLink_param_request_read_message(target.system, target.component,
+                                                                         b"", index))
+            raise VehicleError(f"parameter list incomplete after {timeout:g} s: "
+                               f"{len(collector.by_index)} of {collector.count}")
+        finally:
+            remove()
+
+    def _param_value(self, name: str, request, timeout: float, retries: int, expect: float | None = None):
+        answer = self._request_until(
+            request, lambda m: m.get_type() == "PARAM_VALUE" and param_id(m.param_id) == name,
+            timeout, retries, f"parameter {name}")
+        if expect is not None and not values_equal(answer.param_value, expect):
+            kept = decode(answer.param_value, answer.param_type, self.autopilot)
+            raise VehicleError(f"vehicle kept {name} at {kept} (value refused or out of range)")
+        return answer
+
+    def get_param(self, name: str, timeout: float = 1.5, retries: int = 3) -> float | int:
+        target = self._target()
+        req = mavlink.MAVLink_param_request_read_message(target.system, target.component,
+                                                         name.encode("ascii"), -1)
+        answer = self._param_value(name, req, timeout, retries)
+        return decode(answer.param_value, answer.param_type, self.autopilot)
+
+    def set_param(self, name: str, value: float, timeout: float = 1.5, retries: int = 3) -> float | int:
+        """Set ``name`` to ``value`` and return the value the vehicle echoed."""
+        target = self._target()
+        read = mavlink.MAVLink_param_request_read_message(target.system, target.component,
+                                                          name.encode("ascii"), -1)
+        current = self._param_value(name, read, timeout, retries)
+        wire = encode(value, current.param_type, self.autopilot)
+        req = mavlink.MAVLink_param_set_message(target.system, target.component, name.encode("ascii"),
+                                                wire, current.param_type)
+        answer = self._param_value(name, req, timeout, retries, expect=wire)
+        return decode(answer.param_value, answer.param_type, self.autopilot)
+
+
+def connect(url: str, tlog: str | None = None, timeout: float = 15.0, **kwargs) -> Vehicle:
+    """Open ``url`` and wait for the vehicle's heartbeat (raises VehicleError on timeout)."""
+    vehicle = Vehicle(url, tlog=tlog, **kwargs)
+    try:
+        vehicle.wait_heartbeat(timeout)
+    except BaseException:
+        vehicle.close()
+        raise
+    return vehicle
+
