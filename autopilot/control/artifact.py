@@ -90,7 +90,9 @@ class AxisDesign:
     approximation F, per state. kf_support: h_KF(e_l) per input. z_max / z_min, v_min / v_max:
     tightened boxes Z = X - F, V = U - KF. stage_f_support (N x n), stage_kf_support (N x m):
     supports of F_i = sum_{l<i} A_K^l W for Chisci's stage-wise tightening. hf, hf_rhs: terminal set
-    {z : hf z <= hf_rhs} (maximal positively invariant set of A + B k_lqr in Z, V). horizon: N.
+    {z : hf z <= hf_rhs} (maximal positively invariant set of A + B k_lqr in Z, V); hf_source[r] is the
+    row of [I; -I; k_lqr; -k_lqr] that terminal row r descends from, so the online controller can shift
+    the right-hand side to a steady-state target. horizon: N.
     """
 
     states: tuple[str, ...]
@@ -119,6 +121,7 @@ class AxisDesign:
     stage_kf_support: np.ndarray
     hf: np.ndarray
     hf_rhs: np.ndarray
+    hf_source: np.ndarray
     horizon: int = 15
 
 
@@ -156,6 +159,8 @@ def _axis_from_json(data: dict) -> AxisDesign:
         value = data[f.name]
         if f.name in ("states", "inputs"):
             kwargs[f.name] = tuple(value)
+        elif f.name == "hf_source":
+            kwargs[f.name] = np.asarray(value, dtype=int)
         elif isinstance(value, list):
             kwargs[f.name] = np.asarray(value, dtype=float)
         else:

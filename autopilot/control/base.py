@@ -70,3 +70,25 @@ class BaseController:
 
     def _reset_inner(self) -> None:
         raise NotImplementedError
+
+
+class RateGate:
+    """Runs a slower loop from the board ticks: ``due(t)`` gives the elapsed period (s) when the loop
+    should run at time t (s), else None. The first tick always runs, with the nominal period."""
+
+    def __init__(self, period_s: float):
+        self.period_s = period_s
+        self._last: float | None = None
+
+    def reset(self) -> None:
+        self._last = None
+
+    def due(self, time_s: float) -> float | None:
+        if self._last is None or not (0.0 <= time_s - self._last < 1.0):
+            self._last = time_s
+            return self.period_s
+        elapsed = time_s - self._last
+        if elapsed < self.period_s - 1e-6:
+            return None
+        self._last = time_s
+        return elapsed

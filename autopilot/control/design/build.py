@@ -1,0 +1,94 @@
+"""The whole offline design of one airframe: trim and linear models from `sim`, PID gains, both
+tube-MPC axes, and the artifact with a hash of its inputs.
+
+The reference condition is 13.5 m/s, 100 m (the paper's); the robust gain sees the 2^3 vertices of
++-10 % airspeed, mass and inertia.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import time
+
+import numpy as np
+
+from autopilot.control.artifact import Artifact, Limits, Trim
+from autopilot.control.design import weights as wts
+from autopilot.control.design.axis import design_axis
+from autopilot.control.design.pid_gains import LoopBandwidths, pid_gains
+
+REFERENCE_AIRSPEED_MPS = 13.5
+REFERENCE_ALTITUDE_M = 100.0
+TS_S = 0.1
+HORIZON = 15
+SPREAD = 0.10
+#: elevon budget given to the lateral axis (rad); the rest of the 25 deg goes to the elevator
+AILERON_BUDGET_RAD = math.radians(7.0)
+ROLL_LIMIT_RAD = math.radians(30.0)
+#: bump when the design code changes in a way that changes artifacts
+DESIGN_VERSION = 1
+
+
+def _settings(weights: str) -> dict:
+    return {"version": DESIGN_VERSION, "weights": weights, "airspeed": REFERENCE_AIRSPEED_MPS,
+            "altitude": REFERENCE_ALTITUDE_M, "ts": TS_S, "horizon": HORIZON, "spread": SPREAD,
+            "aileron_budget": AILERON_BUDGET_RAD, "roll_limit": ROLL_LIMIT_RAD,
+            "lon_x_max": wts.LON_X_MAX.tolist(), "lat_x_max": wts.LAT_X_MAX.tolist(),
+            "w_long": wts.W_LONG_PAPER.tolist(), "w_lat": wts.W_LAT_PAPER.tolist(),
+            "bandwidths": dataclasses.asdict(LoopBandwidths())}
+
+
+def input_hash(airframe, weights: str) -> str:
+    """sha256 over the airframe parameters (not its file path) and every design setting."""
+    params = {k: v for k, v in dataclasses.asdict(airframe).items() if k != "source"}
+    blob = json.dumps({"airframe": params, "settings": _settings(weights)}, sort_keys=True, default=repr)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def design(airframe_name: str = "mh850", weights: str = "default") -> Artifact:
+    """Run the full design; raises DesignError / TrimError / ValueError with a one-line reason."""
+    from sim.airframe import load_airframe
+    from sim.linearize import linearize
+
+    if weights not in wts.WEIGHT_SETS:
+        raise ValueError(f"unknown weights {weights!r} (choose from {', '.join(wts.WEIGHT_SETS)})")
+    t0 = time.perf_counter()
+    af = load_airframe(airframe_name)
+    nominal = linearize(af, airspeed=REFERENCE_AIRSPEED_MPS, altitude=REFERENCE_ALTITUDE_M, ts=TS_S)
+    vertices = []
+    for sv, sm, sj in itertools.product((1 - SPREAD, 1 + SPREAD), repeat=3):
+        vertices.append(linearize(af.scaled(mass=sm, inertia=sj), airspeed=REFERENCE_AIRSPEED_MPS * sv,
+                                  altitude=REFERENCE_ALTITUDE_M, ts=TS_S))
+    t_models = time.perf_counter() - t0
+    tr = nominal.trim
+    trim = Trim(airspeed_mps=tr.airspeed, altitude_m=tr.altitude, u_mps=float(tr.state[3]),
+                w_mps=float(tr.state[5]), alpha_rad=tr.alpha, theta_rad=tr.theta, elevator_rad=tr.elevator,
+                throttle=tr.throttle, aileron_rad=tr.aileron)
+    elev_lim = af.surface_limit_rad - AILERON_BUDGET_RAD
+    limits = Limits(elevator_min_rad=-elev_lim, elevator_max_rad=elev_lim, aileron_max_rad=AILERON_BUDGET_RAD,
+                    throttle_min=0.0, throttle_max=1.0, roll_limit_rad=ROLL_LIMIT_RAD)
+    if not -elev_lim < tr.elevator < elev_lim:
+        raise ValueError(f"trim elevator {math.degrees(tr.elevator):.1f} deg outside the elevator budget "
+                         f"+-{math.degrees(elev_lim):.1f} deg")
+    gains = pid_gains(nominal.lon.A, nominal.lon.B, nominal.lat.A, nominal.lat.B, tr.airspeed)
+
+    lon_u_min = np.array([limits.throttle_min - tr.throttle, -elev_lim - tr.elevator])
+    lon_u_max = np.array([limits.throttle_max - tr.throttle, elev_lim - tr.elevator])
+    lat_u_min = np.array([-AILERON_BUDGET_RAD - tr.aileron])
+    lat_u_max = np.array([AILERON_BUDGET_RAD - tr.aileron])
+    q_lon, r_lon = wts.weights("lon", weights, wts.LON_X_MAX, 0.5 * (lon_u_max - lon_u_min))
+    q_lat, r_lat = wts.weights("lat", weights, wts.LAT_X_MAX, 0.5 * (lat_u_max - lat_u_min))
+    lon, s_lon = design_axis(wts.LON_STATES, wts.LON_INPUTS, TS_S, (nominal.lon.Ad, nominal.lon.Bd),
+                             [(v.lon.Ad, v.lon.Bd) for v in vertices], wts.LON_X_MAX, lon_u_min, lon_u_max,
+                             q_lon, r_lon, wts.W_LONG_PAPER, HORIZON)
+    lat, s_lat = design_axis(wts.LAT_STATES, wts.LAT_INPUTS, TS_S, (nominal.lat.Ad, nominal.lat.Bd),
+                             [(v.lat.Ad, v.lat.Bd) for v in vertices], wts.LAT_X_MAX, lat_u_min, lat_u_max,
+                             q_lat, r_lat, wts.W_LAT_PAPER, HORIZON)
+    summary = {"lon": s_lon, "lat": s_lat, "models_seconds": t_models,
+               "seconds": time.perf_counter() - t0}
+    return Artifact(airframe=af.name, weights=weights, input_hash=input_hash(af, weights), trim=trim,
+                    limits=limits, pid=gains, lon=lon, lat=lat, summary=summary)
