@@ -1,0 +1,83 @@
+"""The flown mission's legs and lanes from its MAVLink items (pure).
+
+A leg joins two consecutive positional NAV items (waypoints and the like). A lane is a leg flown with
+the camera triggering: the last DO_SET_CAM_TRIGG_DIST (206) before the leg's end item has a distance
+> 0, as the survey planner emits them (206(d) after each lane start, 206(0) after its end).
+A leg is active while MISSION_CURRENT points at its end item or at a DO item before it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.report.geometry import to_en
+from gcs.report.telemetry import WireItem
+
+MAV_CMD_NAV_WAYPOINT = 16
+NAV_POSITIONAL = {16, 17, 18, 19, 21, 22, 31, 82}
+MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_CMD_DO_SET_CAM_TRIGG_DIST = 206
+MAV_FRAME_GLOBAL = 0
+MAV_FRAME_GLOBAL_INT = 5
+
+
+@dataclass(frozen=True)
+class Leg:
+    """From item ``start_seq`` to item ``end_seq``; a, b in local east/north metres; alt above home."""
+
+    start_seq: int
+    end_seq: int
+    a: tuple[float, float]
+    b: tuple[float, float]
+    alt_m: float
+    is_lane: bool
+    airspeed_mps: float | None
+    trigger_distance_m: float
+
+    @property
+    def length(self) -> float:
+        return float(np.hypot(self.b[0] - self.a[0], self.b[1] - self.a[1]))
+
+
+def item_altitude(item: WireItem, home_alt_amsl: float) -> float:
+    """Item altitude above home (m) from its frame (absolute frames are converted)."""
+    if item.frame in (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT):
+        return item.z - home_alt_amsl
+    return item.z
+
+
+def legs(items: list[WireItem], home: tuple[float, float, float], skip_home_item: bool = False) -> list[Leg]:
+    """The mission's legs in flight order (``skip_home_item``: seq 0 is ArduPilot's home line)."""
+    out: list[Leg] = []
+    previous = None
+    trigger = 0.0
+    speed: float | None = None
+    for item in items:
+        if skip_home_item and item.seq == 0:
+            continue
+        if item.command == MAV_CMD_DO_SET_CAM_TRIGG_DIST:
+            trigger = max(item.param1, 0.0)
+            continue
+        if item.command == MAV_CMD_DO_CHANGE_SPEED and item.param2 > 0 and int(item.param1) == 0:
+            speed = item.param2
+            continue
+        if item.command not in NAV_POSITIONAL or (item.x == 0 and item.y == 0):
+            continue
+        e, n = to_en(item.x * 1e-7, item.y * 1e-7, home)
+        point = (float(e), float(n))
+        if previous is not None:
+            lane = trigger > 0
+            out.append(Leg(previous[0], item.seq, previous[1], point, item_altitude(item, home[2]), lane,
+                           speed, trigger if lane else 0.0))
+        previous = (item.seq, point)
+    return out
+
+
+def active_leg_index(legs_: list[Leg], seq: np.ndarray) -> np.ndarray:
+    """Index into ``legs_`` of the leg being flown for each MISSION_CURRENT ``seq`` (-1 for none)."""
+    out = np.full(np.shape(seq), -1, dtype=int)
+    for i, leg in enumerate(legs_):
+        out[(seq > leg.start_seq) & (seq <= leg.end_seq)] = i
+    return out
