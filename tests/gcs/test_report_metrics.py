@@ -85,7 +85,7 @@ def _flight_messages(offset=0.5, alt_error=2.0, roll=0.0, speed_error=0.3):
     return msgs
 
 
-FIELD = [_ll(-5, 0), _ll(95, 0), _ll(95, 60), _ll(-5, 60)]  # shots at east 0..90 image -8..98
+FIELD = [_ll(0, 0), _ll(95, 0), _ll(95, 60), _ll(0, 60)]  # eastbound shots image -8..98, westbound 2..108
 FOV = FieldOfView.from_footprint(side_m=22.2, front_m=16.0, altitude_m=ALT)
 
 
