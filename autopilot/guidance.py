@@ -1,0 +1,95 @@
+"""Path following: course reference from a straight line or an orbit (vector-field law).
+
+Beard & McLain's vector field: far from a line the commanded course approaches the path course
+offset by chi_inf; the offset shrinks smoothly as the cross-track error goes to zero, so the
+aircraft converges without overshoot for a course loop that is faster than the field. Orbits add the
+roll feed-forward atan(V^2 / (g R)) the circle needs by itself.
+
+Positions are (north, east) metres in the home NED frame; courses in radians, north = 0, east = +pi/2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+G = 9.80665
+
+
+@dataclass(frozen=True, slots=True)
+class Line:
+    """Follow the straight line from ``a`` to ``b`` (and beyond b)."""
+
+    a: tuple[float, float]
+    b: tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Orbit:
+    """Circle ``center`` at ``radius`` (m); ``ccw`` counter-clockwise seen from above."""
+
+    center: tuple[float, float]
+    radius: float
+    ccw: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceGains:
+    chi_inf_rad: float
+    k_path: float
+    k_orbit: float
+    ff_gain: float
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceOutput:
+    course_rad: float
+    roll_ff_rad: float
+    xtrack_m: float  # signed, + right of the path (outside an orbit)
+    dist_to_target_m: float  # to the line's end b, or to the orbit's circle
+    target_bearing_rad: float
+
+
+def wrap_pi(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def cross_track(a: tuple[float, float], b: tuple[float, float],
+                p: tuple[float, float]) -> tuple[float, float]:
+    """Signed cross-track error (m, + right of a->b) and along-track distance from a (m).
+
+    The cross-product form of the paper's eq. (cte): it is defined for legs in any direction,
+    east-west ones included, where the paper's division by N_{n+1} - N_n is not.
+    """
+    dn, de = b[0] - a[0], b[1] - a[1]
+    length = math.hypot(dn, de)
+    pn, pe = p[0] - a[0], p[1] - a[1]
+    if length < 1e-9:
+        return 0.0, 0.0
+    return (dn * pe - de * pn) / length, (dn * pn + de * pe) / length
+
+
+def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains) -> GuidanceOutput:
+    """Course reference for the line through ``line.a`` and ``line.b`` at position ``p``."""
+    xtrack, _ = cross_track(line.a, line.b, p)
+    chi_path = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0])
+    course = wrap_pi(chi_path - gains.chi_inf_rad * (2.0 / math.pi) * math.atan(gains.k_path * xtrack))
+    dist = math.hypot(line.b[0] - p[0], line.b[1] - p[1])
+    bearing = math.atan2(line.b[1] - p[1], line.b[0] - p[0])
+    return GuidanceOutput(course, 0.0, xtrack, dist, bearing)
+
+
+def follow_orbit(orbit: Orbit, p: tuple[float, float], airspeed_mps: float,
+                 gains: GuidanceGains) -> GuidanceOutput:
+    """Course reference and roll feed-forward for ``orbit`` at position ``p``."""
+    dn, de = p[0] - orbit.center[0], p[1] - orbit.center[1]
+    d = math.hypot(dn, de)
+    phase = math.atan2(de, dn)
+    lam = -1.0 if orbit.ccw else 1.0
+    error = d - orbit.radius
+    course = wrap_pi(phase + lam * (math.pi / 2.0 + math.atan(gains.k_orbit * error / orbit.radius)))
+    # feed-forward only near the circle: far away the aircraft flies a straight approach
+    near = max(0.0, 1.0 - abs(error) / orbit.radius)
+    roll_ff = lam * near * gains.ff_gain * math.atan(airspeed_mps ** 2 / (G * orbit.radius))
+    bearing = math.atan2(-de, -dn)
+    return GuidanceOutput(course, roll_ff, error, abs(error), bearing)

@@ -1,0 +1,79 @@
+"""MAVLink framing over a transport: one parser per peer, one sequence counter per link.
+
+Frames that fail to parse are counted and dropped (a malformed frame never stops the process).
+"""
+
+from __future__ import annotations
+
+import struct
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+
+def new_codec(src_system: int = 1, src_component: int = 1) -> mav.MAVLink:
+    codec = mav.MAVLink(None, srcSystem=src_system, srcComponent=src_component)
+    codec.robust_parsing = True
+    return codec
+
+
+class MavConn:
+    """MAVLink over one transport (see :mod:`autopilot.link.transport`)."""
+
+    def __init__(self, transport, name: str) -> None:
+        self.transport = transport
+        self.name = name
+        self._encoder = new_codec()
+        self._parsers: dict[object, mav.MAVLink] = {}
+        self.bad_frames = 0
+
+    def fileno(self) -> int:
+        return self.transport.fileno()
+
+    def recv(self, wall_s: float) -> list[tuple[object, object, bytes]]:
+        """[(peer, message, raw bytes)] of every complete, valid frame now readable."""
+        out = []
+        for peer, data in self.transport.recv(wall_s):
+            parser = self._parsers.get(peer)
+            if parser is None:
+                parser = self._parsers[peer] = new_codec()
+            try:
+                msgs = parser.parse_buffer(data) or []
+            except (mav.MAVError, struct.error, ValueError, IndexError, TypeError):
+                self.bad_frames += 1
+                parser.buf = bytearray()
+                parser.buf_index = 0
+                continue
+            for msg in msgs:
+                if msg.get_type() == "BAD_DATA":
+                    self.bad_frames += 1
+                    continue
+                out.append((peer, msg, bytes(msg.get_msgbuf())))
+        return out
+
+    def encode(self, msg) -> bytes:
+        return bytes(msg.pack(self._encoder))
+
+    def send(self, peer, data: bytes) -> None:
+        self.transport.send(peer, data)
+
+    def broadcast(self, data: bytes, wall_s: float) -> None:
+        self.transport.broadcast(data, wall_s)
+
+    def close(self) -> None:
+        self.transport.close()
+
+
+class TlogFile:
+    """The standard .tlog: each record an 8-byte big-endian microsecond timestamp, then the packet."""
+
+    def __init__(self, path) -> None:
+        self._f = open(path, "wb")  # noqa: SIM115 - held open for the process's life
+
+    def write(self, time_us: int, packet: bytes) -> None:
+        self._f.write(struct.pack(">Q", max(0, int(time_us))) + packet)
+
+    def flush(self) -> None:
+        self._f.flush()
+
+    def close(self) -> None:
+        self._f.close()

@@ -1,0 +1,214 @@
+"""Byte transports for GCS links: each knows its peers and replies to whoever sent.
+
+``recv()`` returns [(peer, bytes)]; ``send(peer, data)`` answers one peer; ``broadcast(data)`` goes
+to every live peer. Non-blocking sockets, driven by the event loop's selector.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import termios
+
+PEER_SILENT_S = 10.0  # a udpin peer silent this long stops getting telemetry (as MAVSDK drops senders)
+
+
+class UdpOut:
+    """Pushes to a fixed address (PX4 SITL style); the peer becomes whoever last sent to us."""
+
+    def __init__(self, host: str, port: int, bind: tuple[str, int] = ("0.0.0.0", 0)) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(bind)
+        self.sock.setblocking(False)
+        self.peer = (socket.gethostbyname(host), port)
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
+        out = []
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return out
+            except OSError:  # ICMP port unreachable from a peer not listening yet
+                return out
+            self.peer = addr
+            out.append((addr, data))
+
+    def send(self, peer, data: bytes) -> None:
+        try:
+            self.sock.sendto(data, peer)
+        except OSError:
+            pass  # nobody listening yet: UDP telemetry is fire-and-forget
+
+    def broadcast(self, data: bytes, wall_s: float) -> None:
+        self.send(self.peer, data)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class UdpIn:
+    """Listens; every address heard within PEER_SILENT_S is a peer."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind((host, port))
+        self.sock.setblocking(False)
+        self.peers: dict[tuple[str, int], float] = {}
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
+        out = []
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return out
+            except OSError:
+                return out
+            self.peers[addr] = wall_s
+            out.append((addr, data))
+
+    def send(self, peer, data: bytes) -> None:
+        try:
+            self.sock.sendto(data, peer)
+        except OSError:
+            pass
+
+    def broadcast(self, data: bytes, wall_s: float) -> None:
+        for addr, heard in list(self.peers.items()):
+            if wall_s - heard > PEER_SILENT_S:
+                del self.peers[addr]
+            else:
+                self.send(addr, data)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class TcpIn:
+    """Listens for TCP clients; each connection is a peer. ``accept`` is the listener's handler."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.sock.bind((host, port))
+        self.sock.listen(4)
+        self.sock.setblocking(False)
+        self.conns: list[socket.socket] = []
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def sockets(self) -> list[socket.socket]:
+        return [self.sock, *self.conns]
+
+    def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
+        out = []
+        while True:
+            try:
+                conn, _ = self.sock.accept()
+            except (BlockingIOError, InterruptedError):
+                break
+            conn.setblocking(False)
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self.conns.append(conn)
+        for conn in list(self.conns):
+            while True:
+                try:
+                    data = conn.recv(65536)
+                except (BlockingIOError, InterruptedError):
+                    break
+                except OSError:
+                    data = b""
+                if not data:
+                    self.conns.remove(conn)
+                    conn.close()
+                    break
+                out.append((conn, data))
+        return out
+
+    def send(self, peer, data: bytes) -> None:
+        try:
+            peer.sendall(data)
+        except OSError:
+            if peer in self.conns:
+                self.conns.remove(peer)
+                peer.close()
+
+    def broadcast(self, data: bytes, wall_s: float) -> None:
+        for conn in list(self.conns):
+            self.send(conn, data)
+
+    def close(self) -> None:
+        for conn in self.conns:
+            conn.close()
+        self.sock.close()
+
+
+_BAUDS = {b: getattr(termios, f"B{b}") for b in (9600, 19200, 38400, 57600, 115200, 230400, 460800,
+                                                 921600, 1500000, 3000000) if hasattr(termios, f"B{b}")}
+
+
+class Serial:
+    """A serial port in raw mode; the one peer is the device."""
+
+    def __init__(self, device: str, baud: int) -> None:
+        if baud not in _BAUDS:
+            raise ValueError(f"serial baud {baud} not supported (choose from {', '.join(map(str, _BAUDS))})")
+        self.fd = os.open(device, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        attrs = termios.tcgetattr(self.fd)
+        attrs[0] = 0  # iflag: no translation
+        attrs[1] = 0  # oflag
+        attrs[2] = termios.CS8 | termios.CREAD | termios.CLOCAL
+        attrs[3] = 0  # lflag: raw
+        attrs[4] = attrs[5] = _BAUDS[baud]
+        termios.tcsetattr(self.fd, termios.TCSANOW, attrs)
+
+    def fileno(self) -> int:
+        return self.fd
+
+    def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
+        try:
+            data = os.read(self.fd, 4096)
+        except (BlockingIOError, InterruptedError):
+            return []
+        return [(None, data)] if data else []
+
+    def send(self, peer, data: bytes) -> None:
+        try:
+            os.write(self.fd, data)
+        except OSError:
+            pass
+
+    def broadcast(self, data: bytes, wall_s: float) -> None:
+        self.send(None, data)
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+
+def open_transport(url):
+    """A transport for a parsed GCS :class:`LinkUrl` (udpout, udpin, tcpin, serial)."""
+    if url.kind == "udpout":
+        return UdpOut(url.host, url.port)
+    if url.kind == "udpin":
+        return UdpIn(url.host, url.port)
+    if url.kind == "tcpin":
+        return TcpIn(url.host, url.port)
+    if url.kind == "serial":
+        return Serial(url.host, url.port)
+    raise ValueError(f"link {url}: {url.kind} is not a GCS link kind")

@@ -1,0 +1,184 @@
+"""The autopilot's I/O shell: one selector over the GCS links and the plant link.
+
+Everything with a decision in it lives in :class:`autopilot.vehicle.Vehicle`; this loop only moves
+bytes, reads the wall clock, and holds the plant's lockstep answer while the vehicle is disarmed
+(an airborne start is parked in time until armed, so a flight does not depend on how long a client
+took to connect and arm).
+"""
+
+from __future__ import annotations
+
+import selectors
+import time
+
+from autopilot import telemetry as tm
+from autopilot.hil import PlantLink, actuator_msg
+from autopilot.link.mavconn import MavConn, TlogFile
+from autopilot.vehicle import RECORD_LINK, Out, Vehicle
+
+POLL_S = 0.005  # wall time between telemetry/failsafe polls
+IDLE_SELECT_S = 0.02
+PLANT_HEARTBEAT_S = 1.0
+
+
+class Loop:
+    """Runs ``vehicle`` over ``links`` (MavConn per GCS link, index = link id) and ``plant``."""
+
+    def __init__(self, vehicle: Vehicle, links: list[MavConn], plant: PlantLink,
+                 tlog: TlogFile | None = None, clock=time.monotonic, unix_clock=time.time) -> None:
+        self.vehicle = vehicle
+        self.links = links
+        self.plant = plant
+        self.tlog = tlog
+        self._clock = clock
+        self._t0 = clock()
+        self._unix0 = unix_clock()
+        self._sel = selectors.DefaultSelector()
+        self._registered: dict[int, object] = {}
+        self._last_poll = -1.0
+        self._last_plant_hb = -1.0
+        self._tlog_codec = None
+        self.stopping = False
+        self.timing = {"link": 0.0, "core": 0.0, "ticks": 0}
+        if tlog is not None:
+            from autopilot.link.mavconn import new_codec
+            self._tlog_codec = new_codec()
+
+    def wall(self) -> float:
+        return self._clock() - self._t0
+
+    def _tlog_us(self) -> int:
+        # stamped on the autopilot's clock (HIL time) from the start's unix time: a fast run's tlog
+        # reads like the real-time flight it simulates
+        return int((self._unix0 + self.vehicle.time_s) * 1e6)
+
+    # -- sending ------------------------------------------------------------------------------
+    def dispatch(self, outs: list[Out], wall_s: float) -> None:
+        for out in outs:
+            if out.msg is None:
+                continue
+            if out.link == RECORD_LINK:
+                self._record(out.msg)
+                continue
+            if out.link is None:
+                for conn in self.links:
+                    conn.broadcast(conn.encode(out.msg), wall_s)
+                self._record(out.msg)
+                continue
+            conn = self.links[out.link]
+            data = conn.encode(out.msg)
+            if out.addr is None:
+                conn.broadcast(data, wall_s)
+            else:
+                conn.send(out.addr, data)
+                self._record(out.msg)
+
+    def _record(self, msg, raw: bytes | None = None) -> None:
+        if self.tlog is None:
+            return
+        self.tlog.write(self._tlog_us(), raw if raw is not None else bytes(msg.pack(self._tlog_codec)))
+
+    # -- the loop -----------------------------------------------------------------------------
+    def _sync_selector(self) -> None:
+        want: dict[int, object] = {}
+        for index, conn in enumerate(self.links):
+            socks = conn.transport.sockets() if hasattr(conn.transport, "sockets") else [conn.transport]
+            for s in socks:
+                want[s.fileno()] = ("gcs", index)
+        fd = self.plant.fileno()
+        if self.plant.connected and fd >= 0:
+            want[fd] = ("plant", None)
+        for fd in list(self._registered):
+            if fd not in want or self._registered[fd] != want[fd]:
+                try:
+                    self._sel.unregister(fd)
+                except (KeyError, ValueError, OSError):
+                    pass
+                del self._registered[fd]
+        for fd, data in want.items():
+            if fd not in self._registered and fd >= 0:
+                self._sel.register(fd, selectors.EVENT_READ, data)
+                self._registered[fd] = data
+
+    def run_once(self) -> None:
+        wall = self.wall()
+        if self.plant.maintain(wall):
+            self.dispatch(self.vehicle.set_plant(True), wall)
+            self._plant_heartbeat(wall)
+        self._sync_selector()
+        timeout = 0.0 if self._answer_due() else IDLE_SELECT_S
+        events = self._sel.select(min(timeout, POLL_S))
+        wall = self.wall()
+        for key, _ in events:
+            kind, index = key.data
+            if kind == "plant":
+                self._plant_rx(wall)
+            else:
+                conn = self.links[index]
+                for peer, msg, raw in conn.recv(wall):
+                    self._record(msg, raw)
+                    self.dispatch(self.vehicle.handle(index, peer, msg, wall), wall)
+        self._answer_pending(wall)
+        if wall - self._last_poll >= POLL_S:
+            self._last_poll = wall
+            self.dispatch(self.vehicle.poll(wall), wall)
+            if self.plant.connected:
+                self._plant_heartbeat(wall)
+                self._plant_silence(wall)
+
+    def _answer_due(self) -> bool:
+        return self.plant.pending_usec is not None and self.vehicle.commander.armed
+
+    def _plant_rx(self, wall: float) -> None:
+        t0 = self._clock()
+        ticks, lost = self.plant.recv(wall, self._tlog_us())
+        t1 = self._clock()
+        self.timing["link"] += t1 - t0
+        if lost:
+            self.dispatch(self.vehicle.set_plant(False), wall)
+            return
+        for time_usec, truth, gps in ticks:
+            self.dispatch(self.vehicle.observe(truth, gps), wall)
+            self.plant.pending_usec = time_usec
+            self._answer_pending(wall)
+
+    def _answer_pending(self, wall: float) -> None:
+        if not self._answer_due():
+            return
+        t0 = self._clock()
+        command, outs = self.vehicle.control()
+        t1 = self._clock()
+        base = tm.base_mode(self.vehicle.snapshot())
+        self.plant.send(actuator_msg(command, self.plant.pending_usec, base), self._tlog_us())
+        self.plant.pending_usec = None
+        t2 = self._clock()
+        self.timing["core"] += t1 - t0
+        self.timing["link"] += t2 - t1
+        self.timing["ticks"] += 1
+        if outs:
+            self.dispatch(outs, wall)
+
+    def _plant_heartbeat(self, wall: float) -> None:
+        if wall - self._last_plant_hb < PLANT_HEARTBEAT_S:
+            return
+        self._last_plant_hb = wall
+        self.plant.send(tm.build(tm.HEARTBEAT, self.vehicle.snapshot()), self._tlog_us())
+
+    def _plant_silence(self, wall: float) -> None:
+        # silence counts only while the sim owes us a tick (we answered and wait for the next)
+        if self.plant.pending_usec is None and self.plant.ticks > 0 and self.vehicle.plant_ok \
+                and wall - self.plant.last_rx_wall > self.vehicle.params["FS_SIM_TIMEOUT"]:
+            self.dispatch(self.vehicle.set_plant(False), wall)
+        elif not self.vehicle.plant_ok and self.plant.connected and wall - self.plant.last_rx_wall < 0.5:
+            self.dispatch(self.vehicle.set_plant(True), wall)
+
+    def run(self) -> None:
+        while not self.stopping:
+            self.run_once()
+
+    def close(self) -> None:
+        for conn in self.links:
+            conn.close()
+        self.plant.close()
+        if self.tlog is not None:
+            self.tlog.close()

@@ -1,0 +1,1 @@
+"""Mission: items and their validation, the persisted store, and the transfer protocol per partner."""

@@ -1,0 +1,149 @@
+"""The autopilot's parameters: every tunable with a name, a default, a range and a unit.
+
+A pure store: set() enforces type and range and says why a value is refused; load()/dump() read and
+write the persisted text file (one ``NAME VALUE`` line each, the format MAVProxy's ``param load``
+reads). The PARAM_* wire protocol lives in :mod:`autopilot.paramproto`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class ParamSpec:
+    name: str
+    default: float
+    low: float
+    high: float
+    is_int: bool
+    doc: str
+
+
+def _f(name, default, low, high, doc):
+    return ParamSpec(name, float(default), float(low), float(high), False, doc)
+
+
+def _i(name, default, low, high, doc):
+    return ParamSpec(name, float(default), float(low), float(high), True, doc)
+
+
+#: Every tunable of the flight software. Angles that a human sets are in degrees here (the edge);
+#: the autopilot converts them to radians where it reads them.
+SPECS: tuple[ParamSpec, ...] = (
+    _i("CTRL_TYPE", 0, 0, 2, "controller: 0 TRMPC, 1 PID, 2 LQR"),
+    _i("CTRL_VARIANT", 0, 0, 2, "TRMPC variant: 0 mayne, 1 chisci, 2 paper"),
+    _i("CTRL_BACKEND", 0, 0, 2, "TRMPC QP backend: 0 daqp, 1 osqp, 2 clarabel"),
+    _i("CTRL_WEIGHTS", 0, 0, 1, "design weight set: 0 default, 1 paper (Table I)"),
+    _f("AIRSPEED_CRUISE", 13.5, 9.0, 25.0, "cruise airspeed reference (m/s)"),
+    _f("AIRSPEED_MIN", 10.0, 8.0, 20.0, "lowest airspeed a DO_CHANGE_SPEED may ask (m/s)"),
+    _f("AIRSPEED_MAX", 20.0, 10.0, 30.0, "highest airspeed a DO_CHANGE_SPEED may ask (m/s)"),
+    _f("WP_RADIUS", 10.0, 1.0, 200.0, "waypoint acceptance radius when an item gives none (m)"),
+    _f("WP_LOITER_RAD", 60.0, 20.0, 500.0, "loiter radius for LOITER, RTL and loiter items (m)"),
+    _f("RTL_ALT", 100.0, 10.0, 1000.0, "altitude above home for RTL (m)"),
+    _f("TKOFF_ALT", 100.0, 10.0, 1000.0, "altitude above home that completes a take-off (m)"),
+    _f("HOME_AGL", 100.0, 0.0, 1000.0, "height above ground of the aircraft at its first fix (m); "
+       "home altitude = first fix altitude - HOME_AGL"),
+    _f("GUID_PERIOD", 0.05, 0.05, 1.0, "guidance period (s), a multiple of the 0.05 s board tick"),
+    _f("GUID_CHI_INF", 60.0, 10.0, 90.0, "vector field: course offset far from the path (deg)"),
+    _f("GUID_K_PATH", 0.04, 0.001, 1.0, "vector field: path gain (1/m)"),
+    _f("GUID_K_ORBIT", 2.0, 0.1, 10.0, "vector field: orbit gain (-)"),
+    _f("GUID_FF_GAIN", 1.0, 0.0, 1.5, "scale of the roll feed-forward on orbits (-)"),
+    _i("MIS_SKIP_HOME", 0, 0, 1, "1: under the ArduPilot identity skip seq 0 if it is a frame-0 waypoint"),
+    _f("CAM_TRIGG_DIST", 0.0, 0.0, 1000.0, "camera trigger distance until a mission item sets one (m)"),
+    _i("FS_GCS_ENABL", 1, 0, 1, "1: GCS heartbeat-loss failsafe on"),
+    _f("FS_GCS_TIMEOUT", 5.0, 1.0, 120.0, "GCS heartbeat-loss timeout (s, wall clock)"),
+    _i("FS_GCS_ACTION", 1, 0, 2, "GCS loss action: 0 none, 1 RTL, 2 LOITER"),
+    _f("FS_SIM_TIMEOUT", 2.0, 0.2, 60.0, "plant-link silence that counts as lost (s, wall clock)"),
+    _f("EST_NOISE_POS", 0.0, 0.0, 10.0, "estimator: position noise standard deviation (m)"),
+    _f("EST_NOISE_VEL", 0.0, 0.0, 5.0, "estimator: velocity noise standard deviation (m/s)"),
+    _f("EST_NOISE_ATT", 0.0, 0.0, 5.0, "estimator: attitude noise standard deviation (deg)"),
+    _f("EST_WIND_TAU", 5.0, 0.5, 120.0, "estimator: wind estimate time constant (s)"),
+    _f("SR_WALL_MAX", 50.0, 0.0, 1000.0, "cap on each stream's wall-clock rate per link (Hz, 0 none)"),
+    _f("BATT_ENDURANCE", 3600.0, 60.0, 36000.0, "battery endurance when armed (s)"),
+)
+
+#: PID gain parameters -> PidGains field (autopilot.control.artifact); defaults come from the design
+#: artifact at start-up, so they are built by :func:`pid_specs`.
+PID_GAIN_PARAMS = {
+    "PID_KP_CRS": "kp_course", "PID_KI_CRS": "ki_course", "PID_KP_ROLL": "kp_roll",
+    "PID_KD_ROLL": "kd_roll", "PID_KP_PITCH": "kp_pitch", "PID_KD_PITCH": "kd_pitch",
+    "PID_KP_ALT": "kp_alt", "PID_KI_ALT": "ki_alt", "PID_KP_SPD": "kp_speed", "PID_KI_SPD": "ki_speed",
+}
+CONTROL_PARAMS = frozenset({"CTRL_TYPE", "CTRL_VARIANT", "CTRL_BACKEND", "CTRL_WEIGHTS", *PID_GAIN_PARAMS})
+
+
+def pid_specs(defaults: dict[str, float]) -> tuple[ParamSpec, ...]:
+    """Specs of the PID gains, ``defaults`` by PidGains field name (SI, rad); range 0..100x default."""
+    out = []
+    for name, attr in PID_GAIN_PARAMS.items():
+        d = float(defaults[attr])
+        hi = max(abs(d) * 100.0, 10.0)
+        out.append(ParamSpec(name, d, -hi if d < 0 else 0.0, hi, False, f"PID gain {attr} (SI, rad)"))
+    return tuple(out)
+
+
+class ParamError(ValueError):
+    """A refused parameter name or value; the message names it."""
+
+
+class Params:
+    """Current values of every parameter, by name."""
+
+    def __init__(self, extra: tuple[ParamSpec, ...] = ()) -> None:
+        self.specs = SPECS + tuple(extra)
+        self._by_name = {s.name: s for s in self.specs}
+        self._values = {s.name: s.default for s in self.specs}
+
+    def names(self) -> list[str]:
+        return [s.name for s in self.specs]
+
+    def spec(self, name: str) -> ParamSpec:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise ParamError(f"unknown parameter {name!r}") from None
+
+    def __getitem__(self, name: str) -> float:
+        return self._values[name]
+
+    def set(self, name: str, value: float) -> float:
+        """Set ``name`` to ``value`` within its range; returns the stored value."""
+        spec = self.spec(name)
+        value = float(value)
+        if not math.isfinite(value):
+            raise ParamError(f"{name}: value {value!r} is not finite")
+        if spec.is_int:
+            if value != round(value):
+                raise ParamError(f"{name}: value {value!r} is not an integer")
+            value = float(round(value))
+        if not spec.low <= value <= spec.high:
+            raise ParamError(f"{name}: value {value:g} outside [{spec.low:g}, {spec.high:g}]")
+        self._values[name] = value
+        return value
+
+    def dump(self) -> str:
+        """The persisted file text."""
+        lines = []
+        for s in self.specs:
+            v = self._values[s.name]
+            lines.append(f"{s.name} {int(v) if s.is_int else repr(v)}")
+        return "\n".join(lines) + "\n"
+
+    def load(self, text: str) -> list[str]:
+        """Apply a file's values; returns one message per refused line (the others still apply)."""
+        problems = []
+        for number, raw in enumerate(text.splitlines(), 1):
+            line = raw.split("#", 1)[0].strip()
+            if not line:
+                continue
+            fields = line.replace(",", " ").split()
+            if len(fields) != 2:
+                problems.append(f"line {number}: expected NAME VALUE, got {raw!r}")
+                continue
+            try:
+                self.set(fields[0], float(fields[1]))
+            except ValueError as exc:
+                problems.append(f"line {number}: {exc}")
+        return problems
