@@ -378,3 +378,20 @@ def state_derivative(prm: np.ndarray, x: np.ndarray, elevator: float, aileron: f
                 float(wind_ned[0]), float(wind_ned[1]), float(wind_ned[2]),
                 float(gust_body[0]), float(gust_body[1]), float(gust_body[2]), xdot, fm, aux)
     return xdot, aux
+
+
+@njit(cache=True)
+def body_to_ned(e0, e1, e2, e3, x, y, z):
+    """Rotate a body-FRD vector into NED with the unit quaternion (e0..e3)."""
+    return ((e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * x + 2.0 * (e1 * e2 - e3 * e0) * y
+            + 2.0 * (e1 * e3 + e2 * e0) * z,
+            2.0 * (e1 * e2 + e3 * e0) * x + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * y
+            + 2.0 * (e2 * e3 - e1 * e0) * z,
+            2.0 * (e1 * e3 - e2 * e0) * x + 2.0 * (e2 * e3 + e1 * e0) * y
+            + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * z)
+
+
+@njit(cache=True)
+def ned_to_body(e0, e1, e2, e3, n, e, d):
+    """Rotate a NED vector into body FRD (the transpose of :func:`body_to_ned`)."""
+    return body_to_ned(e0, -e1, -e2, -e3, n, e, d)

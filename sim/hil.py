@@ -1,0 +1,323 @@
+"""The HIL lockstep server (docs/hil-link.md): the plant behind a MAVLink 2 TCP or serial link.
+
+Pure part: :class:`Lockstep` turns plant samples into tick bytes and incoming bytes into at most one
+physics advance per tick; it reads no clock and opens no socket. I/O part: :func:`serve` owns the
+listening socket (or serial port), pacing (``--speed``), reconnection, the re-send of an unanswered
+tick and the log.
+
+One tick: HIL_GPS (when a fix is due) + HIL_STATE_QUATERNION + HIL_SENSOR, all with the same time_usec.
+The sim then waits for HIL_ACTUATOR_CONTROLS whose time_usec is not older than that tick (older answers
+are stale duplicates and are ignored), steps the plant one board period and sends the next tick. Bytes
+that do not parse, truncated frames and other messages are counted and ignored. If a tick stays
+unanswered for ``resend_s`` of wall time (say, garbage on the line swallowed the answer), the same
+bytes are sent again: the answer's time_usec keeps this idempotent.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sim.atmosphere import isa_density
+from sim.plant import Plant
+from sim.truthlog import TruthLog
+
+SIM_SYSID = 1
+SIM_COMPID = 51
+CONTROL_SCALE_RAD = math.radians(25.0)  # controls[0], [1] are elevon deflection / 25 deg
+MSG_HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
+MSG_ACTUATORS = mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
+RHO0 = 1.225
+
+
+def _i16(v: float) -> int:
+    return max(-32768, min(32767, int(round(v))))
+
+
+def _u16(v: float) -> int:
+    return max(0, min(65535, int(round(v))))
+
+
+@dataclass
+class LinkStats:
+    """Counters reported on exit and in the log header."""
+
+    ticks: int = 0
+    answers: int = 0
+    bad_frames: int = 0
+    unexpected: int = 0
+    stale: int = 0
+    bad_controls: int = 0
+    resent: int = 0
+    connections: int = 0
+
+
+@dataclass
+class Lockstep:
+    """The pure lockstep core over one plant. ``board_period`` in seconds (a multiple of 0.01)."""
+
+    plant: Plant
+    board_period: float = 0.05
+    stats: LinkStats = field(default_factory=LinkStats)
+
+    def __post_init__(self) -> None:
+        n = round(self.board_period / 0.01)
+        if n < 1 or abs(n * 0.01 - self.board_period) > 1e-9:
+            raise ValueError(f"board period must be a positive multiple of 0.01 s, got {self.board_period!r}")
+        self._mav = mavlink.MAVLink(None, srcSystem=SIM_SYSID, srcComponent=SIM_COMPID)
+        self._parser = self._new_parser()
+        self.started = False  # first HEARTBEAT seen on this connection
+        self.tick_bytes = b""
+        self.tick_usec = -1
+        t = self.plant.truth
+        self._cmd = (t.elevon_right_rad, t.elevon_left_rad, t.throttle)
+
+    @staticmethod
+    def _new_parser():
+        parser = mavlink.MAVLink(None, srcSystem=SIM_SYSID, srcComponent=SIM_COMPID)
+        parser.robust_parsing = True
+        return parser
+
+    def reset_connection(self) -> None:
+        """A new client: forget half-parsed bytes and wait for its HEARTBEAT again."""
+        self._parser = self._new_parser()
+        self.started = False
+
+    def make_tick(self) -> bytes:
+        """Encode the current plant sample as this tick's bytes (also kept in ``tick_bytes``)."""
+        mav = self._mav
+        t, s = self.plant.truth, self.plant.sensors
+        usec = t.time_usec
+        out = []
+        if s.gps is not None:
+            g = s.gps
+            cog = int(round(math.degrees(g.course_rad) * 100)) % 36000
+            out.append(mav.hil_gps_encode(
+                usec, 3, int(round(g.lat_deg * 1e7)), int(round(g.lon_deg * 1e7)),
+                int(round(g.alt_amsl_m * 1000)),
+                _u16(g.eph_m * 100), _u16(g.epv_m * 100), _u16(g.ground_speed_mps * 100),
+                _i16(g.velocity_ned_mps[0] * 100), _i16(g.velocity_ned_mps[1] * 100),
+                _i16(g.velocity_ned_mps[2] * 100), cog, g.satellites, 0, 0).pack(mav))
+        # indicated airspeed from the true one and the local density (EAS: no compressibility at these speeds)
+        ias = t.airspeed_mps * math.sqrt(isa_density(t.alt_amsl_m) / RHO0)
+        sf = t.specific_force_mps2
+        out.append(mav.hil_state_quaternion_encode(
+            usec, list(t.quaternion), t.p_radps, t.q_radps, t.r_radps, int(round(t.lat_deg * 1e7)),
+            int(round(t.lon_deg * 1e7)), int(round(t.alt_amsl_m * 1000)), _i16(t.velocity_ned_mps[0] * 100),
+            _i16(t.velocity_ned_mps[1] * 100), _i16(t.velocity_ned_mps[2] * 100), _u16(ias * 100),
+            _u16(t.airspeed_mps * 100), _i16(sf[0] / 9.80665 * 1000), _i16(sf[1] / 9.80665 * 1000),
+            _i16(sf[2] / 9.80665 * 1000)).pack(mav))
+        out.append(mav.hil_sensor_encode(
+            usec, *s.accel_mps2, *s.gyro_radps, *s.mag_gauss, s.abs_pressure_hpa, s.diff_pressure_hpa,
+            s.pressure_alt_m, s.temperature_c, 0x1FFF, 0).pack(mav))
+        self.tick_bytes = b"".join(out)
+        self.tick_usec = usec
+        self.stats.ticks += 1
+        return self.tick_bytes
+
+    def feed(self, data: bytes) -> bool:
+        """Parse incoming bytes; returns True when the current tick has been answered (the plant has
+        then advanced one board period). Never raises on link content."""
+        try:
+            msgs = self._parser.parse_buffer(data) or []
+        except Exception:  # a parser failure on hostile bytes must not end the sim
+            self.stats.bad_frames += 1
+            self._parser = self._new_parser()
+            return False
+        advanced = False
+        for msg in msgs:
+            mid = msg.get_msgId()
+            if mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
+                self.stats.bad_frames += 1
+            elif mid == MSG_HEARTBEAT:
+                self.started = True
+            elif mid == MSG_ACTUATORS and self.started and self.tick_usec >= 0 and not advanced:
+                if msg.time_usec < self.tick_usec:
+                    self.stats.stale += 1
+                    continue
+                self._apply(msg.controls)
+                advanced = True
+            else:
+                self.stats.unexpected += 1
+        return advanced
+
+    def _apply(self, controls) -> None:
+        try:
+            right, left, thr = (float(controls[0]), float(controls[1]), float(controls[3]))
+        except (TypeError, ValueError, IndexError):
+            right = left = thr = math.nan
+        if all(math.isfinite(v) for v in (right, left, thr)):
+            self._cmd = (max(-1.0, min(1.0, right)) * CONTROL_SCALE_RAD,
+                         max(-1.0, min(1.0, left)) * CONTROL_SCALE_RAD, max(0.0, min(1.0, thr)))
+        else:
+            self.stats.bad_controls += 1  # hold the last good command
+        self.plant.step(*self._cmd, duration=self.board_period)
+        self.stats.answers += 1
+
+
+class TcpEndpoint:
+    """One TCP client at a time on a listening socket; others wait in the backlog."""
+
+    def __init__(self, host: str, port: int):
+        self.server = socket.create_server((host, port))
+        self.server.listen(1)
+        self.address = self.server.getsockname()[:2]
+        self.conn: socket.socket | None = None
+
+    def describe(self) -> str:
+        return f"tcp:{self.address[0]}:{self.address[1]}"
+
+    def connect(self, timeout: float) -> bool:
+        ready, _, _ = select.select([self.server], [], [], timeout)
+        if not ready:
+            return False
+        self.conn, _ = self.server.accept()
+        self.conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return True
+
+    def fileno(self) -> int:
+        return self.conn.fileno()
+
+    def recv(self) -> bytes | None:
+        """Bytes received, or None when the client has gone."""
+        try:
+            data = self.conn.recv(65536)
+        except OSError:
+            return None
+        return data or None
+
+    def send(self, data: bytes) -> bool:
+        try:
+            self.conn.sendall(data)
+            return True
+        except OSError:
+            return False
+
+    def drop(self) -> None:
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
+
+    def close(self) -> None:
+        self.drop()
+        self.server.close()
+
+
+class SerialEndpoint:
+    """A serial port (pyserial) for a real board in the loop; it never "disconnects"."""
+
+    def __init__(self, device: str, baud: int):
+        import serial  # pyserial: only needed with --serial
+
+        self.port = serial.Serial(device, baud, timeout=0, write_timeout=5)
+        self.device, self.baud = device, baud
+
+    def describe(self) -> str:
+        return f"serial:{self.device}:{self.baud}"
+
+    def connect(self, timeout: float) -> bool:
+        return True
+
+    def fileno(self) -> int:
+        return self.port.fileno()
+
+    def recv(self) -> bytes | None:
+        try:
+            return self.port.read(65536)
+        except OSError:
+            return None
+
+    def send(self, data: bytes) -> bool:
+        try:
+            self.port.write(data)
+            return True
+        except OSError:
+            return False
+
+    def drop(self) -> None:
+        """Nothing to drop: the line stays open and the board may start over with a HEARTBEAT."""
+
+    def close(self) -> None:
+        self.port.close()
+
+
+class Pacer:
+    """Holds sim time to ``speed`` x wall time (None = as fast as possible)."""
+
+    def __init__(self, speed: float | None):
+        self.speed = speed
+        self._origin: tuple[float, float] | None = None
+
+    def wait(self, sim_time_s: float) -> None:
+        if self.speed is None:
+            return
+        if self._origin is None:
+            self._origin = (time.monotonic(), sim_time_s)
+        wall0, sim0 = self._origin
+        delay = wall0 + (sim_time_s - sim0) / self.speed - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+
+
+def serve(plant: Plant, endpoint, board_period: float = 0.05, speed: float | None = None,
+          log: TruthLog | None = None, duration_s: float | None = None, resend_s: float = 1.0,
+          stop=lambda: False) -> LinkStats:
+    """Run the lockstep loop until ``stop()`` is true or ``duration_s`` of sim time has passed.
+
+    ``endpoint``: a :class:`TcpEndpoint` or :class:`SerialEndpoint`; ``speed``: sim seconds per wall
+    second, None = as fast as possible; ``resend_s``: wall time before an unanswered tick is re-sent.
+    """
+    core = Lockstep(plant, board_period)
+    pacer = Pacer(speed)
+    if log is not None:
+        log.write(plant.truth)
+    while not stop():
+        if not endpoint.connect(0.2):
+            continue
+        core.stats.connections += 1
+        core.reset_connection()
+        print(f"sim: client connected on {endpoint.describe()}", file=sys.stderr, flush=True)
+        outcome = _run_connection(core, endpoint, pacer, log, duration_s, resend_s, stop)
+        if outcome == "done":
+            break
+        if outcome == "disconnected":
+            endpoint.drop()
+            print(f"sim: client disconnected at t={plant.truth.time_s:.2f} s; waiting for another",
+                  file=sys.stderr, flush=True)
+    return core.stats
+
+
+def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, resend_s, stop) -> str:
+    plant = core.plant
+    pending = False  # a tick is out and unanswered
+    last_send = 0.0
+    while not stop():
+        if core.started and not pending:
+            if duration_s is not None and plant.truth.time_s >= duration_s - 1e-9:
+                return "done"
+            pacer.wait(plant.truth.time_s)
+            fresh = core.tick_usec == plant.truth.time_usec
+            if not endpoint.send(core.tick_bytes if fresh else core.make_tick()):
+                return "disconnected"
+            pending, last_send = True, time.monotonic()
+        wait = 0.2 if not pending else min(0.2, max(0.0, last_send + resend_s - time.monotonic()))
+        ready, _, _ = select.select([endpoint.fileno()], [], [], wait)
+        if not ready:
+            if pending and time.monotonic() - last_send >= resend_s:
+                core.stats.resent += 1
+                pending = False
+            continue
+        data = endpoint.recv()
+        if data is None:
+            return "disconnected"
+        if core.feed(data):
+            pending = False
+            if log is not None:
+                log.write(plant.truth)
+    return "stopped"

@@ -1,0 +1,305 @@
+"""The in-process plant: airframe + wind + disturbance + parameter spread + sensors, stepped at 0.01 s.
+
+```
+plant = Plant(load_airframe("mh850"), PlantConfig(seed=1))
+plant.step(elevon_right_rad, elevon_left_rad, throttle, duration=0.05)   # whole 0.01 s steps
+plant.truth     # Truth: ground truth after the step
+plant.sensors   # Sensors: the sample taken at the end of the last step (what HIL_SENSOR/HIL_GPS carry)
+```
+
+The aircraft starts airborne at trim (of the nominal airframe, at the initial airspeed and the ISA
+density of home altitude + ``altitude``), ``altitude`` metres above ``home``, flying along
+``heading_rad``, with the surfaces and throttle at their trim values. All randomness comes from
+``seed`` through independent streams (spread, turbulence, disturbance, sensor noise), so one seed gives
+one trajectory and one byte-identical sensor stream whatever else is switched on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim import dynamics as dyn
+from sim.airframe import Airframe
+from sim.geo import LocalFrame
+from sim.sensors import SensorModel, Sensors
+from sim.trim import trim
+
+DT = 0.01  # physics step (s), the paper's plant sample time
+STEP_USEC = 10_000
+DISTURBANCE_PERIOD_STEPS = 10  # the paper's additive disturbance enters once per TRMPC period (0.1 s)
+# the paper's additive disturbance bounds (Sec. IV): lon [u, alpha, theta, q, h], lat [v, p, r, phi]
+W_LONG = (1e-2, 1e-6, 1e-6, 1e-6, 1e-3)
+W_LAT = (1e-2, 1e-6, 1e-6, 1e-6)
+KNOT = 0.514444
+#: MIL-F-8785C wind speed at 20 ft (m/s) per turbulence severity
+TURBULENCE_W20 = {"none": 0.0, "light": 15 * KNOT, "moderate": 30 * KNOT, "severe": 45 * KNOT}
+
+
+def _field_corner() -> tuple[float, float, float]:
+    """The south-west corner of the paper's field: 100 m west and 75 m south of its centre, 130 m AMSL."""
+    centre = LocalFrame(45 + 22 / 60 + 22.2 / 3600, 8 + 17 / 60 + 34.3 / 3600, 130.0)
+    lat, lon, _ = centre.to_geodetic(-75.0, -100.0, 0.0)
+    return (lat, lon, 130.0)
+
+
+DEFAULT_HOME = _field_corner()
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Scenario settings. wind_ned m/s (the direction the air moves *to*, NED); turbulence one of
+    none/light/moderate/severe (MIL-F-8785C low altitude); disturbance none/paper; spread: half-width of
+    the uniform relative draw of initial airspeed, mass and inertia (0.1 = the paper's +-10 %); home
+    (lat deg, lon deg, ground altitude m AMSL); heading rad from north; airspeed m/s; altitude m above home.
+    """
+
+    seed: int = 1
+    wind_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    turbulence: str = "none"
+    disturbance: str = "none"
+    spread: float = 0.0
+    home: tuple[float, float, float] = DEFAULT_HOME
+    heading_rad: float = 0.0
+    airspeed: float = 13.5
+    altitude: float = 100.0
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad setting."""
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if len(self.wind_ned) != 3 or not all(math.isfinite(w) and abs(w) < 50 for w in self.wind_ned):
+            raise ValueError(f"wind_ned must be three finite components below 50 m/s, got {self.wind_ned!r}")
+        if self.turbulence not in TURBULENCE_W20:
+            raise ValueError(f"turbulence must be one of {', '.join(TURBULENCE_W20)}, "
+                             f"got {self.turbulence!r}")
+        if self.disturbance not in ("none", "paper"):
+            raise ValueError(f"disturbance must be none or paper, got {self.disturbance!r}")
+        if not (0.0 <= self.spread <= 0.5):
+            raise ValueError(f"spread must be within 0..0.5, got {self.spread!r}")
+        lat, lon, alt = self.home
+        if not (-89.0 <= lat <= 89.0 and -180.0 <= lon <= 180.0 and -400.0 <= alt <= 9000.0):
+            raise ValueError(f"home must be lat -89..89, lon -180..180, alt -400..9000 m, got {self.home!r}")
+        if not math.isfinite(self.heading_rad):
+            raise ValueError(f"heading_rad must be finite, got {self.heading_rad!r}")
+        if not (1.0 < self.airspeed < 100.0):
+            raise ValueError(f"airspeed must be within 1..100 m/s, got {self.airspeed!r}")
+        if not (1.0 <= self.altitude <= 3000.0):
+            raise ValueError(f"altitude must be within 1..3000 m above home, got {self.altitude!r}")
+
+
+@dataclass(frozen=True)
+class Spread:
+    """The drawn parameter spread: the plant's factors on initial airspeed, mass and inertia."""
+
+    airspeed_factor: float = 1.0
+    mass_factor: float = 1.0
+    inertia_factor: float = 1.0
+
+
+@dataclass(frozen=True)
+class Truth:
+    """Ground truth. SI, rad; NED relative to home; altitude up above home; u/v/w air-relative body."""
+
+    time_s: float
+    time_usec: int
+    north_m: float
+    east_m: float
+    altitude_m: float
+    velocity_ned_mps: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float]
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    p_radps: float
+    q_radps: float
+    r_radps: float
+    airspeed_mps: float
+    u_mps: float
+    v_mps: float
+    w_mps: float
+    alpha_rad: float
+    beta_rad: float
+    course_rad: float
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    elevon_right_rad: float
+    elevon_left_rad: float
+    throttle: float
+    specific_force_mps2: tuple[float, float, float]
+    gust_body_mps: tuple[float, float, float]
+    crashed: bool = False
+
+
+@dataclass
+class _Streams:
+    spread: np.random.Generator
+    turbulence: np.random.Generator
+    disturbance: np.random.Generator
+    sensors: np.random.Generator
+
+
+@dataclass
+class Plant:
+    """See the module docstring. ``airframe`` is the nominal aircraft; ``self.airframe`` after the spread
+    is the one actually flown (``self.spread`` holds the factors)."""
+
+    nominal: Airframe
+    config: PlantConfig = field(default_factory=PlantConfig)
+
+    def __post_init__(self) -> None:
+        cfg = self.config
+        cfg.validate()
+        seqs = np.random.SeedSequence(cfg.seed).spawn(4)
+        self._rng = _Streams(*(np.random.default_rng(s) for s in seqs))
+        s = cfg.spread
+        if s > 0:
+            f_v, f_m, f_j = 1.0 + self._rng.spread.uniform(-s, s, 3)
+        else:
+            f_v = f_m = f_j = 1.0
+        self.spread = Spread(float(f_v), float(f_m), float(f_j))
+        self.airframe = self.nominal.scaled(mass=self.spread.mass_factor, inertia=self.spread.inertia_factor)
+        self._prm = self.airframe.vector()
+        home_lat, home_lon, home_alt = cfg.home
+        self._frame = LocalFrame(home_lat, home_lon, home_alt)
+        self._alt_ref = float(home_alt)
+        self.trim = trim(self.nominal, airspeed=cfg.airspeed * self.spread.airspeed_factor,
+                         altitude=home_alt + cfg.altitude)
+        tr = self.trim
+        x = tr.state.copy()
+        dyn.euler_to_quat(tr.phi, tr.theta, cfg.heading_rad, x[6:10])
+        x[2] = -cfg.altitude
+        self._wind = np.array(cfg.wind_ned, dtype=float)
+        # the trim is air-relative: add the steady wind, carried into body axes, to the inertial velocity
+        x[3:6] += dyn.ned_to_body(x[6], x[7], x[8], x[9], *self._wind)
+        self._x = x
+        self._surf = np.array([tr.elevon_right, tr.elevon_left, tr.throttle])
+        self._cmd = self._surf.copy()
+        self._w20 = TURBULENCE_W20[cfg.turbulence]
+        self._gust_state = np.zeros(dyn.N_GUST_STATE)
+        self._gust = np.zeros(3)
+        self._aux = np.zeros(dyn.N_AUX)
+        self._no_noise = np.zeros((1, 3))
+        self._steps = 0
+        self._crashed = False
+        self._sensor_model = SensorModel(self._rng.sensors)
+        self._update_aux()
+        self._truth = self._make_truth()
+        self._sensors = self._sensor_model.sample(self._truth, self._alt_amsl(), gps_due=True)
+
+    # ---- public -------------------------------------------------------------------------------
+    @property
+    def truth(self) -> Truth:
+        return self._truth
+
+    @property
+    def sensors(self) -> Sensors:
+        return self._sensors
+
+    @property
+    def state(self) -> np.ndarray:
+        """A copy of the 13-element physics state (see :mod:`sim.dynamics`)."""
+        return self._x.copy()
+
+    @property
+    def steps(self) -> int:
+        """Physics steps taken so far (time = steps x 0.01 s)."""
+        return self._steps
+
+    def step(self, elevon_right_rad: float, elevon_left_rad: float, throttle: float,
+             duration: float = 0.05) -> Truth:
+        """Hold these commands for ``duration`` seconds (a whole number of 0.01 s steps) and advance.
+
+        Commands are clipped (each surface to +-limit, throttle 0..1) and the surfaces slew at the rate
+        limit. Raises ValueError on a non-finite command or a duration that is not k x 0.01 s, k >= 1.
+        """
+        cmd = (float(elevon_right_rad), float(elevon_left_rad), float(throttle))
+        if not all(math.isfinite(c) for c in cmd):
+            raise ValueError(f"commands must be finite, got {cmd!r}")
+        n = round(duration / DT)
+        if n < 1 or abs(n * DT - duration) > 1e-9:
+            raise ValueError(f"duration must be a positive multiple of {DT} s, got {duration!r}")
+        self._cmd[:] = cmd
+        gps_before = self._steps // 10
+        remaining = n
+        while remaining > 0:
+            if self.config.disturbance == "paper" and self._steps % DISTURBANCE_PERIOD_STEPS == 0:
+                self._apply_disturbance()
+            chunk = min(remaining, DISTURBANCE_PERIOD_STEPS - self._steps % DISTURBANCE_PERIOD_STEPS)
+            self._integrate(chunk)
+            remaining -= chunk
+        self._truth = self._make_truth()
+        self._sensors = self._sensor_model.sample(self._truth, self._alt_amsl(),
+                                                  gps_due=self._steps // 10 != gps_before)
+        return self._truth
+
+    # ---- internals ----------------------------------------------------------------------------
+    def _alt_amsl(self) -> float:
+        return self._alt_ref - self._x[2]
+
+    def _integrate(self, n: int) -> None:
+        if self._crashed:
+            self._steps += n
+            return
+        noise = self._rng.turbulence.standard_normal((n, 3)) if self._w20 > 0 else self._no_noise
+        prev = self._x.copy()
+        dyn.integrate(self._x, self._surf, self._cmd, self._prm, self._alt_ref, self._wind, self._w20,
+                      self._gust_state, self._gust, noise, n, DT, self._aux)
+        self._steps += n
+        if not np.all(np.isfinite(self._x)) or self._x[2] > 0.0:
+            # ground contact (or a numerically broken state): the aircraft stops where it came down
+            self._crashed = True
+            self._x = prev
+            self._x[2] = 0.0
+            self._x[3:6] = 0.0
+            self._x[10:13] = 0.0
+            self._update_aux()
+
+    def _update_aux(self) -> None:
+        fm = np.empty(6)
+        de = 0.5 * (self._surf[0] + self._surf[1])
+        da = 0.5 * (self._surf[0] - self._surf[1])
+        w, g = self._wind, self._gust
+        dyn.forces(self._x, de, da, self._surf[2], self._prm, self._alt_ref, w[0], w[1], w[2],
+                   g[0], g[1], g[2], fm, self._aux)
+
+    def _apply_disturbance(self) -> None:
+        """The paper's additive disturbance: uniform samples within W_long, W_lat added to those states."""
+        rng = self._rng.disturbance
+        du, dalpha, dtheta, dq, dh = (rng.uniform(-b, b) for b in W_LONG)
+        dv, dp, dr, dphi = (rng.uniform(-b, b) for b in W_LAT)
+        x = self._x
+        x[3] += du
+        x[5] += x[3] * dalpha  # alpha ~ w/u, so a small alpha step moves w by u dalpha
+        x[4] += dv
+        x[10] += dp
+        x[11] += dq
+        x[12] += dr
+        x[2] -= dh
+        phi, theta, psi = dyn.quat_to_euler(x[6], x[7], x[8], x[9])
+        dyn.euler_to_quat(phi + dphi, theta + dtheta, psi, x[6:10])
+
+    def _make_truth(self) -> Truth:
+        x, aux = self._x, self._aux
+        e0, e1, e2, e3 = (float(v) for v in x[6:10])
+        phi, theta, psi = dyn.quat_to_euler(e0, e1, e2, e3)
+        u, v, w = float(x[3]), float(x[4]), float(x[5])
+        vn, ve, vd = dyn.body_to_ned(e0, e1, e2, e3, u, v, w)
+        va, alpha, beta = float(aux[0]), float(aux[1]), float(aux[2])
+        lat, lon, alt = self._frame.to_geodetic(float(x[0]), float(x[1]), float(x[2]))
+        return Truth(
+            time_s=self._steps / 100.0, time_usec=self._steps * STEP_USEC,
+            north_m=float(x[0]), east_m=float(x[1]), altitude_m=float(-x[2]), velocity_ned_mps=(vn, ve, vd),
+            quaternion=(e0, e1, e2, e3), roll_rad=phi, pitch_rad=theta, yaw_rad=psi,
+            p_radps=float(x[10]), q_radps=float(x[11]), r_radps=float(x[12]), airspeed_mps=va,
+            u_mps=va * math.cos(alpha) * math.cos(beta), v_mps=va * math.sin(beta),
+            w_mps=va * math.sin(alpha) * math.cos(beta), alpha_rad=alpha, beta_rad=beta,
+            course_rad=math.atan2(ve, vn), lat_deg=lat, lon_deg=lon, alt_amsl_m=alt,
+            elevon_right_rad=float(self._surf[0]), elevon_left_rad=float(self._surf[1]),
+            throttle=float(self._surf[2]), specific_force_mps2=(float(aux[3]), float(aux[4]), float(aux[5])),
+            gust_body_mps=(float(self._gust[0]), float(self._gust[1]), float(self._gust[2])),
+            crashed=self._crashed)
+
