@@ -1,0 +1,59 @@
+"""Survey planning: a field polygon and a camera/GSD become a fixed-wing snake mission.
+
+Python API (what ``cropwing plan`` and ``cropwing fly`` use)::
+
+    from gcs.planning import load_scenario, default_scenario, plan_survey, read_mission
+
+    scenario = default_scenario()                 # missions/olcenengo.toml, the paper's field
+    plan = plan_survey(scenario)                  # -> SurveyPlan
+    plan.items        # list[MissionItem]: MISSION_ITEM_INT fields (seq, frame, command, current,
+                      #   autocontinue, param1..4, x = lat*1e7, y = lon*1e7, z = m above home);
+                      #   seq 0 first, no home item; NAV_WAYPOINT frame 3, DO_SET_CAM_TRIGG_DIST,
+                      #   DO_CHANGE_SPEED, optional NAV_TAKEOFF, final RTL (or NAV_LOITER_UNLIM)
+    plan.field        # Field: .polygon (shapely, local ENU metres, holes = exclusion zones),
+                      #   .origin (lat_deg, lon_deg, alt_m AMSL), .to_geodetic(), .to_enu()
+    plan.lanes        # flown lane pieces in order, each oriented as flown (ENU start/end, m)
+    plan.path         # (N, 2) ENU metres: the flown path incl. turn arcs, from the start state
+    plan.home         # (lat_deg, lon_deg, alt_m AMSL), default the field's south-west corner
+    plan.footprint_m, plan.lane_spacing_m, plan.coverage (trigger distance, GSD), plan.turn_radius_m
+    plan.summary      # the dict `cropwing plan --json` prints
+
+    load_scenario(path) -> Scenario; dataclasses.replace(scenario, altitude_m=..., angle_deg=...)
+    read_field(path) -> (lon, lat) shapely polygon from .geojson/.kml/.wkt/.plan
+    read_mission(path) -> MissionFile(items, home, polygons)  for .plan and .waypoints
+    read_plan, read_waypoints, waypoints_text, plan_document   (gcs.planning.formats)
+    output_files(plan, out_dir, stem) -> {path: text}, formats.write_files(...) writes all or nothing
+
+Bad input raises :class:`PlanningError` (a ValueError) with a one-line message naming the value.
+
+Frames and units: local ENU metres at the field centroid (pymap3d tangent plane), headings
+counter-clockwise from east inside; lane angles are compass bearings in degrees (0 = north-south
+lanes, 90 = east-west) at the edges; altitudes in metres above home (MAVLink frame 3).
+"""
+
+from gcs.planning.errors import PlanningError
+from gcs.planning.fields import Field, read_field
+from gcs.planning.formats import MissionFile, read_mission, read_plan, read_waypoints
+from gcs.planning.items import MissionItem
+from gcs.planning.outputs import output_files
+from gcs.planning.planner import SurveyPlan, plan_survey, turn_radius_m
+from gcs.planning.scenario import Scenario, default_scenario, load_scenario, missions_dir
+
+__all__ = [
+    "Field",
+    "MissionFile",
+    "MissionItem",
+    "PlanningError",
+    "Scenario",
+    "SurveyPlan",
+    "default_scenario",
+    "load_scenario",
+    "missions_dir",
+    "output_files",
+    "plan_survey",
+    "read_field",
+    "read_mission",
+    "read_plan",
+    "read_waypoints",
+    "turn_radius_m",
+]

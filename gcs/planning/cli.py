@@ -1,0 +1,132 @@
+"""``cropwing plan``: plan a survey and write .plan, .waypoints and .geojson into ``--out``."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from gcs.planning.errors import PlanningError
+from gcs.planning.formats import write_files
+from gcs.planning.outputs import output_files
+from gcs.planning.planner import plan_survey
+from gcs.planning.scenario import default_scenario, load_scenario
+
+DEFAULT_OUT = Path("out") / "plan"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # bad arguments are bad input: status 2 with one line
+        self.exit(2, f"cropwing plan: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="cropwing plan",
+        description=(
+            "Plan a fixed-wing snake survey over a field polygon. With no FIELD and no --scenario it plans "
+            "the paper's field (missions/olcenengo.geojson with missions/olcenengo.toml). Writes "
+            "NAME.plan (QGC), NAME.waypoints (QGC WPL 110) and NAME.geojson into --out."
+        ),
+    )
+    p.add_argument("field", nargs="?", help="field polygon: .geojson, .kml, .wkt or a QGC .plan survey")
+    p.add_argument("--scenario", help="scenario TOML (default: missions/olcenengo.toml)")
+    alt = p.add_mutually_exclusive_group()
+    alt.add_argument("--gsd", type=float, metavar="CM", help="target GSD in cm/px (camera sensors)")
+    alt.add_argument("--alt", type=float, metavar="M", help="flight altitude above home (m)")
+    p.add_argument(
+        "--angle", metavar="DEG|auto", help="lane bearing in degrees clockwise from north, or auto"
+    )
+    p.add_argument("--wind", type=float, metavar="M/S", help="largest expected wind speed (m/s)")
+    p.add_argument(
+        "--home", metavar="LAT,LON,ALT", help="home (deg, deg, m AMSL); default: field's SW corner"
+    )
+    p.add_argument(
+        "--entry", choices=("auto", "sw", "se", "nw", "ne"), help="corner to start the survey from"
+    )
+    p.add_argument("--takeoff", action="store_true", help="start the mission with NAV_TAKEOFF")
+    p.add_argument(
+        "--end", choices=("rtl", "loiter"), help="finish with RTL (default) or loiter over the field"
+    )
+    p.add_argument(
+        "--repair", action="store_true", help="repair a self-intersecting polygon instead of refusing"
+    )
+    p.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default: ./{DEFAULT_OUT})"
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
+    return p
+
+
+def _overrides(args) -> dict:
+    out: dict = {}
+    if args.gsd is not None:
+        out.update(gsd_cm=args.gsd, altitude_m=None)
+    if args.alt is not None:
+        out.update(altitude_m=args.alt, gsd_cm=None)
+    if args.angle is not None:
+        if args.angle == "auto":
+            out["angle_deg"] = None
+        else:
+            try:
+                out["angle_deg"] = float(args.angle)
+            except ValueError:
+                raise PlanningError(f"--angle {args.angle!r} is not 'auto' or a number of degrees") from None
+    if args.wind is not None:
+        out["max_wind_mps"] = args.wind
+    if args.home is not None:
+        try:
+            lat, lon, h = (float(v) for v in args.home.split(","))
+        except ValueError:
+            raise PlanningError(f"--home {args.home!r} is not LAT,LON,ALT") from None
+        out["home"] = (lat, lon, h)
+    for name in ("entry", "end"):
+        if getattr(args, name) is not None:
+            out[name] = getattr(args, name)
+    if args.takeoff:
+        out["takeoff"] = True
+    if args.repair:
+        out["repair"] = True
+    if args.field is not None:
+        out.update(field_path=Path(args.field), name=Path(args.field).stem)
+    return out
+
+
+def _human(summary: dict, files: list[Path]) -> str:
+    pl = summary["path_length_m"]
+    lines = [
+        f"{summary['lanes']} lanes at {summary['lane_spacing_m']:g} m, "
+        f"bearing {summary['lane_bearing_deg']:g} deg, "
+        f"altitude {summary['altitude_m']:g} m, coverage {summary['coverage_pct']:g} %",
+        f"path {pl['survey']:.0f} m survey + {pl['transit']:.0f} m in + {pl['return']:.0f} m home, "
+        f"about {summary['estimated_time_s']['total']:.0f} s; {summary['photos']} photos every "
+        f"{summary['trigger']['distance_m']:g} m; turn radius {summary['turns']['radius_m']:.1f} m",
+        *[f"wrote {f}" for f in files],
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str]) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        base = load_scenario(args.scenario) if args.scenario else default_scenario()
+        scenario = dataclasses.replace(base, **_overrides(args))
+        plan = plan_survey(scenario)
+        files = output_files(plan, args.out, scenario.name)
+        write_files(files)
+    except PlanningError as exc:
+        print(f"cropwing plan: error: {exc}", file=sys.stderr)
+        return 2
+    except (FileNotFoundError, OSError) as exc:
+        print(f"cropwing plan: failed: {exc}", file=sys.stderr)
+        return 1
+    for warning in plan.warnings:
+        print(f"cropwing plan: warning: {warning}", file=sys.stderr)
+    summary = dict(plan.summary, files=[str(f) for f in files])
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(_human(plan.summary, list(files)), file=sys.stderr)
+    return 0

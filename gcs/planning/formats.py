@@ -1,0 +1,315 @@
+"""Mission files: QGC ``.plan`` (JSON), QGC WPL 110 ``.waypoints`` and a GeoJSON of a survey.
+
+Readers return a :class:`MissionFile` whose ``items`` are the mission proper, seq 0 first, without the
+home line a ``.waypoints`` file starts with (that goes to ``home``); upload them as they are. Files
+hold degrees (lat, lon) and metres (altitude); items hold MISSION_ITEM_INT's integers (deg * 1e7).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from gcs.planning import items as it
+from gcs.planning.errors import PlanningError
+
+WPL_HEADER = "QGC WPL 110"
+PLAN_VERSION = 1
+MISSION_VERSION = 2
+MAV_AUTOPILOT_ARDUPILOTMEGA = 3
+MAV_TYPE_FIXED_WING = 1
+
+
+@dataclass
+class MissionFile:
+    """A mission read from a file.
+
+    items: the mission, seq 0..n-1. home: (lat_deg, lon_deg, alt_m AMSL) or None.
+    polygons: survey polygons of a .plan, each a list of (lat_deg, lon_deg).
+    """
+
+    items: list[it.MissionItem]
+    home: tuple[float, float, float] | None = None
+    polygons: list[list[tuple[float, float]]] | None = None
+
+
+def _deg(e7: int) -> str:
+    """Exact decimal degrees of a 1e7-scaled integer (no float rounding on the way to text)."""
+    sign = "-" if e7 < 0 else ""
+    whole, frac = divmod(abs(e7), 10_000_000)
+    return f"{sign}{whole}.{frac:07d}"
+
+
+def _num(value: float) -> str:
+    return "nan" if math.isnan(value) else repr(float(value))
+
+
+# ---------------------------------------------------------------- .waypoints (QGC WPL 110)
+
+
+def waypoints_text(mission: list[it.MissionItem], home: tuple[float, float, float]) -> str:
+    """QGC WPL 110 text: line 0 is home (frame 0, AMSL, current 1), then the mission from seq 1."""
+    lines = [
+        WPL_HEADER,
+        "\t".join(
+            [
+                "0",
+                "1",
+                str(it.MAV_FRAME_GLOBAL),
+                str(it.MAV_CMD_NAV_WAYPOINT),
+                "0",
+                "0",
+                "0",
+                "0",
+                _deg(it.deg_to_e7(home[0])),
+                _deg(it.deg_to_e7(home[1])),
+                _num(home[2]),
+                "1",
+            ]
+        ),
+    ]
+    for item in mission:
+        lines.append(
+            "\t".join(
+                [
+                    str(item.seq + 1),
+                    "0",
+                    str(item.frame),
+                    str(item.command),
+                    _num(item.param1),
+                    _num(item.param2),
+                    _num(item.param3),
+                    _num(item.param4),
+                    _deg(item.x),
+                    _deg(item.y),
+                    _num(item.z),
+                    str(item.autocontinue),
+                ]
+            )
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _e7(text: str, what: str, line_no: int, path) -> int:
+    try:
+        value = float(text)
+    except ValueError:
+        raise PlanningError(f"{path}: line {line_no}: {what} {text!r} is not a number") from None
+    return it.deg_to_e7(value)
+
+
+def read_waypoints(path: str | Path) -> MissionFile:
+    """Read a QGC WPL 110 file; a frame-0 waypoint at seq 0 is taken as home."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        raise PlanningError(f"mission file {str(path)!r} does not exist") from None
+    if not lines or lines[0].strip() != WPL_HEADER:
+        first = lines[0].strip() if lines else ""
+        raise PlanningError(f"{path}: first line {first!r} is not {WPL_HEADER!r}")
+    rows = []
+    for no, line in enumerate(lines[1:], start=2):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        f = line.split()
+        if len(f) != 12:
+            raise PlanningError(f"{path}: line {no} has {len(f)} fields, not 12")
+        try:
+            seq, current, frame, command = (int(v) for v in f[:4])
+            params = [float(v) for v in f[4:8]]
+            z, auto = float(f[10]), int(f[11])
+        except ValueError as exc:
+            raise PlanningError(f"{path}: line {no}: {exc}") from None
+        if seq == 0 and command == 0:
+            command = it.MAV_CMD_NAV_WAYPOINT
+        rows.append(
+            it.MissionItem(
+                seq,
+                frame,
+                command,
+                current,
+                auto,
+                *params,
+                _e7(f[8], "latitude", no, path),
+                _e7(f[9], "longitude", no, path),
+                z,
+            )
+        )
+    home = None
+    if (
+        rows
+        and rows[0].seq == 0
+        and rows[0].frame == it.MAV_FRAME_GLOBAL
+        and rows[0].command == it.MAV_CMD_NAV_WAYPOINT
+    ):
+        first = rows.pop(0)
+        home = (first.lat_deg, first.lon_deg, first.z)
+    return MissionFile(it.renumber(rows), home)
+
+
+# ---------------------------------------------------------------- .plan (QGC JSON)
+
+
+def _params(item: it.MissionItem) -> list:
+    vals = [item.param1, item.param2, item.param3, item.param4]
+    vals += [item.x * 1e-7, item.y * 1e-7] if item.command in it.POSITION_COMMANDS else [0, 0]
+    vals.append(item.z)
+    return [None if isinstance(v, float) and math.isnan(v) else v for v in vals]
+
+
+def simple_item(item: it.MissionItem) -> dict:
+    """A QGC SimpleItem; doJumpId is seq + 1 as QGC numbers them."""
+    return {
+        "type": "SimpleItem",
+        "autoContinue": bool(item.autocontinue),
+        "command": item.command,
+        "doJumpId": item.seq + 1,
+        "frame": item.frame,
+        "params": _params(item),
+    }
+
+
+def plan_document(
+    mission: list[it.MissionItem],
+    home: tuple[float, float, float],
+    cruise_speed_mps: float,
+    survey: dict | None = None,
+) -> dict:
+    """A QGC plan (file version 1, mission version 2).
+
+    survey: optional {"first": seq, "last": seq, ...ComplexItem keys}: items first..last go inside a
+    survey ComplexItem (TransectStyleComplexItem.Items), which QGroundControl replays as stored.
+    """
+    out = []
+    i = 0
+    while i < len(mission):
+        if survey is not None and mission[i].seq == survey["first"]:
+            inner = [simple_item(x) for x in mission[i : survey["last"] + 1]]
+            complex_item = {k: v for k, v in survey.items() if k not in ("first", "last", "transect")}
+            complex_item["TransectStyleComplexItem"] = dict(survey["transect"], Items=inner)
+            out.append(complex_item)
+            i = survey["last"] + 1
+            continue
+        out.append(simple_item(mission[i]))
+        i += 1
+    return {
+        "fileType": "Plan",
+        "version": PLAN_VERSION,
+        "groundStation": "cropwing",
+        "mission": {
+            "version": MISSION_VERSION,
+            "firmwareType": MAV_AUTOPILOT_ARDUPILOTMEGA,
+            "vehicleType": MAV_TYPE_FIXED_WING,
+            "cruiseSpeed": cruise_speed_mps,
+            "hoverSpeed": 5,
+            "globalPlanAltitudeMode": 1,
+            "plannedHomePosition": list(home),
+            "items": out,
+        },
+        "geoFence": {"version": 2, "circles": [], "polygons": []},
+        "rallyPoints": {"version": 2, "points": []},
+    }
+
+
+def _item_from_json(d: dict, seq: int, path) -> it.MissionItem:
+    try:
+        p = [math.nan if v is None else float(v) for v in d["params"]]
+        if len(p) != 7:
+            raise ValueError(f"params has {len(p)} values, not 7")
+        return it.MissionItem(
+            seq,
+            int(d["frame"]),
+            int(d["command"]),
+            0,
+            int(bool(d.get("autoContinue", True))),
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+            it.deg_to_e7(p[4]) if math.isfinite(p[4]) else 0,
+            it.deg_to_e7(p[5]) if math.isfinite(p[5]) else 0,
+            p[6],
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise PlanningError(f"{path}: mission item {seq}: bad SimpleItem ({exc})") from None
+
+
+def read_plan(path: str | Path) -> MissionFile:
+    """Read a QGC .plan: SimpleItems and the stored Items of complex items, in order."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PlanningError(f"mission file {str(path)!r} does not exist") from None
+    except json.JSONDecodeError as exc:
+        raise PlanningError(f"{path} is not valid JSON: {exc}") from None
+    if not isinstance(data, dict) or data.get("fileType") != "Plan":
+        raise PlanningError(f"{path}: fileType is not 'Plan'")
+    if data.get("version") != PLAN_VERSION:
+        raise PlanningError(f"{path}: plan version {data.get('version')!r} is not {PLAN_VERSION}")
+    mission = data.get("mission") or {}
+    if mission.get("version") != MISSION_VERSION:
+        raise PlanningError(f"{path}: mission version {mission.get('version')!r} is not {MISSION_VERSION}")
+    flat, polygons = [], []
+    for entry in mission.get("items", []):
+        kind = entry.get("type")
+        if kind == "SimpleItem":
+            flat.append(entry)
+        elif kind == "ComplexItem":
+            stored = (entry.get("TransectStyleComplexItem") or {}).get("Items")
+            if stored is None:
+                raise PlanningError(
+                    f"{path}: complex item {entry.get('complexItemType')!r} has no stored Items"
+                )
+            flat += stored
+            if entry.get("polygon"):
+                polygons.append([(float(a), float(b)) for a, b in entry["polygon"]])
+        else:
+            raise PlanningError(f"{path}: unknown mission item type {kind!r}")
+    items_ = it.renumber([_item_from_json(d, i, path) for i, d in enumerate(flat)])
+    home = mission.get("plannedHomePosition")
+    return MissionFile(items_, tuple(float(v) for v in home) if home else None, polygons or None)
+
+
+def read_mission(path: str | Path) -> MissionFile:
+    """Read a ``.plan`` or ``.waypoints`` file by its suffix."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".plan":
+        return read_plan(path)
+    if suffix in (".waypoints", ".txt", ".mission"):
+        return read_waypoints(path)
+    raise PlanningError(f"mission file {str(path)!r}: unknown format {suffix!r} (use .plan or .waypoints)")
+
+
+# ---------------------------------------------------------------- writing
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_files(files: dict[Path, str]) -> None:
+    """Write several text files all or nothing: each goes to a temporary file first, then renamed."""
+    temps: list[tuple[str, Path]] = []
+    try:
+        for target, text in files.items():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+            temps.append((tmp, target))
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            os.chmod(tmp, 0o666 & ~_umask())
+        for tmp, target in temps:
+            os.replace(tmp, target)
+    finally:
+        for tmp, _ in temps:
+            if os.path.exists(tmp):
+                os.unlink(tmp)

@@ -1,0 +1,411 @@
+"""The survey planner's core: scenario in, lanes + flight path + MAVLink items + summary out (no I/O).
+
+Frames: local ENU metres at the field centroid (x east, y north); headings counter-clockwise from
+east inside, lane angles as compass bearings (degrees clockwise from north) at the edges. Altitudes
+are metres above home (MAVLink frame 3), never taken from ENU up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, MultiPolygon, Polygon
+
+from gcs.planning import dubins, items
+from gcs.planning import lanes as lanes_mod
+from gcs.planning import order as order_mod
+from gcs.planning.camera import Camera, Coverage, coverage, trigger_check
+from gcs.planning.errors import PlanningError
+from gcs.planning.fields import Field, min_width_m, project, read_field
+from gcs.planning.scenario import SPEED_TYPES, Scenario
+
+G = 9.80665
+#: heading change between two waypoints on a turn arc
+ARC_STEP_RAD = math.radians(30.0)
+#: homes farther than this from the field are a mistake (often swapped lat/lon)
+MAX_HOME_DISTANCE_M = 50_000.0
+#: cost added to a turn that crosses a hole, so the order avoids it whenever any order can
+HOLE_PENALTY_M = 1e6
+#: angle candidates fully planned after the quick estimate, besides the hull's edges
+ANGLE_CANDIDATES = 2
+
+
+@dataclass
+class SurveyPlan:
+    """A planned survey. ENU metres in the field's frame; see the package docstring.
+
+    lanes: lane pieces in flown order, each oriented in its flown direction.
+    path: (N, 2) ENU points of the flown path from the start state to the last lane's run-out.
+    items: the MAVLink mission (seq 0 first; no home item).
+    home: (lat_deg, lon_deg, alt_m AMSL).
+    """
+
+    scenario: Scenario
+    field: Field
+    lanes: list[lanes_mod.Lane]
+    path: np.ndarray
+    items: list[items.MissionItem]
+    home: tuple[float, float, float]
+    coverage: Coverage
+    turn_radius_m: float
+    angle_deg: float
+    summary: dict
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def footprint_m(self) -> tuple[float, float]:
+        """(across, along) sensor footprint on the ground (m)."""
+        return self.coverage.footprint_side_m, self.coverage.footprint_front_m
+
+    @property
+    def lane_spacing_m(self) -> float:
+        return self.coverage.lane_spacing_m
+
+
+def turn_radius_m(airspeed_mps: float, wind_mps: float, max_bank_deg: float) -> float:
+    """Ground-track turn radius (m) at the bank limit with the worst tailwind: (V+W)^2 / (g tan phi)."""
+    return (airspeed_mps + wind_mps) ** 2 / (G * math.tan(math.radians(max_bank_deg)))
+
+
+@dataclass
+class _Route:
+    bearing_deg: float
+    lanes: list[lanes_mod.Lane]
+    nodes: list[int]
+    entries: np.ndarray
+    exits: np.ndarray
+    cost: np.ndarray
+    start_cost: np.ndarray
+    end_cost: np.ndarray
+
+    @property
+    def length_m(self) -> float:
+        return order_mod.path_cost(self.nodes, self.cost, self.start_cost, self.end_cost) + sum(
+            float(np.hypot(*(self.exits[k, :2] - self.entries[k, :2]))) for k in self.nodes
+        )
+
+
+def _states(lanes: list[lanes_mod.Lane], band_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Entry (lead-in start) and exit (run-out end) states of every node 2*i + d."""
+    entries, exits = [], []
+    for lane in lanes:
+        a, b = np.asarray(lane.start), np.asarray(lane.end)
+        u = (b - a) / max(lane.length_m, 1e-12)
+        for p, q, v in ((a, b, u), (b, a, -u)):
+            h = math.atan2(v[1], v[0])
+            entries.append((*(p - band_m * v), h))
+            exits.append((*(q + band_m * v), h))
+    return np.asarray(entries), np.asarray(exits)
+
+
+def _hole_union(poly: Polygon | MultiPolygon):
+    holes = [Polygon(r) for p in getattr(poly, "geoms", [poly]) for r in p.interiors]
+    return shapely.union_all(holes) if holes else None
+
+
+def _crosses(path: dubins.DubinsPath, holes) -> bool:
+    return holes is not None and LineString(path.sample(5.0)[:, :2]).intersects(holes)
+
+
+def _route(
+    lanes: list[lanes_mod.Lane],
+    bearing: float,
+    start_state,
+    home_xy,
+    radius: float,
+    band: float,
+    holes,
+    entry_point,
+    polish: bool,
+) -> _Route:
+    entries, exits = _states(lanes, band)
+    n = len(entries)
+    cost = dubins.lengths(exits[:, None, :], entries[None, :, :], radius)
+    idx = np.arange(n)
+    cost[idx, idx] = np.inf
+    cost[idx, idx ^ 1] = np.inf
+    start = dubins.lengths(np.asarray(start_state)[None, :], entries, radius)
+    end = np.hypot(exits[:, 0] - home_xy[0], exits[:, 1] - home_xy[1])
+    if holes is not None:
+        prepared = shapely.prepare(holes) or holes
+        for k in range(n):
+            for m in range(n):
+                if np.isfinite(cost[k, m]) and _crosses(
+                    dubins.shortest(exits[k], entries[m], radius), prepared
+                ):
+                    cost[k, m] += HOLE_PENALTY_M
+            if _crosses(dubins.shortest(start_state, entries[k], radius), prepared):
+                start[k] += HOLE_PENALTY_M
+    if entry_point is not None:
+        d = np.hypot(entries[:, 0] - entry_point[0], entries[:, 1] - entry_point[1])
+        start = np.where(np.isclose(d, d.min(), atol=1e-6), start, np.inf)
+    strips = [lane.strip for lane in lanes]
+    nodes = order_mod.order(cost, start, end, strips, improve=polish)
+    return _Route(bearing, lanes, nodes, entries, exits, cost, start, end)
+
+
+def _candidate_bearings(poly, spacing: float, swath: float, radius: float, band: float) -> list[float]:
+    """Lane bearings (deg) worth planning: best quick estimates of lanes + turns, 10 deg apart."""
+    hull = np.asarray(shapely.convex_hull(poly).exterior.coords)
+    edges = np.diff(hull, axis=0)
+    edge_bearings = np.mod(np.degrees(np.arctan2(edges[:, 0], edges[:, 1])), 180.0)
+    bearings = np.unique(np.round(np.concatenate([np.arange(0.0, 180.0, 1.0), edge_bearings]), 9))
+    theta = np.pi / 2 - np.radians(bearings)
+    normal = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
+    proj = hull @ normal.T
+    width = proj.max(axis=0) - proj.min(axis=0)
+    count = np.where(width <= swath, 1, np.ceil((width - swath) / spacing - 1e-9) + 1)
+    turn = math.pi * radius + max(0.0, spacing - 2 * radius)
+    score = count * poly.area / np.maximum(width, 1e-9) + (count - 1) * turn + 2 * band * count
+    # the quick estimate favours slightly oblique lanes; the longest hull edges and the narrowest
+    # direction are where polygon optima usually lie, so they are always planned in full
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    rect = np.asarray(shapely.minimum_rotated_rectangle(poly).exterior.coords)
+    side = (
+        rect[1] - rect[0]
+        if np.hypot(*(rect[1] - rect[0])) >= np.hypot(*(rect[2] - rect[1]))
+        else rect[2] - rect[1]
+    )
+    chosen = [float(np.mod(np.degrees(np.arctan2(side[0], side[1])), 180.0))]
+    for i in np.argsort(-lengths, kind="stable")[:2]:
+        b = float(edge_bearings[i])
+        if all(min(abs(b - c), 180 - abs(b - c)) >= 1.0 for c in chosen):
+            chosen.append(b)
+    for i in np.argsort(score, kind="stable"):
+        b = float(bearings[i])
+        if all(min(abs(b - c), 180 - abs(b - c)) >= 10.0 for c in chosen):
+            chosen.append(b)
+        if len(chosen) >= ANGLE_CANDIDATES + 1:
+            break
+    return chosen
+
+
+def _entry_point(entry: str, poly) -> tuple[float, float] | None:
+    if entry == "auto":
+        return None
+    minx, miny, maxx, maxy = poly.bounds
+    return (minx if entry[1] == "w" else maxx, miny if entry[0] == "s" else maxy)
+
+
+def plan_survey(scenario: Scenario, geometry: Polygon | MultiPolygon | None = None) -> SurveyPlan:
+    """Plan a survey. ``geometry`` (lon, lat) overrides the scenario's field file when given."""
+    warnings: list[str] = []
+    if geometry is None:
+        if scenario.field_path is None:
+            raise PlanningError("the scenario names no field (set [field] path or give FIELD)")
+        geometry = read_field(scenario.field_path)
+    fld, more = project(geometry, scenario.ground_altitude_m, scenario.repair)
+    warnings += more
+    poly = fld.polygon
+
+    sensor = scenario.sensor
+    if scenario.gsd_cm is not None:
+        assert isinstance(sensor, Camera)
+        altitude = sensor.altitude_for_gsd(scenario.gsd_cm)
+        if altitude > scenario.max_altitude_m:
+            raise PlanningError(
+                f"GSD {scenario.gsd_cm:g} cm/px needs {altitude:.1f} m altitude, above the "
+                f"maximum {scenario.max_altitude_m:g} m"
+            )
+    else:
+        altitude = float(scenario.altitude_m)
+        if altitude > scenario.max_altitude_m:
+            raise PlanningError(f"altitude {altitude:g} m is above the maximum {scenario.max_altitude_m:g} m")
+    cov = coverage(sensor, altitude, scenario.side_overlap_pct / 100.0, scenario.front_overlap_pct / 100.0)
+    spacing, swath = cov.lane_spacing_m, cov.footprint_side_m
+    narrow = min_width_m(poly)
+    if narrow < spacing:
+        raise PlanningError(
+            f"the field is {narrow:.1f} m across at its narrowest, narrower than one lane ({spacing:.1f} m)"
+        )
+    radius = turn_radius_m(scenario.airspeed_mps, scenario.max_wind_mps, scenario.max_bank_deg)
+    band = scenario.band_m
+
+    if scenario.home is not None:
+        home = scenario.home
+    else:
+        lon0, lat0, _, _ = fld.geodetic().bounds
+        home = (lat0, lon0, scenario.ground_altitude_m)
+    hx, hy = (float(v) for v in fld.to_enu(home[0], home[1]))
+    if math.hypot(hx, hy) > MAX_HOME_DISTANCE_M:
+        raise PlanningError(
+            f"home {home[0]:.6f}, {home[1]:.6f} is {math.hypot(hx, hy) / 1000:.0f} km from the "
+            "field (lat/lon swapped?)"
+        )
+    start_state = (hx, hy, math.pi / 2.0)  # airborne over home heading north (the sim's start)
+
+    holes = _hole_union(poly)
+    clearance = band + radius
+    entry = _entry_point(scenario.entry, poly)
+    if scenario.angle_deg is not None:
+        bearings = [float(np.mod(scenario.angle_deg, 180.0))]
+    else:
+        bearings = _candidate_bearings(poly, spacing, swath, radius, band)
+    routes = []
+    for b in bearings:
+        pieces = lanes_mod.lanes_at(poly, b, spacing, swath, clearance)
+        routes.append(_route(pieces, b, start_state, (hx, hy), radius, band, holes, entry, polish=False))
+    best = min(routes, key=lambda r: r.length_m)
+    best = _route(
+        best.lanes, best.bearing_deg, start_state, (hx, hy), radius, band, holes, entry, polish=True
+    )
+    if holes is not None and best.length_m >= HOLE_PENALTY_M:
+        warnings.append("no lane order avoids every hole; a turn crosses an exclusion zone")
+
+    flown, path, mission, lengths = _assemble(
+        best, fld, start_state, radius, band, altitude, cov, scenario, home
+    )
+    trig = trigger_check(cov, scenario.airspeed_mps + scenario.max_wind_mps, scenario.min_trigger_interval_s)
+    if not trig["ok"]:
+        warnings.append(
+            f"trigger every {cov.trigger_distance_m:.1f} m is {trig['interval_s']:.2f} s at "
+            f"{scenario.airspeed_mps + scenario.max_wind_mps:g} m/s ground speed, below the camera's "
+            f"{scenario.min_trigger_interval_s:g} s; front overlap <= "
+            f"{trig['max_front_overlap_pct']:.1f} % would work"
+        )
+    summary = _summary(
+        scenario,
+        fld,
+        flown,
+        path,
+        mission,
+        cov,
+        radius,
+        best.bearing_deg,
+        lengths,
+        trig,
+        home,
+        warnings,
+        swath,
+    )
+    return SurveyPlan(
+        scenario, fld, flown, path, mission, home, cov, radius, best.bearing_deg, summary, warnings
+    )
+
+
+def _assemble(route: _Route, fld: Field, start_state, radius, band, altitude, cov, scenario, home):
+    """Flown lanes, dense path, mission items and path lengths for an ordered route."""
+    lane_accept = min(5.0, max(1.0, band / 2.0))
+    arc_accept = round(radius * math.sin(ARC_STEP_RAD / 2.0), 1)
+    enu_points: list[tuple[float, float, float]] = []  # (east, north, acceptance)
+    kinds: list[str] = []
+    dense = [np.asarray(start_state[:2])[None, :]]
+    flown = []
+    transit = survey = 0.0
+
+    def connect(q0, q1):
+        path = dubins.shortest(q0, q1, radius)
+        for wp in path.waypoints(ARC_STEP_RAD)[:-1]:
+            enu_points.append((wp[0], wp[1], arc_accept))
+            kinds.append("arc")
+        dense.append(path.sample(2.0)[1:, :2])
+        return path.length_m
+
+    state = start_state
+    for i, node in enumerate(route.nodes):
+        lane = route.lanes[node // 2]
+        a, b = (lane.start, lane.end) if node % 2 == 0 else (lane.end, lane.start)
+        flown.append(lanes_mod.Lane(lane.strip, a, b))
+        length = connect(state, route.entries[node])
+        if i == 0:
+            transit = length
+        else:
+            survey += length
+        e, x = route.entries[node], route.exits[node]
+        for (px, py), kind in (
+            ((e[0], e[1]), "lead_in"),
+            (a, "lane_start"),
+            (b, "lane_end"),
+            ((x[0], x[1]), "run_out"),
+        ):
+            enu_points.append((px, py, lane_accept))
+            kinds.append(kind)
+        dense.append(np.array([a, b, x[:2]]))
+        survey += float(np.hypot(x[0] - e[0], x[1] - e[1]))
+        state = tuple(x)
+    path = np.vstack(dense)
+
+    pts = np.asarray(enu_points)
+    lat, lon = fld.to_geodetic(pts[:, 0], pts[:, 1])
+    mission: list[items.MissionItem] = []
+    if scenario.takeoff:
+        mission.append(items.takeoff(home[0], home[1], altitude, scenario.takeoff_pitch_deg))
+    mission.append(items.change_speed(scenario.airspeed_mps, SPEED_TYPES[scenario.speed_type]))
+    for la, lo, (_, _, acc), kind in zip(lat, lon, pts, kinds, strict=True):
+        mission.append(items.waypoint(float(la), float(lo), altitude, acc))
+        if kind == "lane_start":
+            mission.append(items.camera_trigger_distance(cov.trigger_distance_m))
+        elif kind == "lane_end":
+            mission.append(items.camera_trigger_distance(0.0))
+    if scenario.end == "rtl":
+        mission.append(items.return_to_launch())
+    else:
+        c = fld.polygon.centroid
+        clat, clon = fld.to_geodetic(c.x, c.y)
+        mission.append(items.loiter_unlimited(float(clat), float(clon), altitude, math.ceil(radius)))
+    back = float(route.end_cost[route.nodes[-1]])
+    return flown, path, items.renumber(mission), {"transit": transit, "survey": survey, "return": back}
+
+
+def _summary(scenario, fld, flown, path, mission, cov, radius, bearing, lengths, trig, home, warnings, swath):
+    poly = fld.polygon
+    v = scenario.airspeed_mps
+    total = lengths["transit"] + lengths["survey"] + lengths["return"]
+    photos = sum(int(math.floor(lane.length_m / cov.trigger_distance_m)) + 1 for lane in flown)
+    lat, lon = fld.to_geodetic(path[:, 0], path[:, 1])
+    outside = shapely.distance(shapely.points(path), poly)
+    bank_wind = math.degrees(math.atan((v + scenario.max_wind_mps) ** 2 / (G * radius)))
+    gsd = cov.gsd_cm
+    return {
+        "field": {
+            "area_m2": round(poly.area, 1),
+            "area_ha": round(poly.area / 1e4, 3),
+            "holes": sum(len(p.interiors) for p in getattr(poly, "geoms", [poly])),
+            "origin_lat_deg": fld.origin[0],
+            "origin_lon_deg": fld.origin[1],
+        },
+        "home": {"lat_deg": home[0], "lon_deg": home[1], "alt_m_amsl": home[2]},
+        "altitude_m": round(cov.altitude_m, 3),
+        "gsd_cm_per_px": None if gsd is None else {"width": round(gsd[0], 4), "height": round(gsd[1], 4)},
+        "footprint_m": {"across": round(cov.footprint_side_m, 3), "along": round(cov.footprint_front_m, 3)},
+        "lanes": len(flown),
+        "strips": len({lane.strip for lane in flown}),
+        "lane_spacing_m": round(cov.lane_spacing_m, 3),
+        "lane_bearing_deg": round(bearing, 3),
+        "coverage_pct": round(100.0 * lanes_mod.coverage_fraction(poly, flown, swath), 3),
+        "path_length_m": {
+            "survey": round(lengths["survey"], 1),
+            "transit": round(lengths["transit"], 1),
+            "return": round(lengths["return"], 1),
+            "total": round(total, 1),
+        },
+        "estimated_time_s": {"survey": round(lengths["survey"] / v, 1), "total": round(total / v, 1)},
+        "photos": photos,
+        "trigger": {
+            "distance_m": round(cov.trigger_distance_m, 3),
+            "interval_s": round(cov.trigger_distance_m / v, 3),
+            "interval_at_max_wind_s": round(trig["interval_s"], 3),
+            "min_interval_s": trig["min_interval_s"],
+            "ok": trig["ok"],
+            "max_front_overlap_pct": round(trig["max_front_overlap_pct"], 2),
+        },
+        "turns": {
+            "radius_m": round(radius, 3),
+            "max_bank_deg": scenario.max_bank_deg,
+            "bank_at_max_wind_deg": round(bank_wind, 3),
+            "bank_ok": bank_wind <= scenario.max_bank_deg + 1e-9,
+            "u_turns_need_skip": cov.lane_spacing_m < 2 * radius,
+        },
+        "bbox": {
+            "lat_min": float(lat.min()),
+            "lat_max": float(lat.max()),
+            "lon_min": float(lon.min()),
+            "lon_max": float(lon.max()),
+            "max_excursion_m": round(float(outside.max()), 1),
+        },
+        "items": len(mission),
+        "warnings": list(warnings),
+    }

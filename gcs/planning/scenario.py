@@ -1,0 +1,228 @@
+"""Survey scenarios: field, sensor and flight settings, loadable from TOML.
+
+A scenario file has three tables (see ``missions/olcenengo.toml`` for the paper's)::
+
+    [field]   path (relative to the TOML file), ground_altitude_m (home ground, m AMSL)
+    [sensor]  kind = "footprint": side_m, front_m, reference_altitude_m
+              kind = "camera": sensor_width_mm, sensor_height_mm, image_width_px, image_height_px,
+                               focal_length_mm, landscape
+              side_overlap_pct, front_overlap_pct, min_trigger_interval_s
+    [flight]  altitude_m or gsd_cm, max_altitude_m, airspeed_mps, max_bank_deg, max_wind_mps, band_m,
+              angle_deg ("auto" or a lane bearing, degrees clockwise from north), entry
+              ("auto", "sw", "se", "nw", "ne"), home = [lat, lon, alt_amsl], takeoff, end ("rtl" or
+              "loiter"), speed_type ("groundspeed" or "airspeed")
+
+Degrees and percent live only here, at the edge; :class:`Scenario` holds them as given and the
+planner converts.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gcs.planning.camera import Camera, FootprintSensor
+from gcs.planning.errors import PlanningError
+
+ENTRIES = ("auto", "sw", "se", "nw", "ne")
+ENDS = ("rtl", "loiter")
+SPEED_TYPES = {"airspeed": 0, "groundspeed": 1}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one survey plan needs. Units in the names; angles in degrees (edge values)."""
+
+    field_path: Path | None
+    sensor: Camera | FootprintSensor
+    ground_altitude_m: float = 130.0
+    altitude_m: float | None = 100.0
+    gsd_cm: float | None = None
+    max_altitude_m: float = 120.0
+    side_overlap_pct: float = 10.0
+    front_overlap_pct: float = 10.0
+    min_trigger_interval_s: float = 0.0
+    airspeed_mps: float = 13.5
+    max_bank_deg: float = 30.0
+    max_wind_mps: float = 0.0
+    band_m: float = 10.0
+    angle_deg: float | None = None
+    entry: str = "auto"
+    home: tuple[float, float, float] | None = None
+    takeoff: bool = False
+    takeoff_pitch_deg: float = 15.0
+    end: str = "rtl"
+    speed_type: str = "groundspeed"
+    repair: bool = False
+    name: str = field(default="survey")
+
+    def __post_init__(self):
+        _check(self)
+
+
+def _positive(name: str, value) -> None:
+    if (
+        not isinstance(value, int | float)
+        or isinstance(value, bool)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise PlanningError(f"{name} must be a positive number, got {value!r}")
+
+
+def _check(s: Scenario) -> None:
+    for name in ("airspeed_mps", "max_altitude_m"):
+        _positive(name, getattr(s, name))
+    if not math.isfinite(s.ground_altitude_m):
+        raise PlanningError(f"ground_altitude_m {s.ground_altitude_m!r} is not a number")
+    if not 0.0 < s.max_bank_deg < 80.0:
+        raise PlanningError(f"max_bank_deg {s.max_bank_deg!r} is outside (0, 80) degrees")
+    if s.max_wind_mps < 0 or s.max_wind_mps >= s.airspeed_mps:
+        raise PlanningError(f"max_wind_mps {s.max_wind_mps!r} must be >= 0 and below the airspeed")
+    if s.band_m < 0:
+        raise PlanningError(f"band_m {s.band_m!r} must be >= 0")
+    if s.min_trigger_interval_s < 0:
+        raise PlanningError(f"min_trigger_interval_s {s.min_trigger_interval_s!r} must be >= 0")
+    if (s.altitude_m is None) == (s.gsd_cm is None):
+        raise PlanningError("give exactly one of altitude_m and gsd_cm")
+    if s.altitude_m is not None:
+        _positive("altitude_m", s.altitude_m)
+    if s.gsd_cm is not None:
+        _positive("gsd_cm", s.gsd_cm)
+        if not isinstance(s.sensor, Camera):
+            raise PlanningError("gsd_cm needs a camera sensor; a footprint sensor takes altitude_m")
+    if s.angle_deg is not None and not math.isfinite(s.angle_deg):
+        raise PlanningError(f"angle_deg {s.angle_deg!r} is not a number")
+    if s.entry not in ENTRIES:
+        raise PlanningError(f"entry {s.entry!r} is not one of {', '.join(ENTRIES)}")
+    if s.end not in ENDS:
+        raise PlanningError(f"end {s.end!r} is not one of {', '.join(ENDS)}")
+    if s.speed_type not in SPEED_TYPES:
+        raise PlanningError(f"speed_type {s.speed_type!r} is not one of {', '.join(SPEED_TYPES)}")
+    if s.home is not None:
+        lat, lon, _ = s.home
+        if not -90.0 <= lat <= 90.0:
+            raise PlanningError(f"home latitude {lat!r} is outside [-90, 90] (lat/lon swapped?)")
+        if not -180.0 <= lon <= 180.0:
+            raise PlanningError(f"home longitude {lon!r} is outside [-180, 180]")
+
+
+def _sensor(table: dict) -> Camera | FootprintSensor:
+    kind = table.get("kind", "footprint")
+    try:
+        if kind == "footprint":
+            sensor = FootprintSensor(
+                float(table["side_m"]), float(table["front_m"]), float(table["reference_altitude_m"])
+            )
+            for name in ("side_m", "front_m", "reference_altitude_m"):
+                _positive(f"sensor.{name}", float(table[name]))
+            return sensor
+        if kind == "camera":
+            cam = Camera(
+                float(table["sensor_width_mm"]),
+                float(table["sensor_height_mm"]),
+                int(table["image_width_px"]),
+                int(table["image_height_px"]),
+                float(table["focal_length_mm"]),
+                bool(table.get("landscape", True)),
+            )
+            for name in (
+                "sensor_width_mm",
+                "sensor_height_mm",
+                "image_width_px",
+                "image_height_px",
+                "focal_length_mm",
+            ):
+                _positive(f"sensor.{name}", table[name])
+            return cam
+    except KeyError as exc:
+        raise PlanningError(f"sensor table (kind {kind!r}) lacks {exc.args[0]!r}") from None
+    except (TypeError, ValueError) as exc:
+        raise PlanningError(f"sensor table: {exc}") from None
+    raise PlanningError(f"sensor kind {kind!r} is not 'footprint' or 'camera'")
+
+
+_FLIGHT_KEYS = (
+    "altitude_m",
+    "gsd_cm",
+    "max_altitude_m",
+    "airspeed_mps",
+    "max_bank_deg",
+    "max_wind_mps",
+    "band_m",
+    "entry",
+    "takeoff",
+    "takeoff_pitch_deg",
+    "end",
+    "speed_type",
+)
+
+
+def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
+    """Build a :class:`Scenario` from parsed TOML tables; relative field paths resolve from ``base_dir``."""
+    known = {"field", "sensor", "flight", "name"}
+    extra = set(data) - known
+    if extra:
+        raise PlanningError(
+            f"unknown scenario table {sorted(extra)[0]!r} (known: {', '.join(sorted(known))})"
+        )
+    field_t, sensor_t, flight_t = data.get("field", {}), data.get("sensor", {}), data.get("flight", {})
+    unknown = set(flight_t) - set(_FLIGHT_KEYS) - {"angle_deg", "home"}
+    if unknown:
+        raise PlanningError(f"unknown flight setting {sorted(unknown)[0]!r}")
+    path = field_t.get("path")
+    kwargs = {k: flight_t[k] for k in _FLIGHT_KEYS if k in flight_t}
+    if "gsd_cm" in kwargs and "altitude_m" not in kwargs:
+        kwargs["altitude_m"] = None
+    angle = flight_t.get("angle_deg", "auto")
+    if angle != "auto":
+        if not isinstance(angle, int | float) or isinstance(angle, bool):
+            raise PlanningError(f"angle_deg {angle!r} is not 'auto' or a number of degrees")
+        kwargs["angle_deg"] = float(angle)
+    if "home" in flight_t:
+        home = flight_t["home"]
+        if not (isinstance(home, list) and len(home) == 3):
+            raise PlanningError(f"home {home!r} is not [lat, lon, alt_amsl]")
+        kwargs["home"] = tuple(float(v) for v in home)
+    return Scenario(
+        field_path=(base_dir / path) if path else None,
+        sensor=_sensor(sensor_t),
+        ground_altitude_m=float(field_t.get("ground_altitude_m", 130.0)),
+        side_overlap_pct=float(sensor_t.get("side_overlap_pct", 10.0)),
+        front_overlap_pct=float(sensor_t.get("front_overlap_pct", 10.0)),
+        min_trigger_interval_s=float(sensor_t.get("min_trigger_interval_s", 0.0)),
+        name=str(data.get("name", Path(path).stem if path else "survey")),
+        **kwargs,
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario TOML file (see the module docstring for its tables)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise PlanningError(f"scenario file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise PlanningError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+    return scenario_from_dict(data, path.parent)
+
+
+def missions_dir() -> Path:
+    """The repository's ``missions/`` directory (next to the installed, editable ``gcs`` package)."""
+    import gcs
+
+    path = Path(gcs.__file__).resolve().parent.parent / "missions"
+    if not (path / "olcenengo.toml").is_file():
+        raise FileNotFoundError(
+            f"no missions/olcenengo.toml next to the gcs package (looked in {path}); "
+            "install cropwing editable from its repository (pip install -e .)"
+        )
+    return path
+
+
+def default_scenario() -> Scenario:
+    """The paper's scenario, ``missions/olcenengo.toml``."""
+    return load_scenario(missions_dir() / "olcenengo.toml")
