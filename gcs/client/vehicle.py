@@ -63,7 +63,9 @@ class Vehicle:
     """A connection to one vehicle. Use :func:`connect`; close with :meth:`close` (or ``with``)."""
 
     def __init__(self, url: str, tlog: str | None = None, source_system: int = 255,
-                 source_component: int = 190, heartbeat_hz: float = 1.0):
+                 source_component: int = 190, heartbeat_hz: float = 1.0, record: list | None = None):
+        """``record``: a list that receives every message of the link in both directions, in the
+        tlog's order (sent ones parsed back from their bytes, so they equal what a tlog reader sees)."""
         device = parse_url(url)
         self.url = url
         self._conn = mavutil.mavlink_connection(device.device, baud=device.baud,
@@ -71,6 +73,9 @@ class Vehicle:
                                                 source_component=source_component)
         self.own_system, self.own_component = source_system, source_component
         self._tlog = TlogWriter(tlog) if tlog else None
+        self._record = record
+        self._reparser = mavlink.MAVLink(None)
+        self._record_lock = threading.Lock()
         self._send_lock = threading.Lock()
         self._state_lock = threading.Lock()
         self._listeners: list[Callable] = []
@@ -110,8 +115,27 @@ class Vehicle:
         """Send one message (a pymavlink message object) and record it in the tlog."""
         with self._send_lock:
             self._conn.mav.send(msg)
+            self._log_packet(msg.get_msgbuf(), None)
+
+    def _log_packet(self, packet: bytes, received) -> None:
+        with self._record_lock:
             if self._tlog:
-                self._tlog.write(int(time.time() * 1e6), msg.get_msgbuf())
+                self._tlog.write(int(time.time() * 1e6), packet)
+            if self._record is not None:
+                if received is None:
+                    parsed = self._reparser.parse_buffer(bytes(packet)) or []
+                    self._record.extend(parsed)
+                else:
+                    self._record.append(received)
+
+    @property
+    def local_port(self) -> int | None:
+        """The local UDP/TCP port of the link (useful after binding port 0)."""
+        port = getattr(self._conn, "port", None)
+        try:
+            return port.getsockname()[1] if port is not None else None
+        except OSError:
+            return None
 
     def _heartbeat_loop(self, period: float) -> None:
         while not self._stop.is_set():
@@ -132,8 +156,7 @@ class Vehicle:
                 continue
             if msg is None or msg.get_type() == "BAD_DATA":
                 continue
-            if self._tlog:
-                self._tlog.write(int(time.time() * 1e6), msg.get_msgbuf())
+            self._log_packet(msg.get_msgbuf(), msg)
             self._update_state(msg)
             for listener in list(self._listeners):
                 listener(msg)

@@ -179,7 +179,7 @@ def extract(messages) -> Flight:
             trigger_times.append(now)
         elif kind == "SERVO_OUTPUT_RAW":
             act.add(now, right=_pwm_to_surface(msg.servo1_raw), left=_pwm_to_surface(msg.servo2_raw),
-                    throttle=_pwm_to_throttle(msg.servo3_raw))
+                    throttle=_pwm_to_throttle(msg.servo4_raw))
         elif kind == "HIL_ACTUATOR_CONTROLS":
             act.add(msg.time_usec * 1e-6, right=msg.controls[0] * SURFACE_FULL_SCALE_RAD,
                     left=msg.controls[1] * SURFACE_FULL_SCALE_RAD, throttle=msg.controls[3])

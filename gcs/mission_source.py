@@ -1,0 +1,74 @@
+"""Where a flight's mission and survey come from: a field (planned here with the survey planner) or
+a ready .plan / .waypoints file. Shared by `cropwing fly`, `compare` and `campaign`.
+
+With a mission file, coverage uses the file's survey polygon (a .plan has one) and the sensor of the
+scenario (``--scenario``, by default the paper's).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from gcs.planning.errors import PlanningError
+from gcs.planning.fields import read_field
+from gcs.planning.formats import read_mission, write_files
+from gcs.planning.outputs import output_files
+from gcs.planning.planner import plan_survey
+from gcs.planning.scenario import default_scenario, load_scenario
+from gcs.report.coverage import FieldOfView
+from gcs.report.metrics import Survey
+
+MISSION_SUFFIXES = (".plan", ".waypoints")
+
+
+@dataclass
+class MissionSource:
+    """Items to upload (planner MissionItems), home (lat, lon deg, alt m AMSL), the Survey for the
+    report, the swath width (m), and the plan files to write ({path name: text})."""
+
+    items: list
+    home: tuple[float, float, float] | None
+    survey: Survey
+    swath_width_m: float | None
+    files: dict[str, str]
+    summary: dict
+
+
+def _fov(scenario, altitude_m: float) -> tuple[FieldOfView, float]:
+    side, front = scenario.sensor.footprint_m(altitude_m)
+    return FieldOfView.from_footprint(side, front, altitude_m), side
+
+
+def load(target: str | None, scenario_path: str | None) -> MissionSource:
+    """Plan ``target`` (a field file; None = the scenario's field) or read it (a mission file).
+
+    Raises PlanningError (a ValueError) with a one-line reason on bad input.
+    """
+    scenario = load_scenario(scenario_path) if scenario_path else default_scenario()
+    if target is not None and Path(target).suffix.lower() in MISSION_SUFFIXES:
+        mission = read_mission(target)
+        altitude = scenario.altitude_m or 100.0
+        fov, side = _fov(scenario, altitude)
+        field = mission.polygons[0] if mission.polygons else None
+        survey = Survey(field, fov, scenario.front_overlap_pct / 100, scenario.side_overlap_pct / 100,
+                        scenario.airspeed_mps)
+        return MissionSource(mission.items, mission.home, survey, side, {}, {"items": len(mission.items)})
+    if target is not None and not Path(target).is_file():
+        raise PlanningError(f"field file {target!r} does not exist")
+    plan = plan_survey(scenario, read_field(target) if target else None)
+    poly = plan.field.geodetic()
+    outer = max(getattr(poly, "geoms", [poly]), key=lambda p: p.area)
+    field = [(lat, lon) for lon, lat in list(outer.exterior.coords)[:-1]]
+    fov, side = _fov(scenario, plan.coverage.altitude_m)
+    survey = Survey(field, fov, scenario.front_overlap_pct / 100, scenario.side_overlap_pct / 100,
+                    scenario.airspeed_mps)
+    files = {path.name: text for path, text in output_files(plan, Path("."), "mission").items()}
+    return MissionSource(plan.items, plan.home, survey, side, files, plan.summary)
+
+
+def write_plan_files(source: MissionSource, out_dir: Path) -> list[Path]:
+    """Write the plan files into ``out_dir`` (all or nothing)."""
+    files = {Path(out_dir) / name: text for name, text in source.files.items()}
+    write_files(files)
+    return list(files)

@@ -1,0 +1,42 @@
+"""The human summary table (rich), printed on stderr so ``--json`` keeps stdout clean."""
+
+from __future__ import annotations
+
+from rich.console import Console
+from rich.table import Table
+
+ROWS = [
+    ("mission_complete", "mission complete", ""),
+    ("flight_time_s", "flight time (vehicle)", "s"),
+    ("distance_m", "distance flown", "m"),
+    ("lanes_flown", "lanes flown", ""),
+    ("cte_lane_rms_m", "CTE on lanes, RMS", "m"),
+    ("cte_lane_max_m", "CTE on lanes, max", "m"),
+    ("cte_rms_m", "CTE whole mission, RMS", "m"),
+    ("err_v_rms_mps", "err_V RMS", "m/s"),
+    ("err_v_max_mps", "err_V max", "m/s"),
+    ("err_h_rms_m", "err_h RMS", "m"),
+    ("err_h_max_m", "err_h max", "m"),
+    ("triggers", "camera shots", ""),
+    ("coverage_pct", "coverage (planned overlap)", "%"),
+    ("coverage_any_pct", "coverage (seen once)", "%"),
+    ("max_surface_deg", "largest surface deflection", "deg"),
+]
+
+
+def print_summary(
+    summary: dict, title: str, extra: dict | None = None, console: Console | None = None
+) -> None:
+    console = console or Console(stderr=True)
+    table = Table(title=title)
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    table.add_column("unit")
+    for key, label, unit in ROWS:
+        value = summary.get(key)
+        if key == "lanes_flown" and value is not None:
+            value = f"{value} / {summary.get('lanes')}"
+        table.add_row(label, "-" if value is None else str(value), unit)
+    for label, value in (extra or {}).items():
+        table.add_row(label, str(value), "")
+    console.print(table)
