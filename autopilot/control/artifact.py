@@ -60,10 +60,14 @@ class Limits:
 class PidGains:
     """Successive-loop-closure gains (Beard & McLain ch. 6); SI, rad.
 
-    course: roll_rad = kp_course * course_err_rad + ki_course * integral; roll: aileron_rad =
-    kp_roll * roll_err - kd_roll * p; pitch: elevator_rad = trim + kp_pitch * pitch_err - kd_pitch * q;
-    altitude: pitch_ref = trim + kp_alt * alt_err_m + ki_alt * integral; airspeed: throttle = trim +
-    kp_speed * speed_err + ki_speed * integral.
+    course: roll_rad = kp_course * course_err_rad + ki_course * integral.
+    roll: aileron_rad = aileron_per_roll * sin(phi_c) + kp_roll * roll_err - kd_roll * p
+        + kv_slip * (v - v_per_roll * sin(phi_c)) + kr_yaw * (r - r_per_roll * sin(phi_c)):
+        lateral stability augmentation through the ailerons' adverse yaw, about the linear model's
+        steady turn at phi_c.
+    pitch: elevator_rad = trim + kp_pitch * pitch_err - kd_pitch * q.
+    altitude: pitch_ref = trim + kp_alt * alt_err_m + ki_alt * integral (|deviation| <= pitch_dev_limit_rad).
+    airspeed: throttle = trim + kp_speed * speed_err + ki_speed * integral.
     """
 
     kp_course: float
@@ -76,6 +80,11 @@ class PidGains:
     ki_alt: float
     kp_speed: float
     ki_speed: float
+    kv_slip: float = 0.0
+    kr_yaw: float = 0.0
+    v_per_roll: float = 0.0
+    r_per_roll: float = 0.0
+    aileron_per_roll: float = 0.0
     pitch_dev_limit_rad: float = 0.35
 
 

@@ -1,12 +1,15 @@
 """PID baseline: successive loop closure (Beard & McLain ch. 6) with trim feed-forward.
 
-course -> roll (PI, in the shared base), roll -> aileron (PD), altitude -> pitch (PI), pitch ->
-elevator (PD), airspeed -> throttle (PI). Every integrator has conditional-integration anti-windup:
-it freezes while its loop's output is saturated in the direction the error pushes.
+course -> roll (PI, in the shared base), roll -> aileron (PD, with sideslip and yaw-rate
+augmentation), altitude -> pitch (PI), pitch -> elevator (PD), airspeed -> throttle (PI). Every
+integrator has conditional-integration anti-windup: it freezes while its loop's output is saturated
+in the direction the error pushes. The augmentation is needed because this tailless airframe has no
+rudder and almost no weathercock stability: a plain roll PD loop has an unstable real pole.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from autopilot.control.api import VehicleState
@@ -55,7 +58,14 @@ class PidController(BaseController):
     def _inner(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
                dt: float) -> tuple[float, float, float]:
         g, trim, lim = self.gains, self.artifact.trim, self.artifact.limits
-        aileron = g.kp_roll * (roll_ref - state.roll_rad) - g.kd_roll * state.p_radps
+        # Stability augmentation (v, r) about the steady turn at roll_ref: this tailless airframe has no
+        # rudder and almost no weathercock stability, so a plain roll PD loop diverges in sideslip.
+        # The steady turn scales with sin(phi) (gravity's side component), not with phi itself.
+        turn = math.sin(roll_ref)
+        rest = (g.aileron_per_roll * turn - g.kd_roll * state.p_radps
+                + g.kv_slip * (state.v_mps - g.v_per_roll * turn)
+                + g.kr_yaw * (state.r_radps - g.r_per_roll * turn))
+        aileron = rest + g.kp_roll * (roll_ref - state.roll_rad)
         aileron = min(max(aileron, -lim.aileron_max_rad), lim.aileron_max_rad)
         pitch_ref = self._alt.step(altitude_ref - state.altitude_m, dt, trim.theta_rad)
         elevator = trim.elevator_rad + g.kp_pitch * (pitch_ref - state.pitch_rad) - g.kd_pitch * state.q_radps

@@ -21,9 +21,13 @@ import numpy as np
 from autopilot.control.api import VehicleState
 from autopilot.control.artifact import Artifact, AxisDesign
 
-#: reference-integrator rates (1/s) and clamps: airspeed (m/s), altitude (m), roll (rad)
-INTEGRATOR_RATES = (0.4, 0.15, 0.6)
+#: reference integrators for airspeed (m/s), altitude (m), roll (rad): rates (1/s), clamps, and the
+#: error zone inside which they integrate (outside it a transient is under way and they would wind
+#: up). Roll has none: on this airframe the turn's feed-forward is accurate and an integrator on roll
+#: fights the lateral axis' non-minimum-phase response.
+INTEGRATOR_RATES = (0.4, 0.3, 0.0)
 INTEGRATOR_LIMITS = (2.0, 8.0, 0.15)
+INTEGRATOR_ZONES = (0.3, 1.0, 0.05)
 #: fraction of the tightened h bound used as the clip of h~ (leaves room for the tube)
 H_CLIP_FRACTION = 0.7
 
@@ -80,14 +84,18 @@ class Tracking:
         """One tick: integrate the reference offsets over dt (s), measure, and solve for the targets."""
         t, lim = self.art.trim, self.art.limits
         errs = (airspeed_ref - s.airspeed_mps, altitude_ref - s.altitude_m, roll_ref - s.roll_rad)
-        for i, (e, k, cap) in enumerate(zip(errs, INTEGRATOR_RATES, INTEGRATOR_LIMITS, strict=True)):
-            self.d[i] = min(max(self.d[i] + k * e * dt, -cap), cap)
+        for i, (e, k, cap, zone) in enumerate(zip(errs, INTEGRATOR_RATES, INTEGRATOR_LIMITS, INTEGRATOR_ZONES,
+                                                  strict=True)):
+            if abs(e) < zone:
+                self.d[i] = min(max(self.d[i] + k * e * dt, -cap), cap)
         h_ref = altitude_ref + self.d[1]
         x_lon, x_lat, anchor = self.measure(s, h_ref)
         dv = airspeed_ref + self.d[0] - t.airspeed_mps
         phi = min(max(roll_ref + self.d[2], -lim.roll_limit_rad), lim.roll_limit_rad)
         xs_lon, us_lon = self._solve_lon(dv)
-        sol = self.inv_lat @ np.array([0, 0, 0, 0, phi])
+        # The steady turn's sideslip, rates and aileron scale with sin(phi) (gravity's side component).
+        sol = self.inv_lat @ np.array([0, 0, 0, 0, math.sin(phi)])
+        sol[3] = phi
         return Targets(x_lon, x_lat, xs_lon, us_lon, sol[:4], sol[4:], anchor)
 
     def _solve_lon(self, dv: float) -> tuple[np.ndarray, np.ndarray]:

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import minimize
 
 from autopilot.control.artifact import PidGains
 
@@ -28,6 +29,25 @@ class LoopBandwidths:
     altitude_separation: float = 30.0
     omega_speed: float = 2.0
     zeta: float = 0.707
+
+
+def lateral_augmentation(a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, kd_roll: float,
+                         gain_penalty: float = 0.01) -> tuple[float, float]:
+    """Sideslip and yaw-rate gains (kv rad/(m/s), kr rad/(rad/s)) that stabilise the roll PD loop.
+
+    With aileron = -kp phi - kd p + kv v + kr r on the continuous lateral model, choose (kv, kr) to
+    minimise the spectral abscissa plus gain_penalty (kv^2 + kr^2) (Nelder-Mead from zero). Needed
+    because the roll PD loop alone has an unstable real pole on a rudderless, weathercock-neutral wing.
+    """
+    def cost(k):
+        gain = np.array([[k[0], -kd_roll, k[1], -kp_roll]])
+        return float(np.max(np.linalg.eigvals(a_lat + b_lat @ gain).real)) + gain_penalty * float(k @ k)
+
+    res = minimize(cost, np.zeros(2), method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-9,
+                                                                   "maxiter": 4000})
+    if cost(res.x) - gain_penalty * float(res.x @ res.x) >= 0.0:
+        raise ValueError("no sideslip/yaw-rate augmentation stabilises the roll loop")
+    return float(res.x[0]), float(res.x[1])
 
 
 def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np.ndarray, airspeed_mps: float,
@@ -52,7 +72,12 @@ def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np
     ki_alt = w_h ** 2 / (k_dc * airspeed_mps)
     kp_speed = (2 * z * bw.omega_speed - a_v1) / a_v2
     ki_speed = bw.omega_speed ** 2 / a_v2
-    return PidGains(kp_course=float(kp_course), ki_course=float(ki_course), kp_roll=float(kp_roll),
+    kv_slip, kr_yaw = lateral_augmentation(a_lat, b_lat, kp_roll, kd_roll)
+    ss = np.linalg.solve(np.block([[a_lat, b_lat], [np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])]]),
+                         np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+    return PidGains(kv_slip=kv_slip, kr_yaw=kr_yaw, v_per_roll=float(ss[0]), r_per_roll=float(ss[2]),
+                    aileron_per_roll=float(ss[4]), kp_course=float(kp_course), ki_course=float(ki_course),
+                    kp_roll=float(kp_roll),
                     kd_roll=float(kd_roll), kp_pitch=float(kp_pitch), kd_pitch=float(kd_pitch),
                     kp_alt=float(kp_alt), ki_alt=float(ki_alt), kp_speed=float(kp_speed),
                     ki_speed=float(ki_speed))

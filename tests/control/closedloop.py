@@ -1,0 +1,44 @@
+"""Test helper: fly a controller core against the in-process nonlinear plant (no MAVLink)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.control.api import VehicleState
+from autopilot.control.mixing import unmix
+
+
+def to_state(t) -> VehicleState:
+    """sim.plant.Truth -> the controller's VehicleState (same fields, same units)."""
+    return VehicleState(time_s=t.time_s, north_m=t.north_m, east_m=t.east_m, altitude_m=t.altitude_m,
+                        velocity_ned_mps=t.velocity_ned_mps, roll_rad=t.roll_rad, pitch_rad=t.pitch_rad,
+                        yaw_rad=t.yaw_rad, p_radps=t.p_radps, q_radps=t.q_radps, r_radps=t.r_radps,
+                        airspeed_mps=t.airspeed_mps, u_mps=t.u_mps, v_mps=t.v_mps, w_mps=t.w_mps,
+                        alpha_rad=t.alpha_rad, beta_rad=t.beta_rad, course_rad=t.course_rad)
+
+
+def fly_attitude(ctrl, plant, seconds: float, airspeed_ref: float, altitude_ref: float, roll_ref: float,
+                 board_dt: float = 0.05) -> dict[str, np.ndarray]:
+    """Fly the inner loops for ``seconds``; returns logs of t, airspeed, altitude, roll and commands."""
+    log = {k: [] for k in ("t", "airspeed", "altitude", "roll", "elevator", "aileron", "throttle")}
+    for _ in range(int(round(seconds / board_dt))):
+        s = to_state(plant.truth)
+        cmd = ctrl.step_attitude(s, airspeed_ref, altitude_ref, roll_ref)
+        plant.step(cmd.elevon_right_rad, cmd.elevon_left_rad, cmd.throttle, duration=board_dt)
+        de, da = unmix(cmd.elevon_right_rad, cmd.elevon_left_rad)
+        for k, v in zip(log, (s.time_s, s.airspeed_mps, s.altitude_m, s.roll_rad, de, da, cmd.throttle),
+                        strict=True):
+            log[k].append(v)
+    return {k: np.asarray(v) for k, v in log.items()}
+
+
+def settling_time(t: np.ndarray, y: np.ndarray, target: float, band: float) -> float:
+    """First time after which |y - target| <= band holds to the end (inf if it never settles)."""
+    outside = np.nonzero(np.abs(y - target) > band)[0]
+    if len(outside) == 0:
+        return float(t[0])
+    if outside[-1] == len(y) - 1:
+        return math.inf
+    return float(t[outside[-1] + 1])
