@@ -25,6 +25,7 @@ class MavConn:
         self._encoder = new_codec()
         self._parsers: dict[object, mav.MAVLink] = {}
         self.bad_frames = 0
+        self.datagrams = getattr(transport, "datagrams", False)
 
     def fileno(self) -> int:
         return self.transport.fileno()
@@ -35,6 +36,10 @@ class MavConn:
         for peer, data in self.transport.recv(wall_s):
             parser = self._parsers.get(peer)
             if parser is None:
+                parser = self._parsers[peer] = new_codec()
+            elif self.datagrams and parser.buf_len():
+                # a datagram carries whole frames: a truncated one never continues in the next
+                self.bad_frames += 1
                 parser = self._parsers[peer] = new_codec()
             try:
                 msgs = parser.parse_buffer(data) or []

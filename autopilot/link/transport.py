@@ -16,6 +16,8 @@ PEER_SILENT_S = 10.0  # a udpin peer silent this long stops getting telemetry (a
 class UdpOut:
     """Pushes to a fixed address (PX4 SITL style); the peer becomes whoever last sent to us."""
 
+    datagrams = True
+
     def __init__(self, host: str, port: int, bind: tuple[str, int] = ("0.0.0.0", 0)) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(bind)
@@ -52,6 +54,8 @@ class UdpOut:
 
 class UdpIn:
     """Listens; every address heard within PEER_SILENT_S is a peer."""
+
+    datagrams = True
 
     def __init__(self, host: str, port: int) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
