@@ -48,12 +48,37 @@ def _field_corner() -> tuple[float, float, float]:
 DEFAULT_HOME = _field_corner()
 
 
+def paper_disturbance(x: np.ndarray, rng: np.random.Generator, wind_body=(0.0, 0.0, 0.0)) -> None:
+    """The paper's additive disturbance, in place on the 13-state ``x``: uniform samples within W_long
+    (u m/s, alpha, theta rad, q rad/s, h m) and W_lat (v m/s, p, r rad/s, phi rad) added to those states.
+
+    u and alpha are the air-relative ones of the linear models (``wind_body``: wind + gust in body axes,
+    m/s): u moves with alpha held, then alpha turns w; theta and phi enter through the Euler angles (the
+    quaternion is rebuilt), h as -p_d.
+    """
+    du, dalpha, dtheta, dq, dh = (rng.uniform(-b, b) for b in W_LONG)
+    dv, dp, dr, dphi = (rng.uniform(-b, b) for b in W_LAT)
+    ur, wr = x[3] - wind_body[0], x[5] - wind_body[2]
+    alpha = math.atan2(wr, ur)
+    ur += du
+    x[3] = ur + wind_body[0]
+    x[5] = ur * math.tan(alpha + dalpha) + wind_body[2]
+    x[4] += dv
+    x[10] += dp
+    x[11] += dq
+    x[12] += dr
+    x[2] -= dh
+    phi, theta, psi = dyn.quat_to_euler(x[6], x[7], x[8], x[9])
+    dyn.euler_to_quat(phi + dphi, theta + dtheta, psi, x[6:10])
+
+
 @dataclass(frozen=True)
 class PlantConfig:
     """Scenario settings. wind_ned m/s (the direction the air moves *to*, NED); turbulence one of
     none/light/moderate/severe (MIL-F-8785C low altitude); disturbance none/paper; spread: half-width of
     the uniform relative draw of initial airspeed, mass and inertia (0.1 = the paper's +-10 %); home
-    (lat deg, lon deg, ground altitude m AMSL); heading rad from north; airspeed m/s; altitude m above home.
+    (lat deg, lon deg, ground altitude m AMSL); heading rad from north; airspeed m/s; altitude m above home;
+    turn_radius m: start in a steady coordinated turn of that radius (+ right; inf = straight and level).
     """
 
     seed: int = 1
@@ -65,6 +90,7 @@ class PlantConfig:
     heading_rad: float = 0.0
     airspeed: float = 13.5
     altitude: float = 100.0
+    turn_radius: float = math.inf
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad setting."""
@@ -88,6 +114,9 @@ class PlantConfig:
             raise ValueError(f"airspeed must be within 1..100 m/s, got {self.airspeed!r}")
         if not (1.0 <= self.altitude <= 3000.0):
             raise ValueError(f"altitude must be within 1..3000 m above home, got {self.altitude!r}")
+        if math.isnan(self.turn_radius) or abs(self.turn_radius) < 5.0:
+            raise ValueError(f"turn_radius must be at least 5 m in magnitude (inf = straight), "
+                             f"got {self.turn_radius!r}")
 
 
 @dataclass(frozen=True)
@@ -167,7 +196,7 @@ class Plant:
         self._frame = LocalFrame(home_lat, home_lon, home_alt)
         self._alt_ref = float(home_alt)
         self.trim = trim(self.nominal, airspeed=cfg.airspeed * self.spread.airspeed_factor,
-                         altitude=home_alt + cfg.altitude)
+                         altitude=home_alt + cfg.altitude, turn_radius=cfg.turn_radius)
         tr = self.trim
         x = tr.state.copy()
         dyn.euler_to_quat(tr.phi, tr.theta, cfg.heading_rad, x[6:10])
@@ -267,20 +296,9 @@ class Plant:
                    g[0], g[1], g[2], fm, self._aux)
 
     def _apply_disturbance(self) -> None:
-        """The paper's additive disturbance: uniform samples within W_long, W_lat added to those states."""
-        rng = self._rng.disturbance
-        du, dalpha, dtheta, dq, dh = (rng.uniform(-b, b) for b in W_LONG)
-        dv, dp, dr, dphi = (rng.uniform(-b, b) for b in W_LAT)
         x = self._x
-        x[3] += du
-        x[5] += x[3] * dalpha  # alpha ~ w/u, so a small alpha step moves w by u dalpha
-        x[4] += dv
-        x[10] += dp
-        x[11] += dq
-        x[12] += dr
-        x[2] -= dh
-        phi, theta, psi = dyn.quat_to_euler(x[6], x[7], x[8], x[9])
-        dyn.euler_to_quat(phi + dphi, theta + dtheta, psi, x[6:10])
+        wb = np.array(dyn.ned_to_body(x[6], x[7], x[8], x[9], *self._wind)) + self._gust
+        paper_disturbance(x, self._rng.disturbance, wb)
 
     def _make_truth(self) -> Truth:
         x, aux = self._x, self._aux

@@ -1,0 +1,137 @@
+"""Fixtures for the plant tests: a `cropwing sim` process on a free port and a minimal HIL client."""
+
+from __future__ import annotations
+
+import queue
+import re
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+
+class SimProcess:
+    """A running `cropwing sim` child; stderr lines are collected by a reader thread."""
+
+    def __init__(self, args: list[str]):
+        self.proc = subprocess.Popen([sys.executable, "-m", "gcs.cli", "sim", *args], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.stderr: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        self.port = None
+
+    def _read(self) -> None:
+        for line in self.proc.stderr:
+            self.stderr.append(line)
+            self.lines.put(line)
+
+    def wait_ready(self, timeout: float = 60.0) -> int:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            try:
+                line = self.lines.get(timeout=0.2)
+            except queue.Empty:
+                if self.proc.poll() is not None:
+                    raise AssertionError(f"sim exited early: {''.join(self.stderr)}") from None
+                continue
+            m = re.match(r"sim: listening on tcp:[\d.]+:(\d+)", line)
+            if m:
+                self.port = int(m.group(1))
+                return self.port
+            if line.startswith("sim: listening on serial:"):
+                return 0
+        raise AssertionError(f"sim not ready: {''.join(self.stderr)}")
+
+    def stop(self) -> tuple[int, str]:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        try:
+            rc = self.proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            rc = self.proc.wait()
+        self._reader.join(timeout=5)
+        self.proc.stdout.close()
+        return rc, "".join(self.stderr)
+
+
+class HilClient:
+    """A minimal lockstep responder over TCP (pymavlink framing), as an autopilot would be."""
+
+    def __init__(self, port: int, sysid: int = 1, compid: int = 1):
+        self.sock = socket.create_connection(("127.0.0.1", port), timeout=30)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.mav.robust_parsing = True
+        self.raw = bytearray()
+        self.pending: list = []
+
+    def send(self, data: bytes) -> None:
+        self.sock.sendall(data)
+
+    def heartbeat(self) -> None:
+        self.send(self.mav.heartbeat_encode(1, 0, 0, 0, 0).pack(self.mav))
+
+    def actuators(self, time_usec: int, right: float = -0.5259, left: float = -0.5259,
+                  throttle: float = 0.79) -> bytes:
+        frame = self.mav.hil_actuator_controls_encode(time_usec, [right, left, 0.0, throttle] + [0.0] * 12,
+                                                      129, 1).pack(self.mav)
+        self.send(frame)
+        return frame
+
+    def next_message(self, timeout: float = 30.0):
+        end = time.monotonic() + timeout
+        while not self.pending:
+            self.sock.settimeout(max(0.01, end - time.monotonic()))
+            data = self.sock.recv(65536)
+            if not data:
+                raise ConnectionError("sim closed the link")
+            self.raw += data
+            self.pending.extend(self.mav.parse_buffer(data) or [])
+        return self.pending.pop(0)
+
+    def next_tick(self, timeout: float = 30.0) -> list:
+        """Messages up to and including the next HIL_SENSOR."""
+        msgs = []
+        while True:
+            msg = self.next_message(timeout)
+            msgs.append(msg)
+            if msg.get_type() == "HIL_SENSOR":
+                return msgs
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+@pytest.fixture
+def sim_process():
+    started: list[SimProcess] = []
+
+    def start(*args: str) -> SimProcess:
+        sp = SimProcess(list(args))
+        started.append(sp)
+        return sp
+
+    yield start
+    for sp in started:
+        sp.stop()
+
+
+@pytest.fixture
+def hil_client():
+    clients: list[HilClient] = []
+
+    def connect(port: int) -> HilClient:
+        c = HilClient(port)
+        clients.append(c)
+        return c
+
+    yield connect
+    for c in clients:
+        c.close()
