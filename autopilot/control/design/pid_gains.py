@@ -24,7 +24,7 @@ class LoopBandwidths:
     """Design choices (rad/s, dimensionless): inner loop natural frequencies and separations, damping."""
 
     omega_roll: float = 12.0
-    course_separation: float = 20.0
+    omega_course: float = 0.1
     omega_pitch: float = 25.0
     altitude_separation: float = 30.0
     omega_speed: float = 2.0
@@ -59,7 +59,9 @@ def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np
     z = bw.zeta
     kp_roll = bw.omega_roll ** 2 / a_phi2
     kd_roll = (2 * z * bw.omega_roll - a_phi1) / a_phi2
-    w_chi = bw.omega_roll / bw.course_separation
+    # The course loop's bandwidth is set directly, well below the (slow, non-minimum-phase) closed
+    # roll response of this airframe rather than as omega_roll / W_chi.
+    w_chi = bw.omega_course
     kp_course = 2 * z * w_chi * airspeed_mps / GRAVITY
     ki_course = w_chi ** 2 * airspeed_mps / GRAVITY
     kp_pitch = (bw.omega_pitch ** 2 - a_th2) / a_th3

@@ -17,7 +17,7 @@ LAT_INPUTS = ("aileron",)
 #: state box half-widths X (deviation from trim): m/s, rad, rad, rad/s, m (h: from the altitude reference)
 LON_X_MAX = np.array([4.0, 0.12, 0.5, 1.5, 20.0])
 #: m/s, rad/s, rad/s, rad
-LAT_X_MAX = np.array([3.0, 2.0, 1.0, 0.6])
+LAT_X_MAX = np.array([6.0, 2.0, 1.0, 0.6])
 
 #: the paper's additive disturbance boxes W (Section V)
 W_LONG_PAPER = np.array([1e-2, 1e-6, 1e-6, 1e-6, 1e-3])
