@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
 from gcs.report.metrics import Analysis  # noqa: E402
@@ -130,9 +131,9 @@ def coverage_map(an: Analysis, path: Path, title: str) -> Path | None:
     cmap.set_bad("white")
     im = ax.imshow(cov.counts, origin="lower", extent=extent, cmap=cmap, vmin=-0.5, vmax=top + 0.5)
     missing = np.where(cov.counts < cov.k, 1.0, np.nan)
-    ax.imshow(missing, origin="lower", extent=extent, cmap="autumn", alpha=0.9, vmin=0, vmax=1)
+    ax.imshow(missing, origin="lower", extent=extent, cmap=ListedColormap(["red"]), vmin=0, vmax=1)
     fig.colorbar(im, ax=ax, label="images per cell")
-    ax.plot([], [], "s", color="red", label=f"seen < {cov.k} times (planned)")
+    ax.plot([], [], "s", color="red", label=f"seen fewer than {cov.k} time(s), the plan's minimum")
     ax.set_xlabel("east of home [m]")
     ax.set_ylabel("north of home [m]")
     ax.set_title(f"{title}\ncoverage {100 * cov.fraction:.2f} % at >= {cov.k} image(s), "

@@ -1,0 +1,318 @@
+"""`cropwing upload / download / arm / mode / params`: one-shot GCS commands on the scripting client.
+
+Every command takes ``--connect URL`` (default ``udpin:0.0.0.0:14550``, where a vehicle pushes its GCS
+link; MAVSDK-style ``udpin://`` URLs work too) and ``--timeout S``; ``--json`` prints one JSON object.
+Exit status: 0 done, 2 bad input (bad URL, file, mode, value), 1 the vehicle refused or did not answer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from gcs.client import BadUrl, CommandRejected, TransferFailed, UnknownMode, VehicleError, connect
+from gcs.client.urls import parse_url
+
+DEFAULT_URL = "udpin:0.0.0.0:14550"
+DEFAULT_MAVSDK_URL = "udpin://0.0.0.0:14540"
+
+
+class BadInput(ValueError):
+    """A command-line value that cannot be used; the message names it."""
+
+
+def _common(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    p.add_argument("--connect", metavar="URL", help=f"vehicle link (default {DEFAULT_URL})")
+    p.add_argument(
+        "--timeout", type=float, default=30.0, metavar="S", help="seconds to wait for the vehicle (30)"
+    )
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
+    return p
+
+
+def _emit(args, result: dict, human: str) -> None:
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(human, file=sys.stderr)
+
+
+def _run(prog: str, args, body) -> int:
+    """Run ``body(vehicle)`` on a connected vehicle, mapping errors to exit codes."""
+    url = args.connect or DEFAULT_URL
+    try:
+        parse_url(url)
+        if not (math.isfinite(args.timeout) and args.timeout > 0):
+            raise BadInput(f"--timeout {args.timeout!r} must be positive seconds")
+    except (BadUrl, BadInput) as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    try:
+        vehicle = connect(url, timeout=args.timeout)
+    except VehicleError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        print(f"{prog}: cannot open {url!r}: {exc}", file=sys.stderr)
+        return 2
+    try:
+        return body(vehicle)
+    except (UnknownMode, BadInput) as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    except (CommandRejected, TransferFailed, VehicleError) as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        vehicle.close()
+
+
+def _mission_items(path: str | None, scenario: str | None) -> list:
+    """Items of a .plan / .waypoints, or of a freshly planned field (default: the paper's)."""
+    from gcs import mission_source
+
+    return mission_source.load(path, scenario).items
+
+
+# ----------------------------------------------------------------------------------------- upload
+def upload_main(argv: list[str]) -> int:
+    p = _common(
+        argparse.ArgumentParser(
+            prog="cropwing upload",
+            description="Upload a mission to a vehicle "
+            "(a .plan/.waypoints, or a field planned now; default the paper's survey).",
+        )
+    )
+    p.add_argument("mission", nargs="?", metavar="PLAN|FIELD", help=".plan, .waypoints or a field file")
+    p.add_argument("--scenario", metavar="FILE", help="scenario TOML when planning a field")
+    p.add_argument(
+        "--via",
+        choices=("pymavlink", "mavsdk"),
+        default="pymavlink",
+        help="client library (default pymavlink; mavsdk uses MAVSDK-Python's MissionRaw)",
+    )
+    p.add_argument("--start", action="store_true", help="then arm and start the mission")
+    p.add_argument("--wait", action="store_true", help="with --start: follow the mission to its end")
+    p.add_argument(
+        "--mission-timeout",
+        type=float,
+        default=900.0,
+        metavar="S",
+        help="with --wait: give up after S seconds (900)",
+    )
+    args = p.parse_args(argv)
+    from gcs.planning.errors import PlanningError
+
+    for name, value in (("PLAN|FIELD", args.mission), ("--scenario", args.scenario)):
+        if value is not None and not Path(value).is_file():
+            print(f"cropwing upload: {name} file {value!r} does not exist", file=sys.stderr)
+            return 2
+    if not (math.isfinite(args.mission_timeout) and args.mission_timeout > 0):
+        print(
+            f"cropwing upload: --mission-timeout {args.mission_timeout!r} must be positive", file=sys.stderr
+        )
+        return 2
+    try:
+        items = _mission_items(args.mission, args.scenario)
+    except PlanningError as exc:
+        print(f"cropwing upload: {exc}", file=sys.stderr)
+        return 2
+    if args.via == "mavsdk":
+        return _upload_mavsdk(args, items)
+
+    def body(vehicle) -> int:
+        vehicle.wait_ready(args.timeout)
+        vehicle.upload_mission(items)
+        result = {"uploaded": len(items), "via": "pymavlink", "started": False, "finished": False}
+        if args.start:
+            vehicle.arm()
+            vehicle.start_mission()
+            result["started"] = True
+            if args.wait:
+                vehicle.wait_mission_complete(args.mission_timeout, _progress_printer(args.json))
+                result["finished"] = True
+        _emit(
+            args,
+            result,
+            f"uploaded {len(items)} items"
+            + (", mission started" if args.start else "")
+            + (" and finished" if result["finished"] else ""),
+        )
+        return 0
+
+    return _run("cropwing upload", args, body)
+
+
+def _progress_printer(quiet: bool):
+    def show(progress) -> None:
+        if not quiet:
+            print(f"\rmission item {progress.current}/{progress.total}", end="", file=sys.stderr, flush=True)
+
+    return show
+
+
+def _upload_mavsdk(args, items: list) -> int:
+    from gcs import mavsdk_upload
+
+    url = args.connect or DEFAULT_MAVSDK_URL
+    try:
+        parse_url(url)
+    except BadUrl as exc:
+        print(f"cropwing upload: {exc}", file=sys.stderr)
+        return 2
+
+    def show(current: int, total: int) -> None:
+        if not args.json:
+            print(f"\rmission item {current}/{total}", end="", file=sys.stderr, flush=True)
+
+    try:
+        result = mavsdk_upload.upload(
+            url, items, args.start, args.start and args.wait, args.mission_timeout, show
+        )
+    except Exception as exc:  # MAVSDK raises its own error classes per plugin; all are failures here
+        print(f"cropwing upload: MAVSDK: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    result["via"] = "mavsdk"
+    if args.wait and not result["finished"]:
+        print("cropwing upload: MAVSDK reports the mission as not finished", file=sys.stderr)
+        return 1
+    _emit(
+        args,
+        result,
+        f"uploaded {len(items)} items through MAVSDK" + (", mission started" if args.start else ""),
+    )
+    return 0
+
+
+# --------------------------------------------------------------------------------------- download
+def download_main(argv: list[str]) -> int:
+    p = _common(
+        argparse.ArgumentParser(prog="cropwing download", description="Download the vehicle's mission.")
+    )
+    p.add_argument("out", metavar="OUT", help="file to write: .plan or .waypoints")
+    args = p.parse_args(argv)
+    suffix = Path(args.out).suffix.lower()
+    if suffix not in (".plan", ".waypoints"):
+        print(f"cropwing download: OUT {args.out!r} must end in .plan or .waypoints", file=sys.stderr)
+        return 2
+
+    def body(vehicle) -> int:
+        from gcs.planning import formats
+        from gcs.planning.items import MissionItem
+
+        vehicle.wait_ready(args.timeout, need_gps=False)
+        wire = vehicle.download_mission()
+        items = [
+            MissionItem(
+                m.seq,
+                m.frame,
+                m.command,
+                m.current,
+                m.autocontinue,
+                m.param1,
+                m.param2,
+                m.param3,
+                m.param4,
+                m.x,
+                m.y,
+                m.z,
+            )
+            for m in wire
+        ]
+        h = vehicle.home
+        home = (h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3)
+        if suffix == ".plan":
+            text = json.dumps(formats.plan_document(items, home, _cruise_speed(items)), indent=1) + "\n"
+        else:
+            text = formats.waypoints_text(items, home)
+        formats.write_files({Path(args.out): text})
+        _emit(args, {"downloaded": len(items), "out": args.out}, f"wrote {len(items)} items to {args.out}")
+        return 0
+
+    return _run("cropwing download", args, body)
+
+
+def _cruise_speed(items: list) -> float:
+    speeds = [it.param2 for it in items if it.command == 178 and it.param2 > 0]
+    return speeds[0] if speeds else 0.0
+
+
+# -------------------------------------------------------------------------------------- arm, mode
+def arm_main(argv: list[str]) -> int:
+    p = _common(argparse.ArgumentParser(prog="cropwing arm", description="Arm (or --disarm) a vehicle."))
+    p.add_argument("--disarm", action="store_true", help="disarm instead")
+    p.add_argument("--force", action="store_true", help="skip the vehicle's pre-arm checks (21196)")
+    args = p.parse_args(argv)
+
+    def body(vehicle) -> int:
+        (vehicle.disarm if args.disarm else vehicle.arm)(force=args.force)
+        state = "disarmed" if args.disarm else "armed"
+        _emit(args, {"state": state}, f"vehicle {state}")
+        return 0
+
+    return _run("cropwing arm", args, body)
+
+
+def mode_main(argv: list[str]) -> int:
+    p = _common(
+        argparse.ArgumentParser(
+            prog="cropwing mode",
+            description="Set a vehicle's flight mode "
+            "(ArduPlane names: AUTO, RTL, LOITER, GUIDED, MANUAL, FBWA, TAKEOFF...).",
+        )
+    )
+    p.add_argument("name", metavar="MODE")
+    args = p.parse_args(argv)
+
+    def body(vehicle) -> int:
+        if args.name.upper() == "RTL":
+            vehicle.return_to_launch()
+        else:
+            vehicle.set_mode(args.name)
+        _emit(args, {"mode": args.name.upper()}, f"mode {args.name.upper()} accepted")
+        return 0
+
+    return _run("cropwing mode", args, body)
+
+
+# ----------------------------------------------------------------------------------------- params
+def params_main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(
+        prog="cropwing params", description="List, get or set a vehicle's parameters."
+    )
+    sub = p.add_subparsers(dest="action", required=True)
+    _common(sub.add_parser("list", help="all parameters"))
+    _common(sub.add_parser("get", help="one parameter")).add_argument("name")
+    setp = _common(sub.add_parser("set", help="set one parameter"))
+    setp.add_argument("name")
+    setp.add_argument("value")
+    args = p.parse_args(argv)
+
+    def body(vehicle) -> int:
+        if args.action == "list":
+            values = vehicle.list_params(timeout=max(args.timeout, 10.0))
+            if args.json:
+                print(json.dumps(values))
+            else:
+                for name, value in values.items():
+                    print(f"{name:<16} {value}")
+            return 0
+        if args.action == "get":
+            value = vehicle.get_param(args.name)
+            print(json.dumps({args.name: value}) if args.json else f"{args.name} {value}")
+            return 0
+        try:
+            number = float(args.value)
+        except ValueError:
+            raise BadInput(f"parameter value {args.value!r} is not a number") from None
+        if not math.isfinite(number):
+            raise BadInput(f"parameter value {args.value!r} is not finite")
+        value = int(number) if number.is_integer() else number
+        echoed = vehicle.set_param(args.name, value)
+        _emit(args, {args.name: echoed}, f"{args.name} = {echoed}")
+        return 0
+
+    return _run("cropwing params", args, body)

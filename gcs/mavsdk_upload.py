@@ -1,0 +1,103 @@
+"""Upload (and optionally start and follow) a mission through MAVSDK-Python, the `mavsdk` package.
+
+Items go verbatim through the MissionRaw plugin; arming uses the Action plugin; progress comes from
+MissionRaw's mission_progress, as a MAVSDK user's script would do it (specs/mavlink-vehicle.md
+section 1).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from collections.abc import Callable
+
+
+def _raw_items(items: list):
+    from mavsdk.plugins.mission_raw import MissionItem
+
+    return [
+        MissionItem(
+            seq=i,
+            frame=int(it.frame),
+            command=int(it.command),
+            current=int(i == 0),
+            autocontinue=int(it.autocontinue),
+            param1=float(it.param1),
+            param2=float(it.param2),
+            param3=float(it.param3),
+            param4=float(it.param4),
+            x=int(it.x),
+            y=int(it.y),
+            z=float(it.z),
+            mission_type=0,
+        )
+        for i, it in enumerate(items)
+    ]
+
+
+async def _run(
+    url: str,
+    items: list,
+    start: bool,
+    wait: bool,
+    timeout_s: float,
+    on_progress: Callable[[int, int], None] | None,
+) -> dict:
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(config) as mavsdk:
+        await mavsdk.add_any_connection(url)
+        system = await mavsdk.first_autopilot(timeout_s=min(timeout_s, 30.0))
+        if system is None:
+            raise TimeoutError(f"no autopilot on {url} within 30 s")
+        telemetry = TelemetryAsync(system)
+        mission = MissionRawAsync(system)
+
+        async def healthy():
+            async for health in telemetry.subscribe_health():
+                if health.is_global_position_ok and health.is_home_position_ok:
+                    return
+
+        await asyncio.wait_for(healthy(), timeout=min(timeout_s, 60.0))
+        await mission.upload_mission(_raw_items(items))
+        result = {"uploaded": len(items), "started": False, "finished": False}
+        if not start:
+            return result
+        await ActionAsync(system).arm()
+        await mission.start_mission()
+        result["started"] = True
+        if not wait:
+            return result
+
+        async def follow():
+            async for progress in mission.subscribe_mission_progress():
+                if on_progress:
+                    on_progress(progress.current, progress.total)
+                if progress.total and progress.current >= progress.total:
+                    return
+                if await mission.is_mission_finished():
+                    return
+
+        await asyncio.wait_for(follow(), timeout=timeout_s)
+        result["finished"] = bool(await mission.is_mission_finished())
+        return result
+
+
+def upload(
+    url: str,
+    items: list,
+    start: bool = False,
+    wait: bool = False,
+    timeout_s: float = 600.0,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Upload ``items`` (planner MissionItems or anything with MISSION_ITEM_INT fields) over ``url``
+    (a MAVSDK connection URL); with ``start`` arm and start; with ``wait`` follow to the end.
+    Returns {"uploaded": n, "started": bool, "finished": bool}."""
+    if not math.isfinite(timeout_s) or timeout_s <= 0:
+        raise ValueError(f"timeout {timeout_s!r} must be positive seconds")
+    return asyncio.run(_run(url, items, start, wait, timeout_s, on_progress))
