@@ -182,19 +182,20 @@ class OsqpBackend:
         self.solver = osqp.OSQP()
         rows = self.amat.shape[0]
         self.solver.setup(P=sp.triu(pmat, format="csc"), q=np.zeros(pmat.shape[0]), A=self.amat,
-                          l=-np.full(rows, BIG), u=np.full(rows, BIG), verbose=False, warm_starting=True,
-                          eps_abs=1e-8, eps_rel=1e-8, polishing=True, max_iter=20000, adaptive_rho=True)
+                          l=-np.full(rows, np.inf), u=np.full(rows, np.inf), verbose=False,
+                          warm_starting=True, eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=20000,
+                          adaptive_rho=True)
 
     def solve(self, data: QpData) -> QpResult:
         n = self.prob.n
         eq = np.zeros(self.n_eq)
         eq[:n] = -data.dz0
         lo = np.concatenate([eq, (data.z_lo - data.xs).ravel(), (data.v_lo - data.us).ravel(),
-                             np.full(len(data.hf_rhs), -BIG)])
+                             np.full(len(data.hf_rhs), -np.inf)])
         hi = np.concatenate([eq, (data.z_hi - data.xs).ravel(), (data.v_hi - data.us).ravel(), data.hf_rhs])
         try:
             self.solver.update(l=lo, u=hi)
-            res = self.solver.solve()
+            res = self.solver.solve(raise_error=False)
         except Exception:  # noqa: BLE001
             return QpResult(None, 0.0)
         status = str(res.info.status).lower()

@@ -21,16 +21,21 @@ def to_state(t) -> VehicleState:
 
 def fly_attitude(ctrl, plant, seconds: float, airspeed_ref: float, altitude_ref: float, roll_ref: float,
                  board_dt: float = 0.05) -> dict[str, np.ndarray]:
-    """Fly the inner loops for ``seconds``; returns logs of t, airspeed, altitude, roll and commands."""
-    log = {k: [] for k in ("t", "airspeed", "altitude", "roll", "elevator", "aileron", "throttle")}
+    """Fly the inner loops for ``seconds``; returns logs of time, outputs, state deviations and commands."""
+    log = {k: [] for k in ("t", "airspeed", "altitude", "roll", "elevator", "aileron", "throttle", "x_lon",
+                           "x_lat", "surface_raw")}
+    trim = ctrl.artifact.trim
     for _ in range(int(round(seconds / board_dt))):
         s = to_state(plant.truth)
         cmd = ctrl.step_attitude(s, airspeed_ref, altitude_ref, roll_ref)
         plant.step(cmd.elevon_right_rad, cmd.elevon_left_rad, cmd.throttle, duration=board_dt)
         de, da = unmix(cmd.elevon_right_rad, cmd.elevon_left_rad)
-        for k, v in zip(log, (s.time_s, s.airspeed_mps, s.altitude_m, s.roll_rad, de, da, cmd.throttle),
-                        strict=True):
+        x_lon = (s.u_mps - trim.u_mps, s.alpha_rad - trim.alpha_rad, s.pitch_rad - trim.theta_rad, s.q_radps)
+        x_lat = (s.v_mps, s.p_radps, s.r_radps, s.roll_rad)
+        for k, v in zip(log, (s.time_s, s.airspeed_mps, s.altitude_m, s.roll_rad, de, da, cmd.throttle, x_lon,
+                              x_lat, max(abs(cmd.elevon_right_rad), abs(cmd.elevon_left_rad))), strict=True):
             log[k].append(v)
+    assert not plant.truth.crashed
     return {k: np.asarray(v) for k, v in log.items()}
 
 

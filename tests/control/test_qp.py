@@ -1,0 +1,61 @@
+"""QP back ends: DAQP (condensed), OSQP (sparse, warm) and Clarabel give the same first move."""
+
+import numpy as np
+import pytest
+
+from autopilot.control.artifact import load
+from autopilot.control.trmpc import AxisMpc
+
+
+def _states(ax, rng, count):
+    """Deviations from 0.6 of the tightened box, plus a few pushed to where constraints bind."""
+    xs = [rng.uniform(-0.6, 0.6, size=len(ax.z_max)) * ax.z_max for _ in range(count)]
+    xs += [0.95 * ax.z_max * np.sign(rng.standard_normal(len(ax.z_max))) for _ in range(count // 4)]
+    return xs
+
+
+@pytest.mark.parametrize("weights", ["default", "paper"])
+@pytest.mark.parametrize("axis", ["lon", "lat"])
+def test_backends_agree_on_first_move(weights, axis):
+    """All three agree within 1e-4. With the Table I weights sparse OSQP often stops at its iteration
+    cap (trmpc.md finding 5); it must then report failure, never a wrong move, and the condensed
+    solvers must still agree."""
+    art = load(weights=weights)
+    ax = getattr(art, axis)
+    mpcs = {b: AxisMpc(ax, "paper", b) for b in ("daqp", "osqp", "clarabel")}
+    rng = np.random.default_rng(3)
+    xs_t, us_t = np.zeros(len(ax.z_max)), np.zeros(len(ax.v_max))
+    active = compared = 0
+    for x in _states(ax, rng, 40):
+        moves = {}
+        for name, mpc in mpcs.items():
+            u, ok, _ = mpc.control(x, xs_t, us_t)
+            moves[name] = (u, ok)
+        assert moves["daqp"][1] == moves["clarabel"][1], moves
+        if weights == "default":
+            assert moves["osqp"][1] == moves["daqp"][1], moves
+        if not moves["daqp"][1]:
+            continue  # infeasible from this state, and the back ends agree on that
+        compared += 1
+        ref = moves["daqp"][0]
+        active += bool(np.any(np.isclose(ref, ax.v_max, atol=1e-6) | np.isclose(ref, ax.v_min, atol=1e-6)))
+        for name in ("osqp", "clarabel"):
+            if moves[name][1]:
+                assert np.max(np.abs(moves[name][0] - ref)) <= 1e-4, (name, x, moves[name][0], ref)
+    assert compared >= 5
+    assert active >= 1, "no sample had an active input constraint"
+
+
+def test_infeasible_qp_falls_back_without_raising():
+    from autopilot.control.api import Setpoint, VehicleState
+    from autopilot.control.factory import make_controller
+
+    c = make_controller("trmpc")
+    trim = c.artifact.trim
+    # alpha far outside its box and a huge roll rate: the tightened QP has no solution
+    s = VehicleState(0.0, 0, 0, 100, (13.5, 0, 0), 0.5, trim.theta_rad, 0, 6.0, 2.0, 0, 13.5, trim.u_mps, 9.0,
+                     trim.w_mps, trim.alpha_rad + 0.4, 0, 0)
+    cmd = c.step(s, Setpoint(13.5, 100, 0.0))
+    assert c.status.qp_solves == 2 and c.status.qp_fallbacks >= 1
+    assert abs(cmd.elevon_right_rad) <= np.radians(25) and abs(cmd.elevon_left_rad) <= np.radians(25)
+    assert 0.0 <= cmd.throttle <= 1.0
