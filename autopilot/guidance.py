@@ -14,14 +14,17 @@ import math
 from dataclasses import dataclass
 
 G = 9.80665
+FF_FADE_START_M, FF_FADE_END_M = 5.0, 30.0
 
 
 @dataclass(frozen=True, slots=True)
 class Line:
-    """Follow the straight line from ``a`` to ``b`` (and beyond b)."""
+    """Follow the straight line from ``a`` to ``b`` (and beyond b); ``ahead``: the waypoints that
+    follow b, so turns can be anticipated."""
 
     a: tuple[float, float]
     b: tuple[float, float]
+    ahead: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,6 +42,7 @@ class GuidanceGains:
     k_path: float
     k_orbit: float
     ff_gain: float
+    lead_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,14 +73,59 @@ def cross_track(a: tuple[float, float], b: tuple[float, float],
     return (dn * pe - de * pn) / length, (dn * pn + de * pe) / length
 
 
-def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains) -> GuidanceOutput:
-    """Course reference for the line through ``line.a`` and ``line.b`` at position ``p``."""
-    xtrack, _ = cross_track(line.a, line.b, p)
-    chi_path = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0])
+def path_profile(points: list[tuple[float, float]], s: float) -> tuple[float, float]:
+    """Course (rad) and curvature (1/m, + turning right) at arc length ``s`` along a polyline.
+
+    The polyline stands for a smooth path: each vertex's turn is spread over the half-segments on
+    either side of it, with constant curvature there (for a circle sampled at equal chords this is
+    exactly 1/R), and the course turns linearly across that stretch. Before the first point or past
+    the last, the end segment's course with zero curvature.
+    """
+    courses, lengths = [], []
+    for (n0, e0), (n1, e1) in zip(points[:-1], points[1:], strict=True):
+        length = math.hypot(n1 - n0, e1 - e0)
+        if length > 1e-6:
+            courses.append(math.atan2(e1 - e0, n1 - n0))
+            lengths.append(length)
+    if not courses:
+        return 0.0, 0.0
+    start = 0.0  # arc length at the start of segment i
+    for i in range(len(courses)):
+        end = start + lengths[i]
+        if i + 1 < len(courses):
+            turn = wrap_pi(courses[i + 1] - courses[i])
+            lo, hi = end - lengths[i] / 2.0, end + lengths[i + 1] / 2.0
+            if lo <= s < hi:
+                f = (s - lo) / (hi - lo)
+                return wrap_pi(courses[i] + f * turn), turn / (hi - lo)
+        if s < end or i + 1 == len(courses):
+            return courses[i], 0.0
+        start = end
+    return courses[-1], 0.0
+
+
+def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains,
+                speed_mps: float = 0.0) -> GuidanceOutput:
+    """Course reference and roll feed-forward for the leg ``line.a`` -> ``line.b`` at position ``p``.
+
+    The cross-track error is taken on the current leg; the path course and curvature are read
+    ``gains.lead_s`` seconds ahead along the leg and the waypoints after it, so the roll for a turn
+    is asked for before the turn begins (the roll loop needs that long to get there).
+    """
+    xtrack, along = cross_track(line.a, line.b, p)
+    if line.ahead and gains.lead_s > 0.0:
+        chi_path, curvature = path_profile([line.a, line.b, *line.ahead],
+                                           max(along, 0.0) + speed_mps * gains.lead_s)
+    else:
+        chi_path, curvature = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0]), 0.0
     course = wrap_pi(chi_path - gains.chi_inf_rad * (2.0 / math.pi) * math.atan(gains.k_path * xtrack))
+    # the feed-forward belongs to flying the path: it fades out with distance from it, else far
+    # off the path it would hold a bank the course loop must fight
+    near = min(1.0, max(0.0, (FF_FADE_END_M - abs(xtrack)) / (FF_FADE_END_M - FF_FADE_START_M)))
+    roll_ff = near * gains.ff_gain * math.atan(speed_mps * speed_mps * curvature / G)
     dist = math.hypot(line.b[0] - p[0], line.b[1] - p[1])
     bearing = math.atan2(line.b[1] - p[1], line.b[0] - p[0])
-    return GuidanceOutput(course, 0.0, xtrack, dist, bearing)
+    return GuidanceOutput(course, roll_ff, xtrack, dist, bearing)
 
 
 def follow_orbit(orbit: Orbit, p: tuple[float, float], airspeed_mps: float,

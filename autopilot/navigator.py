@@ -126,7 +126,7 @@ class Navigator:
         if cmd in (mi.NAV_WAYPOINT, mi.NAV_LAND):
             radius = nav.item.param2 if math.isfinite(nav.item.param2) and nav.item.param2 > 0 \
                 else default_radius_m
-            line = Line(self._leg_start, target_point)
+            line = Line(self._leg_start, target_point, self._ahead())
             if _passed(line, p) or math.dist(p, target_point) <= radius:
                 self._advance(events, target_point, p, alt, land=cmd == mi.NAV_LAND)
             return NavTarget(line, nav.alt_m), events
@@ -161,6 +161,20 @@ class Navigator:
         # nothing else reaches here: validation refuses NAV commands we cannot fly
         self._advance(events, p, p, alt)
         return None, events
+
+    def _ahead(self, count: int = 8) -> tuple[tuple[float, float], ...]:
+        """Positions of the waypoints that follow the current one (DO items skipped, stopping at
+        any other NAV item), so guidance can see the turns coming."""
+        out = []
+        for nav in self.items[self.seq + 1:]:
+            cmd = nav.item.command
+            if cmd == mi.NAV_WAYPOINT:
+                out.append((nav.north_m, nav.east_m))
+                if len(out) == count:
+                    break
+            elif mi.is_nav(cmd) or cmd == mi.DO_JUMP:
+                break
+        return tuple(out)
 
     def _loiter_done(self, cmd: int, item: MissionItem, orbit: Orbit, p, time_s: float) -> bool:
         dist = math.dist(p, orbit.center)
