@@ -153,13 +153,26 @@ def advance(state, kind: str, length_m: float, radius_m: float) -> tuple[float, 
 
 def shortest(q0, q1, radius_m: float) -> DubinsPath:
     """The shortest Dubins path from state q0 to q1 (each (east_m, north_m, heading_rad))."""
-    words = _words(tuple(float(v) for v in q0), tuple(float(v) for v in q1), radius_m)
-    word = min(words, key=lambda w: float(words[w][3]))
-    a1, mid, a3, _ = (float(v) for v in words[word])
-    seg_mid = mid * radius_m if word[1] != "S" else mid
-    return DubinsPath(
-        start=(float(q0[0]), float(q0[1]), float(q0[2])),
-        radius_m=radius_m,
-        word=word,
-        segments=(a1 * radius_m, seg_mid, a3 * radius_m),
-    )
+    return shortest_many(np.asarray(q0, float)[None, :], np.asarray(q1, float)[None, :], radius_m)[0]
+
+
+def shortest_many(q0: np.ndarray, q1: np.ndarray, radius_m: float) -> list[DubinsPath]:
+    """Shortest paths between matching rows of two (N, 3) state arrays (one vectorised solve)."""
+    words = _words((q0[:, 0], q0[:, 1], q0[:, 2]), (q1[:, 0], q1[:, 1], q1[:, 2]), radius_m)
+    names = list(words)
+    totals = np.stack([words[w][3] for w in names])
+    best = np.argmin(totals, axis=0)
+    out = []
+    for i, w in enumerate(best):
+        word = names[w]
+        a1, mid, a3, _ = (float(np.asarray(v)[i]) for v in words[word])
+        seg_mid = mid if word[1] == "S" else mid * radius_m
+        out.append(
+            DubinsPath(
+                start=(float(q0[i, 0]), float(q0[i, 1]), float(q0[i, 2])),
+                radius_m=radius_m,
+                word=word,
+                segments=(a1 * radius_m, seg_mid, a3 * radius_m),
+            )
+        )
+    return out

@@ -21,6 +21,8 @@ from gcs.planning.errors import PlanningError
 
 #: lane pieces shorter than this (m) are not worth a turn
 MIN_PIECE_M = 0.5
+#: an extension covering less than this share of its strip cell is a sliver, not worth flying
+SLIVER = 0.02
 
 
 @dataclass(frozen=True)
@@ -40,26 +42,83 @@ class Lane:
         return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
 
 
-def lane_region(field: Polygon | MultiPolygon, hole_clearance_m: float) -> Polygon | MultiPolygon:
-    """Where lanes may lie: the field with each hole grown by the clearance a turn needs before it."""
+def lane_region(field: Polygon | MultiPolygon, hole_clearance_m: float, direction: tuple[float, float]):
+    """Where lanes may lie: the field with each hole swept +-clearance along the lane direction.
+
+    A lane that ends at a hole needs that much room (run-out plus the turn's forward reach) before
+    it; lanes passing beside a hole need none, so the sweep is along the lanes only.
+    """
     parts = getattr(field, "geoms", [field])
-    holes = [Polygon(r) for p in parts for r in p.interiors]
     region = shapely.union_all([Polygon(p.exterior) for p in parts])
-    if holes:
-        region = region.difference(shapely.union_all(holes).buffer(hole_clearance_m, join_style="mitre"))
+    ux, uy = direction[0] * hole_clearance_m, direction[1] * hole_clearance_m
+    grown = []
+    for ring in (r for p in parts for r in p.interiors):
+        xy = np.asarray(ring.coords)
+        # Minkowski sum of the hole with the segment [-c u, +c u]: the hole plus each edge swept
+        quads = [
+            shapely.MultiPoint(
+                [
+                    (a[0] - ux, a[1] - uy),
+                    (b[0] - ux, b[1] - uy),
+                    (a[0] + ux, a[1] + uy),
+                    (b[0] + ux, b[1] + uy),
+                ]
+            ).convex_hull
+            for a, b in zip(xy[:-1], xy[1:], strict=True)
+        ]
+        grown.append(shapely.union_all([Polygon(ring), *quads]))
+    if grown:
+        region = region.difference(shapely.union_all(grown))
     return region
 
 
 def _intervals(geom) -> list[tuple[float, float]]:
-    """x-ranges of the line parts of a clipped horizontal line."""
-    out = []
+    """x-ranges of the line parts of a clipped horizontal line, touching parts merged."""
+    raw = []
     for g in getattr(geom, "geoms", [geom]):
         if isinstance(g, LineString) and not g.is_empty:
             xs = np.asarray(g.coords)[:, 0]
-            out.append((float(xs.min()), float(xs.max())))
+            raw.append((float(xs.min()), float(xs.max())))
         elif hasattr(g, "geoms"):
-            out += _intervals(g)
-    return sorted(out)
+            raw += _intervals(g)
+    merged: list[list[float]] = []
+    for a, b in sorted(raw):
+        if merged and a <= merged[-1][1] + 1e-6:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return [(a, b) for a, b in merged]
+
+
+def _cover(pieces: list[list[float]], samples: list[tuple[float, float]], worth) -> list[list[float]]:
+    """Grow the outer ends of a strip's centre-line pieces over the field's oblique edges.
+
+    pieces: sorted [a, b] x-ranges of the centre line in the field; samples: x-ranges of the field on
+    other lines of the strip and corners inside it. Only the first piece's start and the last piece's
+    end grow: growing an inner end would run into a notch or towards a hole. ``worth(x0, x1)`` says
+    whether the field inside the strip between x0 and x1 is more than a sliver. With no centre-line
+    piece, the samples themselves make the pieces.
+    """
+    if not pieces:
+        merged: list[list[float]] = []
+        for a, b in sorted(samples):
+            if merged and a <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], b)
+            else:
+                merged.append([a, b])
+        return merged
+    first, last = pieces[0], pieces[-1]
+    # a sample reaching the next piece spans the gap between them (a notch): it must not pull an end
+    first_limit = pieces[1][0] if len(pieces) > 1 else math.inf
+    last_limit = pieces[-2][1] if len(pieces) > 1 else -math.inf
+    lo, hi = first[0], last[1]
+    for a, b in samples:
+        if a < lo and b < first_limit and worth(a, first[0]):
+            lo = a
+        if b > hi and a > last_limit and worth(last[1], b):
+            hi = b
+    first[0], last[1] = lo, hi
+    return pieces
 
 
 def lanes_at(
@@ -71,7 +130,7 @@ def lanes_at(
 ) -> list[Lane]:
     """Lane pieces for one bearing (see the module docstring), strips in order of offset."""
     theta = math.pi / 2.0 - math.radians(bearing_deg)
-    region = lane_region(field, hole_clearance_m)
+    region = lane_region(field, hole_clearance_m, (math.cos(theta), math.sin(theta)))
     rot = affinity.rotate(region, -theta, origin=(0.0, 0.0), use_radians=True)
     full = affinity.rotate(field, -theta, origin=(0.0, 0.0), use_radians=True)
     minx, miny, maxx, maxy = full.bounds
@@ -80,7 +139,8 @@ def lanes_at(
     mid = 0.5 * (miny + maxy)
     centres = mid + (np.arange(count) - (count - 1) / 2.0) * spacing_m
     # the centre line decides the pieces; lines across the strip extend them over oblique field ends
-    fractions = (0.0, -0.5, -0.25, 0.25, 0.5)
+    # (just inside the strip edges, so a field edge lying on a strip edge does not count as field)
+    fractions = (0.0, -0.499, -0.25, 0.25, 0.499)
     ys = (centres[:, None] + np.asarray(fractions)[None, :] * spacing_m).ravel()
     lines = shapely.linestrings([[[minx - 1.0, y], [maxx + 1.0, y]] for y in ys])
     clipped = shapely.intersection(lines, rot).reshape(count, len(fractions))
@@ -89,30 +149,27 @@ def lanes_at(
     def enu(x, y):
         return (x * cos_t - y * sin_t, x * sin_t + y * cos_t)
 
+    # vertices (corners) inside a strip may reach past every sample line
+    verts = (
+        np.vstack(
+            [np.asarray(r.coords) for p in getattr(rot, "geoms", [rot]) for r in [p.exterior, *p.interiors]]
+        )
+        if not rot.is_empty
+        else np.zeros((0, 2))
+    )
     out = []
     for k, y in enumerate(centres):
         pieces = [list(iv) for iv in _intervals(clipped[k, 0])]
-        samples = [iv for g in clipped[k, 1:] for iv in _intervals(g)]
-        for i, piece in enumerate(pieces):
-            over = [iv for iv in samples if iv[1] >= piece[0] and iv[0] <= piece[1]]
-            if not over:
-                continue
-            lo, hi = min(iv[0] for iv in over), max(iv[1] for iv in over)
-            # extend only where that does not run into the neighbouring piece (a notch or a hole)
-            if i == 0 or lo > pieces[i - 1][1]:
-                piece[0] = min(piece[0], lo)
-            if i == len(pieces) - 1 or hi < pieces[i + 1][0]:
-                piece[1] = max(piece[1], hi)
-        leftovers = sorted(iv for iv in samples if not any(iv[1] >= p[0] and iv[0] <= p[1] for p in pieces))
-        extra: list[list[float]] = []
-        for iv in leftovers:
-            if extra and iv[0] <= extra[-1][1]:
-                extra[-1][1] = max(extra[-1][1], iv[1])
-            else:
-                extra.append(list(iv))
-        for a, b in sorted(pieces + extra):
-            if b - a >= MIN_PIECE_M:
-                out.append(Lane(k, enu(a, y), enu(b, y)))
+        near = verts[np.abs(verts[:, 1] - y) < 0.499 * spacing_m, 0]
+        samples = [iv for g in clipped[k, 1:] for iv in _intervals(g)] + [(x, x) for x in near]
+
+        def worth(x0, x1, y=y):
+            cell = box(x0, y - spacing_m / 2.0, x1, y + spacing_m / 2.0)
+            return rot.intersection(cell).area >= SLIVER * (x1 - x0) * spacing_m
+
+        for piece in _cover(pieces, samples, worth):
+            if piece[1] - piece[0] >= MIN_PIECE_M:
+                out.append(Lane(k, enu(piece[0], y), enu(piece[1], y)))
     if not out:
         raise PlanningError("no lane fits in the field (is it smaller than the turn clearance around holes?)")
     return out

@@ -107,7 +107,30 @@ def _hole_union(poly: Polygon | MultiPolygon):
 
 
 def _crosses(path: dubins.DubinsPath, holes) -> bool:
-    return holes is not None and LineString(path.sample(5.0)[:, :2]).intersects(holes)
+    """Whether a path enters a hole; arcs as chords every 10 deg (at most 0.4 % of R inside an arc)."""
+    pts = [path.start[:2]] + [w[:2] for w in path.waypoints(math.radians(10.0))]
+    return LineString(pts).intersects(holes)
+
+
+def _penalise_hole_crossings(cost, start, start_state, entries, exits, radius, holes) -> None:
+    """Add HOLE_PENALTY_M to every turn (and start transit) whose path enters a hole.
+
+    A path of length L from p to q stays inside the ellipse |x-p| + |x-q| <= L, so it cannot reach a
+    hole when dist(p, hole) + dist(q, hole) > L; only the remaining pairs are sampled.
+    """
+    shapely.prepare(holes)
+    d_exit = shapely.distance(shapely.points(exits[:, :2]), holes)
+    d_entry = shapely.distance(shapely.points(entries[:, :2]), holes)
+    ks, ms = np.nonzero(np.isfinite(cost) & (d_exit[:, None] + d_entry[None, :] <= cost))
+    for k, m, path in zip(ks, ms, dubins.shortest_many(exits[ks], entries[ms], radius), strict=True):
+        if _crosses(path, holes):
+            cost[k, m] += HOLE_PENALTY_M
+    d_start = float(shapely.distance(shapely.points(start_state[:2]), holes))
+    ms = np.flatnonzero(d_start + d_entry <= start)
+    firsts = np.repeat(np.asarray(start_state, float)[None, :], len(ms), axis=0)
+    for m, path in zip(ms, dubins.shortest_many(firsts, entries[ms], radius), strict=True):
+        if _crosses(path, holes):
+            start[m] += HOLE_PENALTY_M
 
 
 def _route(
@@ -130,15 +153,7 @@ def _route(
     start = dubins.lengths(np.asarray(start_state)[None, :], entries, radius)
     end = np.hypot(exits[:, 0] - home_xy[0], exits[:, 1] - home_xy[1])
     if holes is not None:
-        prepared = shapely.prepare(holes) or holes
-        for k in range(n):
-            for m in range(n):
-                if np.isfinite(cost[k, m]) and _crosses(
-                    dubins.shortest(exits[k], entries[m], radius), prepared
-                ):
-                    cost[k, m] += HOLE_PENALTY_M
-            if _crosses(dubins.shortest(start_state, entries[k], radius), prepared):
-                start[k] += HOLE_PENALTY_M
+        _penalise_hole_crossings(cost, start, start_state, entries, exits, radius, holes)
     if entry_point is not None:
         d = np.hypot(entries[:, 0] - entry_point[0], entries[:, 1] - entry_point[1])
         start = np.where(np.isclose(d, d.min(), atol=1e-6), start, np.inf)
@@ -354,7 +369,7 @@ def _summary(scenario, fld, flown, path, mission, cov, radius, bearing, lengths,
     poly = fld.polygon
     v = scenario.airspeed_mps
     total = lengths["transit"] + lengths["survey"] + lengths["return"]
-    photos = sum(int(math.floor(lane.length_m / cov.trigger_distance_m)) + 1 for lane in flown)
+    photos = sum(int(math.floor(lane.length_m / cov.trigger_distance_m + 1e-6)) + 1 for lane in flown)
     lat, lon = fld.to_geodetic(path[:, 0], path[:, 1])
     outside = shapely.distance(shapely.points(path), poly)
     bank_wind = math.degrees(math.atan((v + scenario.max_wind_mps) ** 2 / (G * radius)))
