@@ -206,6 +206,7 @@ def _server_main(argv: list[str]) -> int:
         raise BadInput(f"--duration must be a positive number of seconds, got {args.duration!r}")
     if not (math.isfinite(args.resend) and args.resend > 0):
         raise BadInput(f"--resend must be a positive number of seconds, got {args.resend!r}")
+    link = _serial(args.serial) if args.serial else _listen(args.listen)
     home = _floats(args.home, 3, "--home") if args.home else DEFAULT_HOME
     cfg = PlantConfig(seed=args.seed, wind_ned=_floats(args.wind, 3, "--wind"), turbulence=args.turbulence,
                       disturbance=args.disturbance, spread=args.spread, home=home,
@@ -216,18 +217,6 @@ def _server_main(argv: list[str]) -> int:
     except (ValueError, TrimError) as exc:
         raise BadInput(str(exc)) from None
     spread = plant.spread
-    print(f"sim: {af.name}, seed {cfg.seed}, spread factors V0 {spread.airspeed_factor:.4f} "
-          f"m {spread.mass_factor:.4f} J {spread.inertia_factor:.4f}", file=sys.stderr, flush=True)
-    try:
-        if args.serial:
-            endpoint = SerialEndpoint(*_serial(args.serial))
-        else:
-            endpoint = TcpEndpoint(*_listen(args.listen))
-    except BadInput:
-        raise
-    except (OSError, ValueError) as exc:
-        print(f"cropwing sim: cannot open the link: {exc}", file=sys.stderr)
-        return 1
     meta = {"airframe": af.name, "airframe_source": af.source, "seed": cfg.seed, "wind_ned_mps": cfg.wind_ned,
             "turbulence": cfg.turbulence, "disturbance": cfg.disturbance, "spread": cfg.spread,
             "spread_factors": {"airspeed": spread.airspeed_factor, "mass": spread.mass_factor,
@@ -236,8 +225,16 @@ def _server_main(argv: list[str]) -> int:
     try:
         log = TruthLog(args.log, meta) if args.log else None
     except (OSError, ValueError) as exc:
-        endpoint.close()
         raise BadInput(f"--log {args.log!r}: {exc}") from None
+    try:
+        endpoint = SerialEndpoint(*link) if args.serial else TcpEndpoint(*link)
+    except (OSError, ValueError) as exc:
+        if log is not None:
+            log.close()
+        print(f"cropwing sim: cannot open the link {args.serial or args.listen}: {exc}", file=sys.stderr)
+        return 1
+    print(f"sim: {af.name}, seed {cfg.seed}, spread factors V0 {spread.airspeed_factor:.4f} "
+          f"m {spread.mass_factor:.4f} J {spread.inertia_factor:.4f}", file=sys.stderr, flush=True)
     stopping = []
 
     def on_signal(signum, frame):

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.atmosphere import isa_density
+from sim.framing import FrameScanner
 from sim.plant import Plant
 from sim.truthlog import TruthLog
 
@@ -72,6 +73,7 @@ class Lockstep:
             raise ValueError(f"board period must be a positive multiple of 0.01 s, got {self.board_period!r}")
         self._mav = mavlink.MAVLink(None, srcSystem=SIM_SYSID, srcComponent=SIM_COMPID)
         self._parser = self._new_parser()
+        self._garbage_before = 0
         self.started = False  # first HEARTBEAT seen on this connection
         self.tick_bytes = b""
         self.tick_usec = -1
@@ -79,13 +81,12 @@ class Lockstep:
         self._cmd = (t.elevon_right_rad, t.elevon_left_rad, t.throttle)
 
     @staticmethod
-    def _new_parser():
-        parser = mavlink.MAVLink(None, srcSystem=SIM_SYSID, srcComponent=SIM_COMPID)
-        parser.robust_parsing = True
-        return parser
+    def _new_parser() -> FrameScanner:
+        return FrameScanner(mavlink.MAVLink(None, srcSystem=SIM_SYSID, srcComponent=SIM_COMPID))
 
     def reset_connection(self) -> None:
         """A new client: forget half-parsed bytes and wait for its HEARTBEAT again."""
+        self._garbage_before = self.bad_frames
         self._parser = self._new_parser()
         self.started = False
 
@@ -124,18 +125,21 @@ class Lockstep:
     def feed(self, data: bytes) -> bool:
         """Parse incoming bytes; returns True when the current tick has been answered (the plant has
         then advanced one board period). Never raises on link content."""
-        try:
-            msgs = self._parser.parse_buffer(data) or []
-        except Exception:  # a parser failure on hostile bytes must not end the sim
-            self.stats.bad_frames += 1
-            self._parser = self._new_parser()
-            return False
+        return self._handle(self._parser.feed(data))
+
+    def on_timeout(self) -> bool:
+        """The tick went unanswered for a while: unblock a stalled false frame (see FrameScanner)."""
+        return self._handle(self._parser.skip_stalled())
+
+    @property
+    def bad_frames(self) -> int:
+        return self._garbage_before + self._parser.garbage
+
+    def _handle(self, msgs: list) -> bool:
         advanced = False
         for msg in msgs:
             mid = msg.get_msgId()
-            if mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
-                self.stats.bad_frames += 1
-            elif mid == MSG_HEARTBEAT:
+            if mid == MSG_HEARTBEAT:
                 self.started = True
             elif mid == MSG_ACTUATORS and self.started and self.tick_usec >= 0 and not advanced:
                 if msg.time_usec < self.tick_usec:
@@ -143,8 +147,11 @@ class Lockstep:
                     continue
                 self._apply(msg.controls)
                 advanced = True
+            elif mid == MSG_ACTUATORS and advanced:
+                self.stats.stale += 1  # a second answer in the same read: the tick is already taken
             else:
                 self.stats.unexpected += 1
+        self.stats.bad_frames = self.bad_frames
         return advanced
 
     def _apply(self, controls) -> None:
@@ -296,7 +303,7 @@ def serve(plant: Plant, endpoint, board_period: float = 0.05, speed: float | Non
 def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, resend_s, stop) -> str:
     plant = core.plant
     pending = False  # a tick is out and unanswered
-    last_send = 0.0
+    last_activity = time.monotonic()
     while not stop():
         if core.started and not pending:
             if duration_s is not None and plant.truth.time_s >= duration_s - 1e-9:
@@ -305,18 +312,25 @@ def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, res
             fresh = core.tick_usec == plant.truth.time_usec
             if not endpoint.send(core.tick_bytes if fresh else core.make_tick()):
                 return "disconnected"
-            pending, last_send = True, time.monotonic()
-        wait = 0.2 if not pending else min(0.2, max(0.0, last_send + resend_s - time.monotonic()))
+            pending, last_activity = True, time.monotonic()
+        wait = min(0.2, max(0.0, last_activity + resend_s - time.monotonic()))
         ready, _, _ = select.select([endpoint.fileno()], [], [], wait)
-        if not ready:
-            if pending and time.monotonic() - last_send >= resend_s:
+        if ready:
+            data = endpoint.recv()
+            if data is None:
+                return "disconnected"
+            last_activity = time.monotonic()
+            advanced = core.feed(data)
+        elif time.monotonic() - last_activity >= resend_s:
+            # quiet for too long: a false frame may be holding real bytes back, or the answer was lost
+            last_activity = time.monotonic()
+            advanced = core.on_timeout()
+            if not advanced and pending:
                 core.stats.resent += 1
-                pending = False
-            continue
-        data = endpoint.recv()
-        if data is None:
-            return "disconnected"
-        if core.feed(data):
+                pending = False  # send the same tick bytes again
+        else:
+            advanced = False
+        if advanced:
             pending = False
             if log is not None:
                 log.write(plant.truth)

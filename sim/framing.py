@@ -1,0 +1,81 @@
+"""A resynchronising MAVLink frame scanner for a link that may carry garbage.
+
+pymavlink's stream parser trusts a start byte: a false 0xFD in noise makes it take the next len+12
+bytes as one frame, and a real frame inside them is lost (the MAVLink C parser does the same). Here a
+frame is accepted only if its CRC (with the message's CRC_EXTRA) checks; otherwise the scanner steps
+one byte past the false start and looks again, so real frames hidden in a false one are still found.
+Unknown message ids cannot be CRC-checked and count as garbage.
+"""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import common as mavlink
+
+_V1, _V2 = 0xFE, 0xFD
+_MAX_BUFFER = 1 << 16
+
+
+class FrameScanner:
+    """Feed bytes, get CRC-checked messages; ``garbage`` counts rejected starts and skipped runs."""
+
+    def __init__(self, mav: mavlink.MAVLink):
+        self._mav = mav
+        self._buf = bytearray()
+        self.garbage = 0
+
+    def feed(self, data: bytes) -> list:
+        buf = self._buf
+        buf += data
+        if len(buf) > _MAX_BUFFER:  # a client flooding noise: keep only the tail
+            del buf[:-_MAX_BUFFER]
+            self.garbage += 1
+        out = []
+        while buf:
+            start = _first_start(buf)
+            if start < 0:
+                self.garbage += 1
+                buf.clear()
+                break
+            if start:
+                self.garbage += 1
+                del buf[:start]
+            need = _frame_length(buf)
+            if need is None or len(buf) < need:
+                break  # wait for the rest of the frame
+            try:
+                msg = self._mav.decode(bytearray(buf[:need]))
+            except Exception:  # noqa: BLE001 -- any decode failure on link bytes is garbage, never fatal
+                msg = None
+            if msg is None or isinstance(msg, mavlink.MAVLink_unknown):
+                self.garbage += 1
+                del buf[:1]
+                continue
+            out.append(msg)
+            del buf[:need]
+        return out
+
+    def skip_stalled(self) -> list:
+        """Give up on a partial frame that has waited too long (a false start claiming a long payload):
+        step past its start byte and rescan what is buffered."""
+        if not self._buf:
+            return []
+        self.garbage += 1
+        del self._buf[:1]
+        return self.feed(b"")
+
+
+def _first_start(buf: bytearray) -> int:
+    a, b = buf.find(_V2), buf.find(_V1)
+    if a < 0:
+        return b
+    if b < 0:
+        return a
+    return min(a, b)
+
+
+def _frame_length(buf: bytearray) -> int | None:
+    if len(buf) < 3:
+        return None
+    if buf[0] == _V2:
+        return 12 + buf[1] + (13 if buf[2] & 0x01 else 0)
+    return 8 + buf[1]
