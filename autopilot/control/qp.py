@@ -183,7 +183,7 @@ class OsqpBackend:
         rows = self.amat.shape[0]
         self.solver.setup(P=sp.triu(pmat, format="csc"), q=np.zeros(pmat.shape[0]), A=self.amat,
                           l=-np.full(rows, np.inf), u=np.full(rows, np.inf), verbose=False,
-                          warm_starting=True, eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=20000,
+                          warm_starting=True, eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=4000,
                           adaptive_rho=True)
 
     def solve(self, data: QpData) -> QpResult:
