@@ -8,6 +8,8 @@ be flown without the course loop.
 
 from __future__ import annotations
 
+import math
+
 from autopilot.control.api import ActuatorCommand, ControllerStatus, Setpoint, VehicleState
 from autopilot.control.artifact import Artifact
 from autopilot.control.heading import CoursePI
@@ -15,6 +17,19 @@ from autopilot.control.mixing import SURFACE_LIMIT_RAD, mix, mix_unclipped
 
 #: board period assumed on the first tick, before two timestamps exist (s)
 DEFAULT_DT_S = 0.05
+
+
+def _finite(*records) -> bool:
+    """True if every float in the given dataclasses / tuples is finite."""
+    for rec in records:
+        values = rec if isinstance(rec, tuple) else tuple(getattr(rec, f) for f in rec.__slots__)
+        for v in values:
+            if isinstance(v, tuple):
+                if not all(math.isfinite(x) for x in v):
+                    return False
+            elif not math.isfinite(v):
+                return False
+    return True
 
 
 class BaseController:
@@ -29,13 +44,23 @@ class BaseController:
                                   artifact.limits.roll_limit_rad)
         #: board ticks whose mixed surface demand exceeded +-25 deg before clipping
         self.surface_clips = 0
+        #: board ticks with a non-finite state or reference (the last good command was held)
+        self.bad_inputs = 0
         self._last_time_s: float | None = None
+        self._last_cmd = self._trim_command()
+
+    def _trim_command(self) -> ActuatorCommand:
+        t = self.artifact.trim
+        right, left = mix(t.elevator_rad, t.aileron_rad)
+        return ActuatorCommand(right, left, t.throttle)
 
     def reset(self) -> None:
         self.status = ControllerStatus()
         self.course_pi.reset()
         self.surface_clips = 0
+        self.bad_inputs = 0
         self._last_time_s = None
+        self._last_cmd = self._trim_command()
         self._reset_inner()
 
     def _dt(self, time_s: float) -> float:
@@ -45,6 +70,9 @@ class BaseController:
         return time_s - last
 
     def step(self, state: VehicleState, setpoint: Setpoint) -> ActuatorCommand:
+        if not _finite(state, setpoint):
+            self.bad_inputs += 1
+            return self._last_cmd
         dt = self._dt(state.time_s)
         roll_ref = self.course_pi.step(setpoint.course_rad, state.course_rad, dt,
                                        setpoint.roll_feedforward_rad)
@@ -53,16 +81,21 @@ class BaseController:
     def step_attitude(self, state: VehicleState, airspeed_ref_mps: float, altitude_ref_m: float,
                       roll_ref_rad: float) -> ActuatorCommand:
         """One board tick of the inner loops only (roll reference given directly, rad)."""
+        if not _finite(state, (airspeed_ref_mps, altitude_ref_m, roll_ref_rad)):
+            self.bad_inputs += 1
+            return self._last_cmd
         return self._command(state, airspeed_ref_mps, altitude_ref_m, roll_ref_rad, self._dt(state.time_s))
 
     def _command(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
                  dt: float) -> ActuatorCommand:
-        throttle, elevator, aileron = self._inner(state, airspeed_ref, altitude_ref, roll_ref, dt)
+        out = self._inner(state, airspeed_ref, altitude_ref, roll_ref, dt)
+        throttle, elevator, aileron = (float(v) for v in out)
         right_raw, left_raw = mix_unclipped(elevator, aileron)
         if max(abs(right_raw), abs(left_raw)) > SURFACE_LIMIT_RAD + 1e-9:
             self.surface_clips += 1
         right, left = mix(elevator, aileron)
-        return ActuatorCommand(right, left, min(max(throttle, 0.0), 1.0))
+        self._last_cmd = ActuatorCommand(right, left, min(max(throttle, 0.0), 1.0))
+        return self._last_cmd
 
     def _inner(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
                dt: float) -> tuple[float, float, float]:

@@ -31,3 +31,20 @@ def test_positive_aileron_is_right_trailing_edge_down():
 def test_factory_names_bad_value(kw, word):
     with pytest.raises(ValueError, match=word):
         make_controller(**kw)
+
+
+@pytest.mark.parametrize("kind", ["pid", "lqr", "trmpc"])
+def test_non_finite_input_holds_last_command_and_is_counted(kind):
+    from autopilot.control.api import Setpoint, VehicleState
+
+    c = make_controller(kind)
+    t = c.artifact.trim
+    good = VehicleState(0.0, 0, 0, 100, (13.5, 0, 0), 0, t.theta_rad, 0, 0, 0, 0, 13.5, t.u_mps, 0, t.w_mps,
+                        t.alpha_rad, 0, 0)
+    first = c.step(good, Setpoint(13.5, 100, 0.0))
+    assert all(type(v) is float for v in (first.elevon_right_rad, first.elevon_left_rad, first.throttle))
+    bad = VehicleState(0.05, 0, 0, math.nan, (13.5, 0, 0), 0, t.theta_rad, 0, 0, 0, 0, 13.5, t.u_mps, 0,
+                       t.w_mps, t.alpha_rad, 0, 0)
+    assert c.step(bad, Setpoint(13.5, 100, 0.0)) == first
+    assert c.step(good, Setpoint(math.inf, 100, 0.0)) == first
+    assert c.bad_inputs == 2
