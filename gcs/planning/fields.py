@@ -8,7 +8,6 @@ x east, y north, metres. Holes are exclusion zones.
 from __future__ import annotations
 
 import json
-import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -144,14 +143,14 @@ def _check_lonlat(coords, path: Path) -> None:
     if bad_lat.size:
         k = int(bad_lat[0])
         raise PlanningError(
-            f"field file {str(path)!r}: latitude {pts[k, 1]!r} at vertex {k} is outside "
+            f"field file {str(path)!r}: latitude {float(pts[k, 1])!r} at vertex {k} is outside "
             "[-90, 90]; the order is lon,lat (swapped?)"
         )
     bad_lon = np.flatnonzero(np.abs(pts[:, 0]) > 180.0)
     if bad_lon.size:
         k = int(bad_lon[0])
         raise PlanningError(
-            f"field file {str(path)!r}: longitude {pts[k, 0]!r} at vertex {k} is outside [-180, 180]"
+            f"field file {str(path)!r}: longitude {float(pts[k, 0])!r} at vertex {k} is outside [-180, 180]"
         )
 
 
@@ -242,7 +241,8 @@ def project(
     warnings: list[str] = []
     if geom.is_empty:
         raise PlanningError("the field polygon is empty")
-    c = geom.centroid
+    # an invalid ring's signed areas can cancel and throw the centroid anywhere: use its box centre
+    c = geom.centroid if geom.is_valid else geom.envelope.centroid
     origin = (float(c.y), float(c.x), float(ground_altitude_m))
 
     def fwd(coords):
@@ -291,6 +291,3 @@ def min_width_m(poly: Polygon | MultiPolygon) -> float:
     sides = np.hypot(*np.diff(xy[:3], axis=0).T)
     return float(min(sides))
 
-
-def is_finite_number(value) -> bool:
-    return isinstance(value, int | float) and math.isfinite(value)

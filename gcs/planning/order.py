@@ -4,17 +4,22 @@ Each lane piece i is flown in direction d (0 along the lane, 1 against it): node
 is the turn (m, Dubins) from the exit of node k to the entry of node l, ``start[l]`` the transit from
 the aircraft's start state, ``end[k]`` the way home after the last lane. Small problems are solved
 exactly (Held-Karp over pieces and directions); larger ones start from racetrack (skip-lane),
-boustrophedon and greedy orders and improve them with flips, relocations and segment reversals.
+boustrophedon and greedy orders and improve them with flips, relocations, segment reversals and exact
+re-solves of sliding windows of consecutive pieces.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
 #: pieces up to this many are ordered exactly (2^n * (2n)^2 work)
 EXACT_LIMIT = 10
+#: larger problems: runs of this many consecutive pieces are re-solved exactly, up to MAX_SWEEPS times
+WINDOW = 8
+MAX_SWEEPS = 6
 
 
 def path_cost(nodes: list[int], cost: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
@@ -54,7 +59,7 @@ def _held_karp(cost, start, end) -> list[int]:
     dp = np.full((full, n_nodes), np.inf)
     parent = np.full((full, n_nodes), -1, dtype=np.int64)
     dp[bits, nodes] = start
-    popcount = np.array([bin(m).count("1") for m in range(full)])
+    popcount = _popcount(pieces)
     for size in range(1, pieces):
         masks = np.flatnonzero(popcount == size)
         vals = dp[masks]
@@ -73,6 +78,15 @@ def _held_karp(cost, start, end) -> list[int]:
         seq.append(int(parent[mask, node]))
         mask &= ~int(bits[node])
     return seq[::-1]
+
+
+@functools.lru_cache(maxsize=16)
+def _popcount(bits: int) -> np.ndarray:
+    """Number of set bits of every mask below 2**bits."""
+    counts = np.zeros(1 << bits, dtype=np.int64)
+    for b in range(bits):
+        counts[1 << b:2 << b] = counts[:1 << b] + 1
+    return counts
 
 
 def _directions(pieces: list[int], cost, start, end) -> list[int]:
@@ -133,7 +147,35 @@ def _heuristic(cost, start, end, strips, improve: bool) -> list[int]:
         length = path_cost(nodes, cost, start, end)
         if length < best_len:
             best, best_len = nodes, length
-    return _improve(best, c, s, e) if improve else best
+    if not improve:
+        return best
+    nodes = _improve(best, c, s, e)
+    for _ in range(MAX_SWEEPS):
+        polished = _window_polish(nodes, cost, start, end)
+        if polished is None:
+            break
+        nodes = _improve(polished, c, s, e)
+    return nodes
+
+
+def _window_polish(nodes: list[int], cost, start, end) -> list[int] | None:
+    """Re-solve every run of WINDOW consecutive pieces exactly, its neighbours fixed; None if no gain."""
+    n = len(nodes)
+    gained = False
+    nodes = list(nodes)
+    for i in range(0, max(1, n - WINDOW + 1)):
+        sub = nodes[i:i + WINDOW]
+        ids = np.array([2 * (k // 2) + d for k in sub for d in (0, 1)])
+        sub_start = cost[nodes[i - 1], ids] if i > 0 else start[ids]
+        sub_end = cost[ids, nodes[i + len(sub)]] if i + len(sub) < n else end[ids]
+        sub_cost = cost[np.ix_(ids, ids)]
+        local = [int(np.flatnonzero(ids == k)[0]) for k in sub]
+        before = path_cost(local, sub_cost, sub_start, sub_end)
+        best = _held_karp(sub_cost, sub_start, sub_end)
+        if path_cost(best, sub_cost, sub_start, sub_end) < before - 1e-6:
+            nodes[i:i + len(sub)] = [int(ids[k]) for k in best]
+            gained = True
+    return nodes if gained else None
 
 
 def _improve(nodes: list[int], c, s, e, max_passes: int = 50) -> list[int]:

@@ -31,6 +31,8 @@ MAX_HOME_DISTANCE_M = 50_000.0
 HOLE_PENALTY_M = 1e6
 #: angle candidates fully planned after the quick estimate, besides the hull's edges
 ANGLE_CANDIDATES = 2
+#: pieces up to this many are ordered exactly while ranking angle candidates
+CANDIDATE_EXACT_LIMIT = 8
 
 
 @dataclass
@@ -142,7 +144,6 @@ def _route(
     band: float,
     holes,
     entry_point,
-    polish: bool,
 ) -> _Route:
     entries, exits = _states(lanes, band)
     n = len(entries)
@@ -158,7 +159,8 @@ def _route(
         d = np.hypot(entries[:, 0] - entry_point[0], entries[:, 1] - entry_point[1])
         start = np.where(np.isclose(d, d.min(), atol=1e-6), start, np.inf)
     strips = [lane.strip for lane in lanes]
-    nodes = order_mod.order(cost, start, end, strips, improve=polish)
+    # a candidate angle is only ranked: a small exact solve or the heuristic's best seed will do
+    nodes = order_mod.order(cost, start, end, strips, exact_limit=CANDIDATE_EXACT_LIMIT, improve=False)
     return _Route(bearing, lanes, nodes, entries, exits, cost, start, end)
 
 
@@ -262,11 +264,10 @@ def plan_survey(scenario: Scenario, geometry: Polygon | MultiPolygon | None = No
     routes = []
     for b in bearings:
         pieces = lanes_mod.lanes_at(poly, b, spacing, swath, clearance)
-        routes.append(_route(pieces, b, start_state, (hx, hy), radius, band, holes, entry, polish=False))
+        routes.append(_route(pieces, b, start_state, (hx, hy), radius, band, holes, entry))
     best = min(routes, key=lambda r: r.length_m)
-    best = _route(
-        best.lanes, best.bearing_deg, start_state, (hx, hy), radius, band, holes, entry, polish=True
-    )
+    strips = [lane.strip for lane in best.lanes]
+    best.nodes = order_mod.order(best.cost, best.start_cost, best.end_cost, strips)
     if holes is not None and best.length_m >= HOLE_PENALTY_M:
         warnings.append("no lane order avoids every hole; a turn crosses an exclusion zone")
 
