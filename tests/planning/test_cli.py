@@ -35,7 +35,8 @@ def test_default_run_prints_one_json_object(tmp_path):
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["lanes"] == 8 and summary["coverage_pct"] == 100.0
-    assert sorted(p.name for p in out.iterdir()) == ["olcenengo.geojson", "olcenengo.plan", "olcenengo.waypoints"]
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["olcenengo.geojson", "olcenengo.plan", "olcenengo.waypoints"]
     geo = json.loads((out / "olcenengo.geojson").read_text())
     kinds = {f["properties"]["kind"] for f in geo["features"]}
     assert kinds == {"field", "lane", "footprint", "path"}
@@ -63,7 +64,8 @@ def test_camera_scenario_warns_about_the_trigger_interval(tmp_path, capsys, writ
     summary = json.loads(cap.out)
     assert summary["altitude_m"] == pytest.approx(72.0)
     assert summary["lane_spacing_m"] == pytest.approx(19.2)
-    assert not summary["trigger"]["ok"] and summary["trigger"]["max_front_overlap_pct"] == pytest.approx(71.88, 0.01)
+    assert not summary["trigger"]["ok"]
+    assert summary["trigger"]["max_front_overlap_pct"] == pytest.approx(71.88, 0.01)
     assert "front overlap <= 71.9 % would work" in cap.err
 
 
