@@ -9,21 +9,19 @@ Unknown message ids cannot be CRC-checked and count as garbage.
 
 from __future__ import annotations
 
-from pymavlink.dialects.v20 import common as mavlink
+from sim.mavframe import Frame, check_frame, frame_length
 
-_V1, _V2 = 0xFE, 0xFD
 _MAX_BUFFER = 1 << 16
 
 
 class FrameScanner:
-    """Feed bytes, get CRC-checked messages; ``garbage`` counts rejected starts and skipped runs."""
+    """Feed bytes, get CRC-checked :class:`Frame` s; ``garbage`` counts rejected starts and skipped runs."""
 
-    def __init__(self, mav: mavlink.MAVLink):
-        self._mav = mav
+    def __init__(self):
         self._buf = bytearray()
         self.garbage = 0
 
-    def feed(self, data: bytes) -> list:
+    def feed(self, data: bytes) -> list[Frame]:
         buf = self._buf
         buf += data
         if len(buf) > _MAX_BUFFER:  # a client flooding noise: keep only the tail
@@ -39,22 +37,19 @@ class FrameScanner:
             if start:
                 self.garbage += 1
                 del buf[:start]
-            need = _frame_length(buf)
+            need = frame_length(buf)
             if need is None or len(buf) < need:
                 break  # wait for the rest of the frame
-            try:
-                msg = self._mav.decode(bytearray(buf[:need]))
-            except Exception:  # noqa: BLE001 -- any decode failure on link bytes is garbage, never fatal
-                msg = None
-            if msg is None or isinstance(msg, mavlink.MAVLink_unknown):
+            frame = check_frame(bytes(buf[:need]))
+            if frame is None:
                 self.garbage += 1
                 del buf[:1]
                 continue
-            out.append(msg)
+            out.append(frame)
             del buf[:need]
         return out
 
-    def skip_stalled(self) -> list:
+    def skip_stalled(self) -> list[Frame]:
         """Give up on a partial frame that has waited too long (a false start claiming a long payload):
         step past its start byte and rescan what is buffered."""
         if not self._buf:
@@ -65,17 +60,9 @@ class FrameScanner:
 
 
 def _first_start(buf: bytearray) -> int:
-    a, b = buf.find(_V2), buf.find(_V1)
+    a, b = buf.find(0xFD), buf.find(0xFE)
     if a < 0:
         return b
     if b < 0:
         return a
     return min(a, b)
-
-
-def _frame_length(buf: bytearray) -> int | None:
-    if len(buf) < 3:
-        return None
-    if buf[0] == _V2:
-        return 12 + buf[1] + (13 if buf[2] & 0x01 else 0)
-    return 8 + buf[1]

@@ -22,8 +22,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-from pymavlink.dialects.v20 import common as mavlink
-
+from sim import mavframe as mf
 from sim.atmosphere import isa_density
 from sim.framing import FrameScanner
 from sim.plant import Plant
@@ -32,8 +31,6 @@ from sim.truthlog import TruthLog
 SIM_SYSID = 1
 SIM_COMPID = 51
 CONTROL_SCALE_RAD = math.radians(25.0)  # controls[0], [1] are elevon deflection / 25 deg
-MSG_HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
-MSG_ACTUATORS = mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 RHO0 = 1.225
 
 
@@ -71,8 +68,8 @@ class Lockstep:
         n = round(self.board_period / 0.01)
         if n < 1 or abs(n * 0.01 - self.board_period) > 1e-9:
             raise ValueError(f"board period must be a positive multiple of 0.01 s, got {self.board_period!r}")
-        self._mav = mavlink.MAVLink(None, srcSystem=SIM_SYSID, srcComponent=SIM_COMPID)
-        self._parser = self._new_parser()
+        self._enc = mf.Encoder(SIM_SYSID, SIM_COMPID)
+        self._parser = FrameScanner()
         self._garbage_before = 0
         self.started = False  # first HEARTBEAT seen on this connection
         self.tick_bytes = b""
@@ -80,43 +77,39 @@ class Lockstep:
         t = self.plant.truth
         self._cmd = (t.elevon_right_rad, t.elevon_left_rad, t.throttle)
 
-    @staticmethod
-    def _new_parser() -> FrameScanner:
-        return FrameScanner(mavlink.MAVLink(None, srcSystem=SIM_SYSID, srcComponent=SIM_COMPID))
-
     def reset_connection(self) -> None:
         """A new client: forget half-parsed bytes and wait for its HEARTBEAT again."""
         self._garbage_before = self.bad_frames
-        self._parser = self._new_parser()
+        self._parser = FrameScanner()
         self.started = False
 
     def make_tick(self) -> bytes:
         """Encode the current plant sample as this tick's bytes (also kept in ``tick_bytes``)."""
-        mav = self._mav
+        enc = self._enc
         t, s = self.plant.truth, self.plant.sensors
         usec = t.time_usec
         out = []
         if s.gps is not None:
             g = s.gps
+            vn, ve, vd = g.velocity_ned_mps
             cog = int(round(math.degrees(g.course_rad) * 100)) % 36000
-            out.append(mav.hil_gps_encode(
-                usec, 3, int(round(g.lat_deg * 1e7)), int(round(g.lon_deg * 1e7)),
-                int(round(g.alt_amsl_m * 1000)),
+            out.append(enc.frame(mf.MSG_HIL_GPS, mf.HIL_GPS.pack(
+                usec, round(g.lat_deg * 1e7), round(g.lon_deg * 1e7), round(g.alt_amsl_m * 1000),
                 _u16(g.eph_m * 100), _u16(g.epv_m * 100), _u16(g.ground_speed_mps * 100),
-                _i16(g.velocity_ned_mps[0] * 100), _i16(g.velocity_ned_mps[1] * 100),
-                _i16(g.velocity_ned_mps[2] * 100), cog, g.satellites, 0, 0).pack(mav))
+                _i16(vn * 100), _i16(ve * 100), _i16(vd * 100), cog, 3, g.satellites, 0, 0)))
         # indicated airspeed from the true one and the local density (EAS: no compressibility at these speeds)
         ias = t.airspeed_mps * math.sqrt(isa_density(t.alt_amsl_m) / RHO0)
         sf = t.specific_force_mps2
-        out.append(mav.hil_state_quaternion_encode(
-            usec, list(t.quaternion), t.p_radps, t.q_radps, t.r_radps, int(round(t.lat_deg * 1e7)),
-            int(round(t.lon_deg * 1e7)), int(round(t.alt_amsl_m * 1000)), _i16(t.velocity_ned_mps[0] * 100),
-            _i16(t.velocity_ned_mps[1] * 100), _i16(t.velocity_ned_mps[2] * 100), _u16(ias * 100),
-            _u16(t.airspeed_mps * 100), _i16(sf[0] / 9.80665 * 1000), _i16(sf[1] / 9.80665 * 1000),
-            _i16(sf[2] / 9.80665 * 1000)).pack(mav))
-        out.append(mav.hil_sensor_encode(
+        vn, ve, vd = t.velocity_ned_mps
+        mg = 1000.0 / 9.80665
+        out.append(enc.frame(mf.MSG_HIL_STATE_QUATERNION, mf.HIL_STATE_QUATERNION.pack(
+            usec, *t.quaternion, t.p_radps, t.q_radps, t.r_radps, round(t.lat_deg * 1e7),
+            round(t.lon_deg * 1e7), round(t.alt_amsl_m * 1000), _i16(vn * 100), _i16(ve * 100),
+            _i16(vd * 100), _u16(ias * 100), _u16(t.airspeed_mps * 100), _i16(sf[0] * mg), _i16(sf[1] * mg),
+            _i16(sf[2] * mg))))
+        out.append(enc.frame(mf.MSG_HIL_SENSOR, mf.HIL_SENSOR.pack(
             usec, *s.accel_mps2, *s.gyro_radps, *s.mag_gauss, s.abs_pressure_hpa, s.diff_pressure_hpa,
-            s.pressure_alt_m, s.temperature_c, 0x1FFF, 0).pack(mav))
+            s.pressure_alt_m, s.temperature_c, 0x1FFF, 0)))
         self.tick_bytes = b"".join(out)
         self.tick_usec = usec
         self.stats.ticks += 1
@@ -135,19 +128,20 @@ class Lockstep:
     def bad_frames(self) -> int:
         return self._garbage_before + self._parser.garbage
 
-    def _handle(self, msgs: list) -> bool:
+    def _handle(self, msgs: list[mf.Frame]) -> bool:
         advanced = False
-        for msg in msgs:
-            mid = msg.get_msgId()
-            if mid == MSG_HEARTBEAT:
+        for frame in msgs:
+            mid = frame.msgid
+            if mid == mf.MSG_HEARTBEAT:
                 self.started = True
-            elif mid == MSG_ACTUATORS and self.started and self.tick_usec >= 0 and not advanced:
-                if msg.time_usec < self.tick_usec:
+            elif mid == mf.MSG_HIL_ACTUATOR_CONTROLS and self.started and not advanced:
+                time_usec, _flags, *rest = mf.HIL_ACTUATOR_CONTROLS.unpack(frame.payload)
+                if time_usec < self.tick_usec:
                     self.stats.stale += 1
                     continue
-                self._apply(msg.controls)
+                self._apply(rest[:16])
                 advanced = True
-            elif mid == MSG_ACTUATORS and advanced:
+            elif mid == mf.MSG_HIL_ACTUATOR_CONTROLS and advanced:
                 self.stats.stale += 1  # a second answer in the same read: the tick is already taken
             else:
                 self.stats.unexpected += 1

@@ -24,6 +24,23 @@ import numpy as np
 from sim import dynamics as dyn
 from sim.airframe import Airframe
 from sim.geo import LocalFrame
+from sim.observe import (
+    T_ALT,
+    T_COURSE,
+    T_LAT,
+    T_LON,
+    T_PHI,
+    T_PSI,
+    T_SIZE,
+    T_THETA,
+    T_UR,
+    T_VD,
+    T_VE,
+    T_VN,
+    T_VR,
+    T_WR,
+    truth_values,
+)
 from sim.sensors import SensorModel, Sensors
 from sim.trim import trim
 
@@ -214,10 +231,12 @@ class Plant:
         self._no_noise = np.zeros((1, 3))
         self._steps = 0
         self._crashed = False
+        self._obs = np.zeros(T_SIZE)
         self._sensor_model = SensorModel(self._rng.sensors)
         self._update_aux()
         self._truth = self._make_truth()
-        self._sensors = self._sensor_model.sample(self._truth, self._alt_amsl(), gps_due=True)
+        self._sensors = self._sensor_model.sample(self._x, self._aux, self._truth, self._alt_amsl(),
+                                                  gps_due=True)
 
     # ---- public -------------------------------------------------------------------------------
     @property
@@ -261,7 +280,7 @@ class Plant:
             self._integrate(chunk)
             remaining -= chunk
         self._truth = self._make_truth()
-        self._sensors = self._sensor_model.sample(self._truth, self._alt_amsl(),
+        self._sensors = self._sensor_model.sample(self._x, self._aux, self._truth, self._alt_amsl(),
                                                   gps_due=self._steps // 10 != gps_before)
         return self._truth
 
@@ -274,17 +293,12 @@ class Plant:
             self._steps += n
             return
         noise = self._rng.turbulence.standard_normal((n, 3)) if self._w20 > 0 else self._no_noise
-        prev = self._x.copy()
-        dyn.integrate(self._x, self._surf, self._cmd, self._prm, self._alt_ref, self._wind, self._w20,
-                      self._gust_state, self._gust, noise, n, DT, self._aux)
+        ok = dyn.integrate(self._x, self._surf, self._cmd, self._prm, self._alt_ref, self._wind, self._w20,
+                           self._gust_state, self._gust, noise, n, DT, self._aux)
         self._steps += n
-        if not np.all(np.isfinite(self._x)) or self._x[2] > 0.0:
-            # ground contact (or a numerically broken state): the aircraft stops where it came down
+        if not ok:
+            # ground contact (or a numerically broken state): the aircraft stays where it came down
             self._crashed = True
-            self._x = prev
-            self._x[2] = 0.0
-            self._x[3:6] = 0.0
-            self._x[10:13] = 0.0
             self._update_aux()
 
     def _update_aux(self) -> None:
@@ -302,22 +316,18 @@ class Plant:
 
     def _make_truth(self) -> Truth:
         x, aux = self._x, self._aux
-        e0, e1, e2, e3 = (float(v) for v in x[6:10])
-        phi, theta, psi = dyn.quat_to_euler(e0, e1, e2, e3)
-        u, v, w = float(x[3]), float(x[4]), float(x[5])
-        vn, ve, vd = dyn.body_to_ned(e0, e1, e2, e3, u, v, w)
-        va, alpha, beta = float(aux[0]), float(aux[1]), float(aux[2])
-        lat, lon, alt = self._frame.to_geodetic(float(x[0]), float(x[1]), float(x[2]))
+        truth_values(x, aux, self._frame.vector, self._obs)
+        o = self._obs.tolist()
+        xs = x.tolist()
         return Truth(
             time_s=self._steps / 100.0, time_usec=self._steps * STEP_USEC,
-            north_m=float(x[0]), east_m=float(x[1]), altitude_m=float(-x[2]), velocity_ned_mps=(vn, ve, vd),
-            quaternion=(e0, e1, e2, e3), roll_rad=phi, pitch_rad=theta, yaw_rad=psi,
-            p_radps=float(x[10]), q_radps=float(x[11]), r_radps=float(x[12]), airspeed_mps=va,
-            u_mps=va * math.cos(alpha) * math.cos(beta), v_mps=va * math.sin(beta),
-            w_mps=va * math.sin(alpha) * math.cos(beta), alpha_rad=alpha, beta_rad=beta,
-            course_rad=math.atan2(ve, vn), lat_deg=lat, lon_deg=lon, alt_amsl_m=alt,
+            north_m=xs[0], east_m=xs[1], altitude_m=-xs[2], velocity_ned_mps=(o[T_VN], o[T_VE], o[T_VD]),
+            quaternion=(xs[6], xs[7], xs[8], xs[9]), roll_rad=o[T_PHI], pitch_rad=o[T_THETA],
+            yaw_rad=o[T_PSI],
+            p_radps=xs[10], q_radps=xs[11], r_radps=xs[12], airspeed_mps=float(aux[0]),
+            u_mps=o[T_UR], v_mps=o[T_VR], w_mps=o[T_WR], alpha_rad=float(aux[1]), beta_rad=float(aux[2]),
+            course_rad=o[T_COURSE], lat_deg=o[T_LAT], lon_deg=o[T_LON], alt_amsl_m=o[T_ALT],
             elevon_right_rad=float(self._surf[0]), elevon_left_rad=float(self._surf[1]),
             throttle=float(self._surf[2]), specific_force_mps2=(float(aux[3]), float(aux[4]), float(aux[5])),
             gust_body_mps=(float(self._gust[0]), float(self._gust[1]), float(self._gust[2])),
             crashed=self._crashed)
-

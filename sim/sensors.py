@@ -13,8 +13,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.atmosphere import isa_density, isa_pressure, isa_temperature
-from sim.dynamics import ned_to_body
+from sim.observe import (
+    S_AX,
+    S_AY,
+    S_AZ,
+    S_DIFF,
+    S_GX,
+    S_GY,
+    S_GZ,
+    S_MX,
+    S_MY,
+    S_MZ,
+    S_PALT,
+    S_PRESS,
+    S_SIZE,
+    S_TEMP,
+    sensor_values,
+)
 
 ACCEL_SIGMA = 0.05  # m/s^2
 GYRO_SIGMA = 0.003  # rad/s
@@ -60,34 +75,24 @@ class Sensors:
     gps: GpsFix | None
 
 
-def pressure_altitude(pressure_pa: float) -> float:
-    """ISA altitude (m) of a static pressure (Pa)."""
-    return 288.15 / 0.0065 * (1.0 - (pressure_pa / 101325.0) ** (1.0 / 5.25588))
-
-
 class SensorModel:
-    """Draws sensor samples from truth with noise from ``rng`` (a numpy Generator)."""
+    """Draws sensor samples from the plant state with noise from ``rng`` (a numpy Generator)."""
 
     def __init__(self, rng: np.random.Generator):
         self._rng = rng
+        self._sigma = np.array([ACCEL_SIGMA] * 3 + [GYRO_SIGMA] * 3 + [MAG_SIGMA] * 3
+                               + [BARO_SIGMA_HPA, DIFF_SIGMA_HPA])
+        self._field = np.array(EARTH_FIELD_NED)
+        self._out = np.zeros(S_SIZE)
 
-    def sample(self, truth, alt_amsl_m: float, gps_due: bool) -> Sensors:
-        n = self._rng.standard_normal(11).tolist()
-        e0, e1, e2, e3 = truth.quaternion
-        mx, my, mz = ned_to_body(e0, e1, e2, e3, *EARTH_FIELD_NED)
-        p_hpa = isa_pressure(alt_amsl_m) / 100.0 + BARO_SIGMA_HPA * n[9]
-        q_hpa = 0.5 * isa_density(alt_amsl_m) * truth.airspeed_mps**2 / 100.0 + DIFF_SIGMA_HPA * n[10]
-        sf = truth.specific_force_mps2
-        gps = self._gps(truth) if gps_due else None
-        return Sensors(
-            time_usec=truth.time_usec,
-            accel_mps2=(sf[0] + ACCEL_SIGMA * n[0], sf[1] + ACCEL_SIGMA * n[1], sf[2] + ACCEL_SIGMA * n[2]),
-            gyro_radps=(truth.p_radps + GYRO_SIGMA * n[3], truth.q_radps + GYRO_SIGMA * n[4],
-                        truth.r_radps + GYRO_SIGMA * n[5]),
-            mag_gauss=(mx + MAG_SIGMA * n[6], my + MAG_SIGMA * n[7], mz + MAG_SIGMA * n[8]),
-            abs_pressure_hpa=p_hpa, diff_pressure_hpa=max(q_hpa, 0.0),
-            pressure_alt_m=pressure_altitude(p_hpa * 100.0),
-            temperature_c=float(isa_temperature(alt_amsl_m)) - 273.15, gps=gps)
+    def sample(self, x: np.ndarray, aux: np.ndarray, truth, alt_amsl_m: float, gps_due: bool) -> Sensors:
+        """``x``, ``aux``: the physics state and forces() read-out behind ``truth`` (a Truth)."""
+        sensor_values(x, aux, alt_amsl_m, self._field, self._sigma, self._rng.standard_normal(11), self._out)
+        v = self._out.tolist()
+        return Sensors(time_usec=truth.time_usec, accel_mps2=(v[S_AX], v[S_AY], v[S_AZ]),
+                       gyro_radps=(v[S_GX], v[S_GY], v[S_GZ]), mag_gauss=(v[S_MX], v[S_MY], v[S_MZ]),
+                       abs_pressure_hpa=v[S_PRESS], diff_pressure_hpa=v[S_DIFF], pressure_alt_m=v[S_PALT],
+                       temperature_c=v[S_TEMP], gps=self._gps(truth) if gps_due else None)
 
     def _gps(self, truth) -> GpsFix:
         n = self._rng.standard_normal(6).tolist()
