@@ -33,3 +33,60 @@ def collect(conn, kinds, duration: float) -> list:
         if m is not None:
             out.append(m)
     return out
+
+
+def default_survey():
+    """The planner's default survey (the paper's field) as MISSION_ITEM_INT-like items (no home)."""
+    import gcs.planning as planning
+    return planning.plan_survey(planning.default_scenario()).items
+
+
+def lane_legs(items) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """(start, end) lat/lon (deg) of every leg flown with the camera on: the survey's lanes."""
+    legs, last_wp, start, camera_on = [], None, None, False
+    for it in items:
+        if it.command == 16:
+            point = (it.x * 1e-7, it.y * 1e-7)
+            if camera_on and start is not None:
+                legs.append((start, point))
+            start = point
+            last_wp = point
+        elif it.command == 206:
+            camera_on = it.param1 > 0
+            start = last_wp
+    return legs
+
+
+def lane_cte(truth_csv, items, home) -> tuple[list[float], dict]:
+    """Cross-track errors (m) on the lanes from the sim's ground-truth log, plus per-lane counts.
+
+    A truth row counts for a lane when its along-track position lies within the lane; its error is
+    the cross-product form of the paper's CTE on that lane's line.
+    """
+    import numpy as np
+    import pymap3d
+    data = read_truth(truth_csv)
+    n, e = data["north_m"], data["east_m"]
+    errors, counts = [], {}
+    for index, (a, b) in enumerate(lane_legs(items)):
+        an, ae, _ = pymap3d.geodetic2ned(a[0], a[1], home[2], *home)
+        bn, be, _ = pymap3d.geodetic2ned(b[0], b[1], home[2], *home)
+        dn, de = bn - an, be - ae
+        length = float(np.hypot(dn, de))
+        along = ((n - an) * dn + (e - ae) * de) / length
+        cross = (dn * (e - ae) - de * (n - an)) / length
+        # the pass along this lane: near its line and between its ends, in its direction
+        heading_ok = (data["vn_mps"] * dn + data["ve_mps"] * de) > 0
+        mask = (along >= 0) & (along <= length) & (np.abs(cross) < 15.0) & heading_ok
+        counts[index] = int(mask.sum())
+        errors.extend(cross[mask].tolist())
+    return errors, counts
+
+
+def read_truth(path):
+    """The sim's ground-truth CSV (``#`` header lines, then a column row) as a structured array."""
+    import io
+
+    import numpy as np
+    lines = [ln for ln in open(path).read().splitlines() if not ln.startswith("#")]
+    return np.genfromtxt(io.StringIO("\n".join(lines)), delimiter=",", names=True)

@@ -1,0 +1,247 @@
+"""Acceptance: the default survey flown in lockstep at max speed on real `cropwing sim` + `cropwing
+autopilot` processes, driven by MAVSDK-Python, pymavlink and MAVProxy."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+sys.path.insert(0, str(Path(__file__).parent))
+from ap_helpers import collect, default_survey, gcs_connection, lane_cte, lane_legs, read_truth, wait_msg  # noqa: E402
+from conftest import free_port  # noqa: E402
+
+pytestmark = pytest.mark.slow
+
+SURFACE_LIMIT = math.radians(25.0) + 1e-6
+
+
+def start_pair(sim, autopilot, tmp_path, api=None, gcs_port=None, extra=()):
+    truth = tmp_path / "truth.csv"
+    sim_proc, sim_port = sim("--disturbance", "paper", "--spread", "0.1", "--seed", "1", "--log", str(truth))
+    ap_proc, port = autopilot("--seed", "1", *extra, sim=f"tcp:127.0.0.1:{sim_port}",
+                              api=api or "none", gcs_port=gcs_port)
+    return sim_proc, ap_proc, port, truth
+
+
+def check_track(truth, items, home):
+    errors, counts = lane_cte(truth, items, home)
+    # a 200 m lane is ~296 board ticks at 13.5 m/s: most of each must be within 15 m of the lane
+    assert all(c > 250 for c in counts.values()), f"a lane was not flown: {counts}"
+    err = np.array(errors)
+    rms, worst = float(np.sqrt(np.mean(err ** 2))), float(np.abs(err).max())
+    data = read_truth(truth)
+    assert np.abs(data["elevon_right_rad"]).max() <= SURFACE_LIMIT
+    assert np.abs(data["elevon_left_rad"]).max() <= SURFACE_LIMIT
+    assert not data["crashed"].any()
+    return rms, worst
+
+
+async def _mavsdk_flight(url: str, items):
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.mission import MissionAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    from mavsdk.plugins.mission import MissionItem, MissionPlan
+
+    plan_items, speed = [], float("nan")
+    for it in items:
+        if it.command == 178:
+            speed = it.param2
+        elif it.command == 16:
+            plan_items.append([it.x * 1e-7, it.y * 1e-7, it.z, it.param2, None])
+        elif it.command == 206 and plan_items:
+            plan_items[-1][4] = it.param1
+    mission_items = []
+    for lat, lon, alt, radius, cam in plan_items:
+        kwargs = {}
+        if cam is not None:
+            kwargs = dict(camera_action=MissionItem.CameraAction.START_PHOTO_DISTANCE if cam > 0
+                          else MissionItem.CameraAction.STOP_PHOTO_DISTANCE, camera_photo_distance_m=cam)
+        mission_items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=alt,
+                                         speed_m_s=speed, is_fly_through=True, acceptance_radius_m=radius,
+                                         **kwargs))
+    plan = MissionPlan(mission_items)
+    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(config) as mavsdk:
+        await mavsdk.add_any_connection(url)
+        system = await mavsdk.first_autopilot(timeout_s=15.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        telemetry, mission, action = TelemetryAsync(system), MissionAsync(system), ActionAsync(system)
+
+        async def healthy():
+            async for health in telemetry.subscribe_health():
+                if health.is_global_position_ok and health.is_home_position_ok:
+                    return
+        await asyncio.wait_for(healthy(), 30)
+        await mission.upload_mission(plan)
+        await action.arm()
+        await mission.start_mission()
+        seen = []
+
+        async def follow():
+            async for progress in mission.subscribe_mission_progress():
+                seen.append((progress.current, progress.total))
+                if progress.total and progress.current == progress.total:
+                    return
+        await asyncio.wait_for(follow(), 120)
+        finished = await mission.is_mission_finished()
+        downloaded = await mission.download_mission()
+        await action.return_to_launch()
+        return plan, downloaded, seen, finished
+
+
+def test_mavsdk_flies_default_survey(sim, autopilot, tmp_path):
+    api_port = free_port()
+    items = default_survey()
+    sim_proc, ap_proc, _, truth = start_pair(sim, autopilot, tmp_path, api=f"udpout:127.0.0.1:{api_port}")
+    plan, downloaded, seen, finished = asyncio.run(_mavsdk_flight(f"udpin://0.0.0.0:{api_port}", items))
+    assert finished
+    total = len(plan.mission_items)
+    assert seen[-1] == (total, total) and len({c for c, _ in seen}) > total // 2
+    assert len(downloaded.mission_items) == total
+    for up, down in zip(plan.mission_items, downloaded.mission_items, strict=True):
+        assert abs(up.latitude_deg - down.latitude_deg) < 1e-7
+        assert abs(up.longitude_deg - down.longitude_deg) < 1e-7
+        assert up.relative_altitude_m == pytest.approx(down.relative_altitude_m)
+        assert up.acceptance_radius_m == pytest.approx(down.acceptance_radius_m)
+        assert up.camera_action == down.camera_action
+    ap_proc.stop()
+    sim_proc.stop()
+    import gcs.planning as planning
+    home = planning.plan_survey(planning.default_scenario()).home
+    rms, worst = check_track(truth, items, home)
+    print(f"MAVSDK survey: lane CTE RMS {rms:.2f} m, max {worst:.2f} m")
+    assert rms <= 1.0 and worst <= 3.0, f"lane CTE RMS {rms:.2f} m, max {worst:.2f} m"
+
+
+def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
+    from pymavlink.dialects.v20 import ardupilotmega as mav
+    items = default_survey()
+    sim_proc, ap_proc, port, truth = start_pair(sim, autopilot, tmp_path)
+    conn = gcs_connection(port)
+    conn.mav.mission_count_send(1, 1, len(items), 0)
+    while True:
+        m = wait_msg(conn, ["MISSION_REQUEST_INT", "MISSION_ACK"], 5)
+        assert m is not None
+        if m.get_type() == "MISSION_ACK":
+            assert m.type == 0
+            break
+        it = items[m.seq]
+        conn.mav.mission_item_int_send(1, 1, it.seq, it.frame, it.command, it.current, it.autocontinue,
+                                       it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, 0)
+    reached, shots, last = set(), 0, None
+
+    def note_reached(m):
+        if m.get_type() == "MISSION_ITEM_REACHED":
+            reached.add(m.seq)
+        return m.get_type() == "HEARTBEAT"
+    conn.set_mode("AUTO")
+    assert wait_msg(conn, ["HEARTBEAT", "MISSION_ITEM_REACHED"], 5,
+                    lambda m: note_reached(m) and m.custom_mode == 10) is not None
+    conn.arducopter_arm()
+    assert wait_msg(conn, ["HEARTBEAT", "MISSION_ITEM_REACHED"], 5,
+                    lambda m: note_reached(m) and m.base_mode & 128) is not None
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        m = conn.recv_match(type=["MISSION_ITEM_REACHED", "MISSION_CURRENT", "CAMERA_TRIGGER"], blocking=True,
+                            timeout=1)
+        if m is None:
+            continue
+        if m.get_type() == "MISSION_ITEM_REACHED":
+            reached.add(m.seq)
+        elif m.get_type() == "CAMERA_TRIGGER":
+            shots += 1
+        else:
+            last = m
+            if m.mission_state == 5:
+                break
+    assert last is not None and last.mission_state == 5 and last.seq == len(items) - 1
+    assert reached == set(range(len(items)))
+    assert shots >= 8 * 8  # 8 lanes, every 20 m over 200 m
+    # after the mission it loiters; RTL from mavutil returns home
+    conn.set_mode_rtl()
+    ack = wait_msg(conn, "COMMAND_ACK", 5, lambda a: a.command == 20)
+    assert ack is not None and ack.result == 0
+    assert wait_msg(conn, "HEARTBEAT", 5, lambda h: h.custom_mode == 11) is not None
+    home = wait_msg(conn, "HOME_POSITION", 10)
+    assert home is not None
+    close = None
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        pos = wait_msg(conn, "GLOBAL_POSITION_INT", 2)
+        if pos is None:
+            continue
+        import pymap3d
+        n, e, _ = pymap3d.geodetic2ned(pos.lat * 1e-7, pos.lon * 1e-7, 0, home.latitude * 1e-7,
+                                       home.longitude * 1e-7, 0)
+        if math.hypot(n, e) < 100 and abs(pos.relative_alt * 1e-3 - 100) < 10:
+            close = (n, e)
+            break
+    assert close is not None, "RTL never came back within 100 m of home"
+    # GUIDED by DO_REPOSITION (COMMAND_INT, frame 6)
+    target = lane_legs(items)[0][0]
+    conn.mav.command_int_send(1, 1, 6, mav.MAV_CMD_DO_REPOSITION, 0, 0, -1, 1, 60, math.nan,
+                              int(target[0] * 1e7), int(target[1] * 1e7), 100.0)
+    ack = wait_msg(conn, "COMMAND_ACK", 5, lambda a: a.command == mav.MAV_CMD_DO_REPOSITION)
+    assert ack is not None and ack.result == 0
+    assert wait_msg(conn, "HEARTBEAT", 5, lambda h: h.custom_mode == 15) is not None
+    ap_proc.stop()
+    sim_proc.stop()
+
+
+def test_mavproxy_wp_load_mode_auto_arm(sim, autopilot, tmp_path):
+    import gcs.planning as planning
+    plan = planning.plan_survey(planning.default_scenario())
+    wp = tmp_path / "survey.waypoints"
+    home = plan.home
+    lines = ["QGC WPL 110", f"0\t1\t0\t16\t0\t0\t0\t0\t{home[0]:.7f}\t{home[1]:.7f}\t{home[2]:.1f}\t1"]
+    for i, it in enumerate(plan.items, 1):
+        lines.append("\t".join(str(v) for v in (i, 0, it.frame, it.command, it.param1, it.param2, it.param3,
+                                                 it.param4, f"{it.x * 1e-7:.7f}", f"{it.y * 1e-7:.7f}", it.z,
+                                                 it.autocontinue)))
+    wp.write_text("\n".join(lines) + "\n")
+    gcs_port, watch_port = free_port(), free_port()
+    watch = mavutil.mavlink_connection(f"udpin:127.0.0.1:{watch_port}", source_system=254,
+                                       dialect="ardupilotmega")
+    sim_proc, ap_proc, _, _ = start_pair(sim, autopilot, tmp_path, api=f"udpout:127.0.0.1:{watch_port}",
+                                         gcs_port=gcs_port)
+    assert watch.wait_heartbeat(timeout=10) is not None
+    mavproxy = Path(sys.executable).with_name("mavproxy.py")
+    proc = subprocess.Popen([sys.executable, str(mavproxy), f"--master=udpin:127.0.0.1:{gcs_port}",
+                             "--cmd", "set moddebug 0"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, cwd=tmp_path)
+    try:
+        def say(line: str) -> None:
+            proc.stdin.write(line + "\n")
+            proc.stdin.flush()
+        time.sleep(4)
+        say(f"wp load {wp}")
+        # the watcher sees the new mission by MISSION_CURRENT's total
+        total = len(plan.items) + 1
+        got = wait_msg(watch, "MISSION_CURRENT", 30, lambda m: m.total == total)
+        assert got is not None, "mission never loaded"
+        say("mode AUTO")
+        assert wait_msg(watch, "HEARTBEAT", 10, lambda h: h.custom_mode == 10) is not None
+        say("arm throttle")
+        assert wait_msg(watch, "HEARTBEAT", 10, lambda h: h.base_mode & 128) is not None
+        seqs = {m.seq for m in collect(watch, ["MISSION_CURRENT"], 3.0)}
+        assert max(seqs) >= 10, f"MISSION_CURRENT did not advance: {sorted(seqs)}"
+    finally:
+        proc.terminate()
+        try:
+            out, _ = proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+    assert "Got MISSION_ACK: TYPE_MISSION: ACCEPTED" in out or "Loaded" in out, out[-3000:]
+    ap_proc.stop()
+    sim_proc.stop()
