@@ -115,6 +115,9 @@ def main(argv: list[str]) -> int:
         scenario = dataclasses.replace(base, **_overrides(args))
         plan = plan_survey(scenario)
         files = output_files(plan, args.out, scenario.name)
+        source = scenario.field_path.resolve() if scenario.field_path else None
+        if source is not None and any(path.resolve() == source for path in files):
+            raise PlanningError(f"--out {str(args.out)!r} would overwrite the field file {str(source)!r}")
         write_files(files)
     except PlanningError as exc:
         print(f"cropwing plan: error: {exc}", file=sys.stderr)

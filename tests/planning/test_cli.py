@@ -84,6 +84,19 @@ def test_self_intersecting_field_is_refused_or_repaired(tmp_path, capsys, write_
     assert "repaired into 2 part(s)" in capsys.readouterr().err
 
 
+def test_output_never_overwrites_the_field(tmp_path, capsys):
+    assert main(["--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    plan = tmp_path / "olcenengo.plan"
+    before = plan.read_text()
+    assert main([str(plan), "--out", str(tmp_path)]) == 2
+    assert "would overwrite the field file" in capsys.readouterr().err
+    assert plan.read_text() == before
+    # the survey polygon of a .plan is a field: planned elsewhere it gives the same lanes
+    assert main([str(plan), "--out", str(tmp_path / "again"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["lanes"] == 8
+
+
 def test_empty_field(tmp_path, capsys):
     empty = tmp_path / "empty.geojson"
     empty.write_text(json.dumps({"type": "FeatureCollection", "features": []}))
