@@ -49,6 +49,11 @@ class FrameScanner:
             del buf[:need]
         return out
 
+    @property
+    def buffered(self) -> int:
+        """Bytes held back waiting for the rest of a (possibly false) frame."""
+        return len(self._buf)
+
     def skip_stalled(self) -> list[Frame]:
         """Give up on a partial frame that has waited too long (a false start claiming a long payload):
         step past its start byte and rescan what is buffered."""

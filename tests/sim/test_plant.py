@@ -144,3 +144,15 @@ def test_same_seed_same_sensor_stream_different_seed_different():
     a, b, c = _run(5, **cfg), _run(5, **cfg), _run(6, **cfg)
     assert a == b
     assert a != c
+
+
+def test_ground_contact_stops_the_aircraft_without_breaking_the_plant():
+    p = Plant(MH850, PlantConfig(altitude=20.0))
+    for _ in range(400):
+        t = p.step(math.radians(25), math.radians(25), 0.0, duration=0.05)  # full nose-down, no power
+        if t.crashed:
+            break
+    assert t.crashed and t.altitude_m == 0.0
+    later = p.step(0.0, 0.0, 1.0, duration=0.5)
+    assert later.crashed and later.time_s == pytest.approx(t.time_s + 0.5)
+    assert all(math.isfinite(v) for v in (later.north_m, later.airspeed_mps, later.lat_deg))
