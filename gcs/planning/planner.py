@@ -244,8 +244,12 @@ def plan_survey(scenario: Scenario, geometry: Polygon | MultiPolygon | None = No
     if scenario.home is not None:
         home = scenario.home
     else:
-        lon0, lat0, _, _ = fld.geodetic().bounds
-        home = (lat0, lon0, scenario.ground_altitude_m)
+        # the field's south-west corner: the outline vertex nearest the south-west of its bounding box
+        xy = np.vstack([np.asarray(p.exterior.coords) for p in getattr(poly, "geoms", [poly])])
+        minx, miny = xy.min(axis=0)
+        sw = xy[np.argmin(np.hypot(xy[:, 0] - minx, xy[:, 1] - miny))]
+        lat0, lon0 = fld.to_geodetic(sw[0], sw[1])
+        home = (float(lat0), float(lon0), scenario.ground_altitude_m)
     hx, hy = (float(v) for v in fld.to_enu(home[0], home[1]))
     if math.hypot(hx, hy) > MAX_HOME_DISTANCE_M:
         raise PlanningError(
