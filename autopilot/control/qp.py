@@ -183,8 +183,8 @@ class OsqpBackend:
         rows = self.amat.shape[0]
         self.solver.setup(P=sp.triu(pmat, format="csc"), q=np.zeros(pmat.shape[0]), A=self.amat,
                           l=-np.full(rows, np.inf), u=np.full(rows, np.inf), verbose=False,
-                          warm_starting=True, eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=4000,
-                          adaptive_rho=True)
+                          warm_starting=True, eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=20000,
+                          rho=1.0, scaling=30, adaptive_rho=True)
 
     def solve(self, data: QpData) -> QpResult:
         n = self.prob.n
