@@ -165,6 +165,8 @@ class Lockstep:
 class TcpEndpoint:
     """One TCP client at a time on a listening socket; others wait in the backlog."""
 
+    reconnectable = True
+
     def __init__(self, host: str, port: int):
         self.server = socket.create_server((host, port))
         self.server.listen(1)
@@ -211,7 +213,10 @@ class TcpEndpoint:
 
 
 class SerialEndpoint:
-    """A serial port (pyserial) for a real board in the loop; it never "disconnects"."""
+    """A serial port (pyserial) for a real board in the loop. A board that restarts just sends a new
+    HEARTBEAT; an I/O error on the port (device gone) ends the run."""
+
+    reconnectable = False
 
     def __init__(self, device: str, baud: int):
         import serial  # pyserial: only needed with --serial
@@ -242,7 +247,7 @@ class SerialEndpoint:
             return False
 
     def drop(self) -> None:
-        """Nothing to drop: the line stays open and the board may start over with a HEARTBEAT."""
+        """Nothing to drop: the port stays open."""
 
     def close(self) -> None:
         self.port.close()
@@ -286,6 +291,9 @@ def serve(plant: Plant, endpoint, board_period: float = 0.05, speed: float | Non
         print(f"sim: client connected on {endpoint.describe()}", file=sys.stderr, flush=True)
         outcome = _run_connection(core, endpoint, pacer, log, duration_s, resend_s, stop)
         if outcome == "done":
+            break
+        if outcome == "disconnected" and not endpoint.reconnectable:
+            print(f"sim: lost {endpoint.describe()}", file=sys.stderr, flush=True)
             break
         if outcome == "disconnected":
             endpoint.drop()
