@@ -113,9 +113,10 @@ def _cover(pieces: list[list[float]], samples: list[tuple[float, float]], worth)
     last_limit = pieces[-2][1] if len(pieces) > 1 else -math.inf
     lo, hi = first[0], last[1]
     for a, b in samples:
-        if a < lo and b < first_limit and worth(a, first[0]):
+        # growth below a millimetre (the clipping's rounding) needs no sliver test
+        if a < lo and b < first_limit and (a > lo - 1e-3 or worth(a, first[0])):
             lo = a
-        if b > hi and a > last_limit and worth(last[1], b):
+        if b > hi and a > last_limit and (b < hi + 1e-3 or worth(last[1], b)):
             hi = b
     first[0], last[1] = lo, hi
     return pieces

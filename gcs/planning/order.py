@@ -24,8 +24,8 @@ MAX_SWEEPS = 6
 
 def path_cost(nodes: list[int], cost: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
     """Total length (m) of a node sequence: transit in, turns, way home."""
-    total = float(start[nodes[0]] + end[nodes[-1]])
-    return total + float(sum(cost[a, b] for a, b in zip(nodes[:-1], nodes[1:], strict=True)))
+    idx = np.asarray(nodes)
+    return float(start[idx[0]] + end[idx[-1]] + cost[idx[:-1], idx[1:]].sum())
 
 
 def order(
@@ -115,7 +115,11 @@ def _seeds(strips: list[int], cost, start) -> list[list[int]]:
     by_strip = sorted(range(len(strips)), key=lambda i: (strips[i], i))
     n = len(by_strip)
     seeds = [by_strip, by_strip[::-1]]
-    for k in range(2, max(3, n // 2 + 1)):
+    # skip-lane seeds around the cheapest jump from the first strip (about 2R / spacing lanes)
+    first_turns = [min(cost[2 * by_strip[0] + d, 2 * by_strip[j] + e] for d in (0, 1) for e in (0, 1))
+                   for j in range(1, n)]
+    best_jump = 1 + int(np.argmin(first_turns))
+    for k in range(max(2, best_jump - 1), min(n // 2, best_jump + 2) + 1):
         seq = []
         for base in range(0, n, 2 * k):
             block = by_strip[base : base + 2 * k]
