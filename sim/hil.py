@@ -35,11 +35,11 @@ RHO0 = 1.225
 
 
 def _i16(v: float) -> int:
-    return max(-32768, min(32767, int(round(v))))
+    return max(-32768, min(32767, round(v))) if math.isfinite(v) else 0
 
 
 def _u16(v: float) -> int:
-    return max(0, min(65535, int(round(v))))
+    return max(0, min(65535, round(v))) if math.isfinite(v) else 0
 
 
 @dataclass
@@ -148,11 +148,8 @@ class Lockstep:
         self.stats.bad_frames = self.bad_frames
         return advanced
 
-    def _apply(self, controls) -> None:
-        try:
-            right, left, thr = (float(controls[0]), float(controls[1]), float(controls[3]))
-        except (TypeError, ValueError, IndexError):
-            right = left = thr = math.nan
+    def _apply(self, controls: list[float]) -> None:
+        right, left, thr = controls[0], controls[1], controls[3]
         if all(math.isfinite(v) for v in (right, left, thr)):
             self._cmd = (max(-1.0, min(1.0, right)) * CONTROL_SCALE_RAD,
                          max(-1.0, min(1.0, left)) * CONTROL_SCALE_RAD, max(0.0, min(1.0, thr)))
@@ -260,15 +257,22 @@ class Pacer:
         self.speed = speed
         self._origin: tuple[float, float] | None = None
 
-    def wait(self, sim_time_s: float) -> None:
+    def restart(self) -> None:
+        """Measure from the next tick on (a new client should not see a catch-up burst)."""
+        self._origin = None
+
+    def wait(self, sim_time_s: float, stop) -> None:
         if self.speed is None:
             return
         if self._origin is None:
             self._origin = (time.monotonic(), sim_time_s)
         wall0, sim0 = self._origin
-        delay = wall0 + (sim_time_s - sim0) / self.speed - time.monotonic()
-        if delay > 0:
-            time.sleep(delay)
+        due = wall0 + (sim_time_s - sim0) / self.speed
+        while not stop():  # in slices, so a slow factor still stops promptly on a signal
+            delay = due - time.monotonic()
+            if delay <= 0:
+                return
+            time.sleep(min(delay, 0.2))
 
 
 def serve(plant: Plant, endpoint, board_period: float = 0.05, speed: float | None = None,
@@ -288,6 +292,7 @@ def serve(plant: Plant, endpoint, board_period: float = 0.05, speed: float | Non
             continue
         core.stats.connections += 1
         core.reset_connection()
+        pacer.restart()
         print(f"sim: client connected on {endpoint.describe()}", file=sys.stderr, flush=True)
         outcome = _run_connection(core, endpoint, pacer, log, duration_s, resend_s, stop)
         if outcome == "done":
@@ -310,7 +315,7 @@ def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, res
         if core.started and not pending:
             if duration_s is not None and plant.truth.time_s >= duration_s - 1e-9:
                 return "done"
-            pacer.wait(plant.truth.time_s)
+            pacer.wait(plant.truth.time_s, stop)
             fresh = core.tick_usec == plant.truth.time_usec
             if not endpoint.send(core.tick_bytes if fresh else core.make_tick()):
                 return "disconnected"
