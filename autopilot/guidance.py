@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 G = 9.80665
-FF_FADE_START_M, FF_FADE_END_M = 5.0, 30.0
+FF_FADE_START_M, FF_FADE_END_M = 15.0, 45.0
 
 
 @dataclass(frozen=True, slots=True)

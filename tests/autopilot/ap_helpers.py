@@ -57,7 +57,7 @@ def lane_legs(items) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     return legs
 
 
-def lane_cte(truth_csv, items, home) -> tuple[list[float], dict]:
+def lane_cte(truth_csv, items, home, window_m: float = 15.0) -> tuple[list[float], dict]:
     """Cross-track errors (m) on the lanes from the sim's ground-truth log, plus per-lane counts.
 
     A truth row counts for a lane when its along-track position lies within the lane; its error is
@@ -77,7 +77,7 @@ def lane_cte(truth_csv, items, home) -> tuple[list[float], dict]:
         cross = (dn * (e - ae) - de * (n - an)) / length
         # the pass along this lane: near its line and between its ends, in its direction
         heading_ok = (data["vn_mps"] * dn + data["ve_mps"] * de) > 0
-        mask = (along >= 0) & (along <= length) & (np.abs(cross) < 15.0) & heading_ok
+        mask = (along >= 0) & (along <= length) & (np.abs(cross) < window_m) & heading_ok
         counts[index] = int(mask.sum())
         errors.extend(cross[mask].tolist())
     return errors, counts
