@@ -15,14 +15,16 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import LineString, MultiPolygon, Polygon, box
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 
 from gcs.planning.errors import PlanningError
 
 #: lane pieces shorter than this (m) are not worth a turn
 MIN_PIECE_M = 0.5
-#: an extension covering less than this share of its strip cell is a sliver, not worth flying
-SLIVER = 0.02
+#: parts of the field inside a strip smaller than this (m2) are not worth a lane
+MIN_PART_M2 = 1.0
+#: how much narrower than the lane spacing a strip is cut (m), see lanes_at
+STRIP_MARGIN_M = 0.25
 
 
 @dataclass(frozen=True)
@@ -90,35 +92,23 @@ def _intervals(geom) -> list[tuple[float, float]]:
     return [(a, b) for a, b in merged]
 
 
-def _cover(pieces: list[list[float]], samples: list[tuple[float, float]], worth) -> list[list[float]]:
-    """Grow the outer ends of a strip's centre-line pieces over the field's oblique edges.
+def _strip_pieces(component, centre: list[tuple[float, float]], others: list[tuple[float, float]]):
+    """Lane pieces (x-ranges) for one connected part of the field inside a strip.
 
-    pieces: sorted [a, b] x-ranges of the centre line in the field; samples: x-ranges of the field on
-    other lines of the strip and corners inside it. Only the first piece's start and the last piece's
-    end grow: growing an inner end would run into a notch or towards a hole. ``worth(x0, x1)`` says
-    whether the field inside the strip between x0 and x1 is more than a sliver. With no centre-line
-    piece, the samples themselves make the pieces.
+    centre: the centre line's x-ranges inside this part; others: its x-ranges in other parts. The
+    outer ends grow to the part's extent, so the swath covers its oblique edges and corners, unless
+    that would run over another stretch of the centre line (then the lane would bridge a gap outside
+    the field); inner ends stay where the centre line leaves the field, so a lane never bridges a
+    notch. A part the centre line misses gets one lane over it.
     """
-    if not pieces:
-        merged: list[list[float]] = []
-        for a, b in sorted(samples):
-            if merged and a <= merged[-1][1]:
-                merged[-1][1] = max(merged[-1][1], b)
-            else:
-                merged.append([a, b])
-        return merged
-    first, last = pieces[0], pieces[-1]
-    # a sample reaching the next piece spans the gap between them (a notch): it must not pull an end
-    first_limit = pieces[1][0] if len(pieces) > 1 else math.inf
-    last_limit = pieces[-2][1] if len(pieces) > 1 else -math.inf
-    lo, hi = first[0], last[1]
-    for a, b in samples:
-        # growth below a millimetre (the clipping's rounding) needs no sliver test
-        if a < lo and b < first_limit and (a > lo - 1e-3 or worth(a, first[0])):
-            lo = a
-        if b > hi and a > last_limit and (b < hi + 1e-3 or worth(last[1], b)):
-            hi = b
-    first[0], last[1] = lo, hi
+    minx, _, maxx, _ = component.bounds
+    if not centre:
+        return [[minx, maxx]]
+    pieces = [list(iv) for iv in centre]
+    if not any(minx <= b and a < pieces[0][0] for a, b in others):
+        pieces[0][0] = min(pieces[0][0], minx)
+    if not any(a <= maxx and b > pieces[-1][1] for a, b in others):
+        pieces[-1][1] = max(pieces[-1][1], maxx)
     return pieces
 
 
@@ -139,38 +129,30 @@ def lanes_at(
     count = 1 if width <= swath_m else math.ceil((width - swath_m) / spacing_m - 1e-9) + 1
     mid = 0.5 * (miny + maxy)
     centres = mid + (np.arange(count) - (count - 1) / 2.0) * spacing_m
-    # the centre line decides the pieces; lines across the strip extend them over oblique field ends
-    # (just inside the strip edges, so a field edge lying on a strip edge does not count as field)
-    fractions = (0.0, -0.499, -0.25, 0.25, 0.499)
-    ys = (centres[:, None] + np.asarray(fractions)[None, :] * spacing_m).ravel()
-    lines = shapely.linestrings([[[minx - 1.0, y], [maxx + 1.0, y]] for y in ys])
-    clipped = shapely.intersection(lines, rot).reshape(count, len(fractions))
+    lines = shapely.linestrings([[[minx - 1.0, y], [maxx + 1.0, y]] for y in centres])
+    # strips a little narrower than the spacing, so that a field edge running along a strip edge
+    # (or a hair across it) does not count as field; the swath is at least the spacing wide anyway
+    half = spacing_m / 2.0 - min(STRIP_MARGIN_M, 0.01 * spacing_m)
+    strips = shapely.box(minx - 1.0, centres - half, maxx + 1.0, centres + half)
+    clipped_lines = shapely.intersection(lines, rot)
+    clipped_strips = shapely.intersection(strips, rot)
     cos_t, sin_t = math.cos(theta), math.sin(theta)
 
     def enu(x, y):
         return (x * cos_t - y * sin_t, x * sin_t + y * cos_t)
 
-    # vertices (corners) inside a strip may reach past every sample line
-    verts = (
-        np.vstack(
-            [np.asarray(r.coords) for p in getattr(rot, "geoms", [rot]) for r in [p.exterior, *p.interiors]]
-        )
-        if not rot.is_empty
-        else np.zeros((0, 2))
-    )
     out = []
     for k, y in enumerate(centres):
-        pieces = [list(iv) for iv in _intervals(clipped[k, 0])]
-        near = verts[np.abs(verts[:, 1] - y) < 0.499 * spacing_m, 0]
-        samples = [iv for g in clipped[k, 1:] for iv in _intervals(g)] + [(x, x) for x in near]
-
-        def worth(x0, x1, y=y):
-            cell = box(x0, y - spacing_m / 2.0, x1, y + spacing_m / 2.0)
-            return rot.intersection(cell).area >= SLIVER * (x1 - x0) * spacing_m
-
-        for piece in _cover(pieces, samples, worth):
-            if piece[1] - piece[0] >= MIN_PIECE_M:
-                out.append(Lane(k, enu(piece[0], y), enu(piece[1], y)))
+        parts = [g for g in getattr(clipped_strips[k], "geoms", [clipped_strips[k]])
+                 if isinstance(g, Polygon) and g.area > MIN_PART_M2]
+        centre = _intervals(clipped_lines[k])
+        pieces = []
+        for part in parts:
+            inside = [iv for iv in centre if part.intersects(Point(0.5 * (iv[0] + iv[1]), y))]
+            pieces += _strip_pieces(part, inside, [iv for iv in centre if iv not in inside])
+        for a, b in sorted(pieces):
+            if b - a >= MIN_PIECE_M:
+                out.append(Lane(k, enu(a, y), enu(b, y)))
     if not out:
         raise PlanningError("no lane fits in the field (is it smaller than the turn clearance around holes?)")
     return out

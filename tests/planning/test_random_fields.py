@@ -1,0 +1,54 @@
+"""Seeded random concave fields with holes: the planner's invariants hold on shapes nobody drew by hand."""
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString, Polygon
+
+from gcs.planning import default_scenario, items, plan_survey
+from gcs.planning.planner import turn_radius_m
+
+R = turn_radius_m(13.5, 0.0, 30.0)
+
+
+def _star(rng):
+    k = int(rng.integers(5, 11))
+    ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+    r = rng.uniform(90, 240, k)
+    return list(zip(r * np.cos(ang), r * np.sin(ang), strict=True))
+
+
+def _min_radius(p):
+    keep = np.concatenate([[True], np.hypot(*np.diff(p, axis=0).T) > 1e-6])
+    p = p[keep]
+    a, b, c = p[:-2], p[1:-1], p[2:]
+    ab, bc, ca = np.hypot(*(b - a).T), np.hypot(*(c - b).T), np.hypot(*(a - c).T)
+    cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    bent = cross > 1e-6 * ab * bc
+    return float((ab[bent] * bc[bent] * ca[bent] / (2 * cross[bent])).min())
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_invariants_on_random_fields(seed, shapes):
+    rng = np.random.default_rng(seed)
+    ring = _star(rng)
+    holes = []
+    outer = Polygon(ring)
+    centre = outer.representative_point()
+    hole = Polygon([(centre.x - 15, centre.y - 15), (centre.x + 15, centre.y - 15),
+                    (centre.x + 15, centre.y + 15), (centre.x - 15, centre.y + 15)])
+    if seed % 2 and outer.buffer(-5).contains(hole):
+        holes = [list(hole.exterior.coords)[:-1]]
+    plan = plan_survey(default_scenario(), shapes.polygon(ring, holes))
+    field = plan.field.polygon
+    spacing = plan.lane_spacing_m
+    # lanes stay in (or, over oblique ends, within half a lane of) the field and never bridge a gap
+    for lane in plan.lanes:
+        seg = LineString([lane.start, lane.end])
+        assert field.buffer(spacing / 2 + 1e-6).contains(seg)
+        assert len(getattr(seg.intersection(field.buffer(1e-6)), "geoms", [None])) == 1
+    assert _min_radius(plan.path) >= R * (1 - 1e-6)
+    assert plan.summary["coverage_pct"] >= (85.0 if holes else 95.0)
+    for hole_poly in (Polygon(r) for r in field.interiors):
+        assert not LineString(plan.path).intersects(hole_poly.buffer(-0.05))
+    trig = [m.param1 for m in plan.items if m.command == items.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
+    assert trig == [plan.coverage.trigger_distance_m, 0.0] * len(plan.lanes)
