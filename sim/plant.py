@@ -272,13 +272,16 @@ class Plant:
             raise ValueError(f"duration must be a positive multiple of {DT} s, got {duration!r}")
         self._cmd[:] = cmd
         gps_before = self._steps // 10
-        remaining = n
-        while remaining > 0:
-            if self.config.disturbance == "paper" and self._steps % DISTURBANCE_PERIOD_STEPS == 0:
-                self._apply_disturbance()
-            chunk = min(remaining, DISTURBANCE_PERIOD_STEPS - self._steps % DISTURBANCE_PERIOD_STEPS)
-            self._integrate(chunk)
-            remaining -= chunk
+        if self.config.disturbance == "paper":
+            remaining = n
+            while remaining > 0:  # the disturbance lands on the 0.1 s grid, between integration chunks
+                if self._steps % DISTURBANCE_PERIOD_STEPS == 0:
+                    self._apply_disturbance()
+                chunk = min(remaining, DISTURBANCE_PERIOD_STEPS - self._steps % DISTURBANCE_PERIOD_STEPS)
+                self._integrate(chunk)
+                remaining -= chunk
+        else:
+            self._integrate(n)
         self._truth = self._make_truth()
         self._sensors = self._sensor_model.sample(self._x, self._aux, self._truth, self._alt_amsl(),
                                                   gps_due=self._steps // 10 != gps_before)
