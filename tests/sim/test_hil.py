@@ -248,3 +248,26 @@ def test_port_in_use_is_a_failure_not_a_crash():
         r = _sim_cli("--listen", f"tcp:127.0.0.1:{s.getsockname()[1]}")
     assert r.returncode == 1 and "cannot open the link" in r.stderr
     assert _sim_cli("--help").returncode == 0
+
+
+def test_well_framed_random_actuator_payloads_never_crash_the_sim(sim_process, hil_client):
+    from sim import mavframe as mf
+
+    sim = sim_process(*FAST, "--resend", "0.3")
+    client = hil_client(sim.wait_ready())
+    client.heartbeat()
+    t = client.next_tick()[-1].time_usec
+    enc, rng = mf.Encoder(1, 1), random.Random(9)
+    # CRC-valid frames whose payloads are random bytes: NaN, inf, huge and denormal controls, odd times
+    for _ in range(300):
+        client.send(enc.frame(mf.MSG_HIL_ACTUATOR_CONTROLS, bytes(rng.getrandbits(8) for _ in range(81))))
+    client.actuators(t)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        msgs = client.next_tick(timeout=10)
+        if msgs[-1].time_usec > t:
+            break
+    assert msgs[-1].time_usec > t
+    assert sim.proc.poll() is None
+    rc, err = sim.stop()
+    assert rc == 0 and "bad controls" in err
