@@ -229,21 +229,35 @@ def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list
     return argv
 
 
+#: sim-time budget of a flight: this many times the planned mission time, plus a margin (s)
+BUDGET_FACTOR, BUDGET_MARGIN_S = 3.0, 120.0
+
+
 @dataclass
 class FlightRun:
-    """What one flight produced: the link's messages in order, wall time (s), exit reason."""
+    """What one flight produced: the link's messages in order, wall time (s), and why it failed
+    (None when the mission completed)."""
 
     messages: list
     wall_s: float
     tlog: Path
+    error: str | None = None
 
 
-def run_flight(s: Settings, items: list, out: Path, console: Console, label: str = "flying") -> FlightRun:
-    """Start sim + autopilot, upload ``items``, fly them to completion; children stopped on return."""
+def run_flight(
+    s: Settings, items: list, out: Path, console: Console, planned_s: float, label: str = "flying"
+) -> FlightRun:
+    """Start sim + autopilot, upload ``items``, fly them to completion; children stopped on return.
+
+    A flight that has not completed after ``BUDGET_FACTOR * planned_s + BUDGET_MARGIN_S`` seconds of
+    sim time, or within ``s.timeout_s`` of wall time, ends with ``error`` set; what was recorded is
+    kept. Ctrl-C propagates (after the children are stopped).
+    """
     out.mkdir(parents=True, exist_ok=True)
     record: list = []
     tlog = out / "flight.tlog"
     start = time.monotonic()
+    error = None
     vehicle = Vehicle("udpin:127.0.0.1:0", tlog=str(tlog), record=record)
     try:
         with Children() as children:
@@ -257,16 +271,34 @@ def run_flight(s: Settings, items: list, out: Path, console: Console, label: str
             vehicle.set_current(0)
             vehicle.arm()
             vehicle.start_mission()
-            _follow(vehicle, children, len(items), s.timeout_s - (time.monotonic() - start), console, label)
+            budget = BUDGET_FACTOR * planned_s + BUDGET_MARGIN_S
+            _follow(
+                vehicle,
+                children,
+                len(items),
+                s.timeout_s - (time.monotonic() - start),
+                budget,
+                console,
+                label,
+            )
+    except (VehicleError, TransferFailed, ChildFailed, OSError) as exc:
+        error = str(exc)
     finally:
         vehicle.close()
-    return FlightRun(record, time.monotonic() - start, tlog)
+    return FlightRun(record, time.monotonic() - start, tlog, error)
 
 
 def _follow(
-    vehicle: Vehicle, children: Children, total: int, timeout_s: float, console: Console, label: str
+    vehicle: Vehicle,
+    children: Children,
+    total: int,
+    timeout_s: float,
+    budget_s: float,
+    console: Console,
+    label: str,
 ) -> None:
-    """Progress bar until MISSION_CURRENT reports COMPLETE; checks the children stay alive."""
+    """Progress bar until MISSION_CURRENT reports COMPLETE; checks the children stay alive and the
+    flight within its wall-clock timeout and sim-time budget (s)."""
     end = time.monotonic() + timeout_s
     columns = [
         TextColumn("[bold]{task.description}"),
@@ -285,6 +317,12 @@ def _follow(
                 )
             children.check_alive()
             pos, nav = vehicle.latest.get("GLOBAL_POSITION_INT"), vehicle.latest.get("NAV_CONTROLLER_OUTPUT")
+            if pos is not None and pos.time_boot_ms / 1000 > budget_s:
+                raise VehicleError(
+                    f"mission not complete after {budget_s:.0f} s of sim time "
+                    f"({BUDGET_FACTOR:g} x the planned time + {BUDGET_MARGIN_S:g} s), "
+                    f"at item {vehicle.progress.current}"
+                )
             progress.update(
                 task,
                 completed=max(vehicle.progress.current, 0),
@@ -317,14 +355,15 @@ def main(argv: list[str]) -> int:
     mission_source.write_plan_files(source, out)
     survey_file.write(out / survey_file.NAME, source.survey, source.swath_width_m)
     try:
-        run = run_flight(s, source.items, out, console)
+        run = run_flight(s, source.items, out, console, source.estimated_time_s)
     except KeyboardInterrupt:
         print("cropwing fly: interrupted; sim and autopilot stopped", file=sys.stderr)
         return 1
-    except (VehicleError, TransferFailed, ChildFailed, OSError) as exc:
-        print(f"cropwing fly: {exc} (logs in {out})", file=sys.stderr)
-        return 1
+    if run.error:
+        print(f"cropwing fly: {run.error} (logs in {out})", file=sys.stderr)
     flight = extract(run.messages)
+    if not len(flight.position["t"]):
+        return 1
     an = analyse(flight, source.survey)
     files = write_report(
         out, flight, an, f"cropwing fly ({s.controller}, seed {s.seed})", source.swath_width_m
@@ -362,4 +401,4 @@ def main(argv: list[str]) -> int:
             console,
         )
         console.print(f"report written to {out}  (replay: cropwing replay {run.tlog})")
-    return 0 if an.summary["mission_complete"] else 1
+    return 0 if an.summary["mission_complete"] and not run.error else 1

@@ -10,6 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+import pymap3d
+
 from gcs.planning.errors import PlanningError
 from gcs.planning.fields import read_field
 from gcs.planning.formats import read_mission, write_files
@@ -33,6 +36,7 @@ class MissionSource:
     swath_width_m: float | None
     files: dict[str, str]
     summary: dict
+    estimated_time_s: float
 
 
 def _fov(scenario, altitude_m: float) -> tuple[FieldOfView, float]:
@@ -51,9 +55,22 @@ def load(target: str | None, scenario_path: str | None) -> MissionSource:
         altitude = scenario.altitude_m or 100.0
         fov, side = _fov(scenario, altitude)
         field = mission.polygons[0] if mission.polygons else None
-        survey = Survey(field, fov, scenario.front_overlap_pct / 100, scenario.side_overlap_pct / 100,
-                        scenario.airspeed_mps)
-        return MissionSource(mission.items, mission.home, survey, side, {}, {"items": len(mission.items)})
+        survey = Survey(
+            field,
+            fov,
+            scenario.front_overlap_pct / 100,
+            scenario.side_overlap_pct / 100,
+            scenario.airspeed_mps,
+        )
+        return MissionSource(
+            mission.items,
+            mission.home,
+            survey,
+            side,
+            {},
+            {"items": len(mission.items)},
+            _path_length_m(mission.items) / scenario.airspeed_mps,
+        )
     if target is not None and not Path(target).is_file():
         raise PlanningError(f"field file {target!r} does not exist")
     plan = plan_survey(scenario, read_field(target) if target else None)
@@ -61,10 +78,29 @@ def load(target: str | None, scenario_path: str | None) -> MissionSource:
     outer = max(getattr(poly, "geoms", [poly]), key=lambda p: p.area)
     field = [(lat, lon) for lon, lat in list(outer.exterior.coords)[:-1]]
     fov, side = _fov(scenario, plan.coverage.altitude_m)
-    survey = Survey(field, fov, scenario.front_overlap_pct / 100, scenario.side_overlap_pct / 100,
-                    scenario.airspeed_mps)
+    survey = Survey(
+        field, fov, scenario.front_overlap_pct / 100, scenario.side_overlap_pct / 100, scenario.airspeed_mps
+    )
     files = {path.name: text for path, text in output_files(plan, Path("."), "mission").items()}
-    return MissionSource(plan.items, plan.home, survey, side, files, plan.summary)
+    return MissionSource(
+        plan.items,
+        plan.home,
+        survey,
+        side,
+        files,
+        plan.summary,
+        float(plan.summary["estimated_time_s"]["total"]),
+    )
+
+
+def _path_length_m(items: list) -> float:
+    """Length (m) of the polyline through the mission's positional items (a lower bound of the path)."""
+    points = [(it.x * 1e-7, it.y * 1e-7) for it in items if it.x or it.y]
+    if len(points) < 2:
+        return 0.0
+    lat, lon = np.array(points).T
+    e, n, _ = pymap3d.geodetic2enu(lat, lon, 0.0, lat[0], lon[0], 0.0)
+    return float(np.hypot(np.diff(e), np.diff(n)).sum())
 
 
 def write_plan_files(source: MissionSource, out_dir: Path) -> list[Path]:

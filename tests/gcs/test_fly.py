@@ -1,0 +1,173 @@
+"""`cropwing fly` end to end: real sim and autopilot children, the report, replay of its tlog, and no
+orphan processes whichever way it ends."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gcs.mavlink import mavutil
+
+
+def _children_of(pid: int) -> list[int]:
+    try:
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    except OSError:
+        return []
+    return [int(p) for p in text.split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _wait_gone(pids, timeout=15.0) -> list[int]:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and any(_alive(p) for p in pids):
+        time.sleep(0.1)
+    return [p for p in pids if _alive(p)]
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fly") / "report"
+    run = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "fly", "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return run, out
+
+
+@pytest.mark.slow
+def test_fly_defaults_summary_and_report(flown):
+    run, out = flown
+    assert run.returncode == 0, run.stderr[-3000:]
+    lines = run.stdout.strip().splitlines()
+    assert len(lines) == 1, "--json prints exactly one JSON object on stdout"
+    result = json.loads(lines[0])
+    assert result["mission_complete"] is True
+    assert result["lanes_flown"] == result["lanes"] == 8
+    assert result["coverage_pct"] >= 99.0
+    assert result["wall_time_s"] < 120
+    for name in (
+        "flight.tlog",
+        "plant.tlog",
+        "mission.plan",
+        "mission.waypoints",
+        "survey.json",
+        "trajectory.png",
+        "errors.png",
+        "commands.png",
+        "coverage.png",
+        "summary.json",
+    ):
+        assert (out / name).stat().st_size > 0, name
+
+
+@pytest.mark.slow
+def test_replay_of_the_fly_tlog_reproduces_the_live_summary(flown):
+    run, out = flown
+    live = json.loads((out / "summary.json").read_text())
+    replay = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gcs.cli",
+            "replay",
+            str(out / "flight.tlog"),
+            "--json",
+            "--out",
+            str(out / "replay"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert replay.returncode == 0, replay.stderr
+    again = json.loads(replay.stdout)
+    again.pop("report")
+    assert again == live
+
+
+@pytest.mark.slow
+def test_fly_tlog_opens_with_pymavlink_and_mavlogdump(flown):
+    _, out = flown
+    conn = mavutil.mavlink_connection(str(out / "flight.tlog"))
+    kinds = set()
+    while (msg := conn.recv_match()) is not None:
+        kinds.add(msg.get_type())
+    assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "MISSION_ITEM_INT", "CAMERA_FEEDBACK"} <= kinds
+    beside = Path(sys.executable).parent / "mavlogdump.py"
+    tool = str(beside) if beside.exists() else shutil.which("mavlogdump.py")
+    dump = subprocess.run(
+        [sys.executable, tool, "--types", "MISSION_CURRENT", str(out / "flight.tlog")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert dump.returncode == 0 and "mission_state : 5" in dump.stdout
+
+
+@pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL])
+def test_children_end_with_fly_on_ctrl_c_and_kill(tmp_path, how):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gcs.cli", "fly", "--out", str(tmp_path), "--speed", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        end = time.monotonic() + 60
+        kids: list[int] = []
+        while time.monotonic() < end and len(kids) < 2:
+            kids = _children_of(proc.pid)
+            time.sleep(0.1)
+        assert len(kids) == 2, "sim and autopilot started"
+        while time.monotonic() < end and not (tmp_path / "flight.tlog").exists():
+            time.sleep(0.1)
+        time.sleep(1.0)
+        os.kill(proc.pid, how)
+        proc.wait(timeout=30)
+        if how == signal.SIGINT:
+            assert proc.returncode == 1
+            assert "interrupted" in proc.stderr.read()
+        assert _wait_gone(kids) == [], "no orphan sim or autopilot"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--wind", "1,2"], "--wind"),
+        (["--speed", "fast"], "'fast'"),
+        (["--spread", "2"], "--spread"),
+        (["--controller", "mpc"], "'mpc'"),
+        (["nowhere.geojson"], "nowhere.geojson"),
+        (["--seed", "x"], "'x'"),
+        (["--airframe", "cessna"], "'cessna'"),
+    ],
+)
+def test_fly_bad_input(argv, needle, tmp_path):
+    run = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "fly", "--out", str(tmp_path / "o"), *argv],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert run.returncode == 2 and needle in run.stderr and len(run.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists(), "bad input writes nothing"
