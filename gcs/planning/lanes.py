@@ -112,6 +112,30 @@ def _strip_pieces(component, centre: list[tuple[float, float]], others: list[tup
     return pieces
 
 
+def _fill_pieces(part, centre: list[tuple[float, float]], spacing_m: float):
+    """Short lanes for field a strip keeps between two of its lane pieces (the band below a notch's floor).
+
+    The strip's own lanes stop at the notch, so the band of field between the strip edge and the
+    notch floor would stay uncovered. A lane along the middle of that band, clipped to the field,
+    covers it without entering the notch; bands under a quarter of a lane's square are left.
+    Returns (x0, x1, y) of each.
+    """
+    out = []
+    _, y0, _, y1 = part.bounds
+    for (_, b), (a, _) in zip(centre[:-1], centre[1:], strict=True):
+        gap = part.intersection(box(b, y0 - 1.0, a, y1 + 1.0))
+        # an opening drops hair-thin slivers along the notch's sides, which would skew the band's extent
+        gap = gap.buffer(-STRIP_MARGIN_M, join_style="mitre").buffer(STRIP_MARGIN_M, join_style="mitre")
+        for g in getattr(gap, "geoms", [gap]):
+            if not isinstance(g, Polygon) or g.area < 0.25 * spacing_m**2:
+                continue
+            gx0, gy0, gx1, gy1 = g.bounds
+            y = 0.5 * (gy0 + gy1)
+            line = LineString([(gx0 - 1.0, y), (gx1 + 1.0, y)]).intersection(g)
+            out += [(lo, hi, y) for lo, hi in _intervals(line)]
+    return out
+
+
 def lanes_at(
     field: Polygon | MultiPolygon,
     bearing_deg: float,
@@ -149,10 +173,12 @@ def lanes_at(
         pieces = []
         for part in parts:
             inside = [iv for iv in centre if part.intersects(Point(0.5 * (iv[0] + iv[1]), y))]
-            pieces += _strip_pieces(part, inside, [iv for iv in centre if iv not in inside])
-        for a, b in sorted(pieces):
+            others = [iv for iv in centre if iv not in inside]
+            pieces += [(a, b, y) for a, b in _strip_pieces(part, inside, others)]
+            pieces += _fill_pieces(part, inside, spacing_m)
+        for a, b, yy in sorted(pieces):
             if b - a >= MIN_PIECE_M:
-                out.append(Lane(k, enu(a, y), enu(b, y)))
+                out.append(Lane(k, enu(a, yy), enu(b, yy)))
     if not out:
         raise PlanningError("no lane fits in the field (is it smaller than the turn clearance around holes?)")
     return out

@@ -30,7 +30,8 @@ def test_no_lane_crosses_the_notch_of_a_u_shaped_field(scenario, angle, shapes):
     assert plan.lanes
     for lane in plan.lanes:
         assert not LineString([lane.start, lane.end]).intersects(notch)
-    assert plan.summary["coverage_pct"] > 97.0
+    # the band of field below the notch's floor gets its own short lane
+    assert plan.summary["coverage_pct"] >= 99.99
 
 
 def test_no_path_point_inside_a_hole(scenario, shapes):
