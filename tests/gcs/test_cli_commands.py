@@ -102,3 +102,12 @@ def test_upload_start_and_fly_the_default_survey(tmp_path, via):
             "finished": True,
             "via": via,
         }
+
+
+def test_monitor_shows_position_mode_and_mission(link):
+    url, _ = link
+    run = cropwing("monitor", "--connect", url, "--duration", "2", "--json")
+    assert run.returncode == 0, run.stderr
+    snap = json.loads(run.stdout)
+    assert {"mode", "armed", "lat_deg", "alt_m", "airspeed_mps", "mission_item", "xtrack_m"} <= set(snap)
+    assert abs(snap["lat_deg"] - 45.372) < 0.05
