@@ -149,7 +149,7 @@ def _heuristic(cost, start, end, strips, improve: bool) -> list[int]:
     for seed in _seeds(strips, cost, start):
         nodes = _directions(seed, c, s, e)
         length = path_cost(nodes, cost, start, end)
-        if length < best_len:
+        if best is None or length < best_len:
             best, best_len = nodes, length
     if not improve:
         return best

@@ -58,3 +58,12 @@ def test_large_field_order_is_mostly_u_turns():
     assert np.mean((jumps >= 3) & (jumps <= 5)) > 0.9
     mean_turn = order_mod.path_cost(nodes, cost, zero, zero) / 74
     assert mean_turn < 125.0  # racetrack: U-turns of 116.7 m (d = 80) and bulbs of 134.8 m (d = 60)
+
+
+def test_heuristic_honours_a_forced_start():
+    cost, zero = _problem(30)
+    start = np.full(60, np.inf)
+    start[2 * 17 + 1] = 0.0
+    nodes = order_mod.order(cost, start, zero)
+    assert nodes[0] == 2 * 17 + 1
+    assert np.isfinite(order_mod.path_cost(nodes, cost, start, zero))
