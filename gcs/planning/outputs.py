@@ -61,7 +61,9 @@ def plan_json(plan: SurveyPlan) -> dict:
     poly = plan.field.geodetic()
     outer = max(getattr(poly, "geoms", [poly]), key=lambda p: p.area)
     ring = [[round(lat, 9), round(lon, 9)] for lon, lat in list(outer.exterior.coords)[:-1]]
-    lat, lon = plan.field.to_geodetic(plan.path[:, 0], plan.path[:, 1])
+    # QGC draws the survey from these: the survey's own waypoints, lanes and turn arcs
+    visual = [[round(m.lat_deg, 7), round(m.lon_deg, 7)] for m in plan.items[first:last + 1]
+              if m.command == it.MAV_CMD_NAV_WAYPOINT]
     s = plan.scenario
     survey = {
         "first": first,
@@ -81,9 +83,7 @@ def plan_json(plan: SurveyPlan) -> dict:
             "HoverAndCapture": False,
             "Refly90Degrees": False,
             "CameraShots": plan.summary["photos"],
-            "VisualTransectPoints": [
-                [round(float(a), 9), round(float(b), 9)] for a, b in zip(lat[::5], lon[::5], strict=True)
-            ],
+            "VisualTransectPoints": visual,
             "CameraCalc": _camera_calc(plan),
         },
     }

@@ -49,6 +49,10 @@ def test_plan_has_qgc_structure(written):
     assert [i["doJumpId"] for i in flat] == list(range(1, len(plan.items) + 1))
     wp = next(i for i in inner if i["command"] == 16)
     assert wp["frame"] == 3 and wp["params"][3] is None
+    # the survey starts at the first lead-in and ends at the last run-out; QGC draws those points
+    inner_wps = [i["params"][4:6] for i in inner if i["command"] == 16]
+    assert tsci["VisualTransectPoints"] == pytest.approx(inner_wps)
+    assert inner[0]["command"] == 16 and inner[-1]["command"] == 16
 
 
 def test_plan_round_trips(written):
