@@ -4,6 +4,7 @@ import json
 import math
 import time
 
+import numpy as np
 import pytest
 from pymavlink import mavwp
 
@@ -51,7 +52,7 @@ def test_plan_has_qgc_structure(written):
     assert wp["frame"] == 3 and wp["params"][3] is None
     # the survey starts at the first lead-in and ends at the last run-out; QGC draws those points
     inner_wps = [i["params"][4:6] for i in inner if i["command"] == 16]
-    assert tsci["VisualTransectPoints"] == pytest.approx(inner_wps)
+    assert np.allclose(tsci["VisualTransectPoints"], inner_wps, atol=1e-9)
     assert inner[0]["command"] == 16 and inner[-1]["command"] == 16
 
 
