@@ -276,7 +276,8 @@ def dryden_step(g, va, h_agl_m, w20_mps, ts, n0, n1, n2):
     The filters H_u = sigma_u sqrt(2V/(pi L_u)) / (s + V/L_u) and H_v,w = sigma sqrt(3V/(pi L))
     (s + V/(sqrt(3) L)) / (s + V/L)^2 are discretised exactly (zero-order hold) and driven by white noise
     of two-sided PSD pi, i.e. a held sample of variance pi/ts: that is the drive under which the output
-    RMS equals sigma. V is the current airspeed, so the coefficients are refreshed every step.
+    RMS equals sigma. V is the current speed through the mean air mass, so the coefficients are
+    refreshed every step.
     """
     sigma_u, sigma_w, l_u, l_w = dryden_scales(h_agl_m, w20_mps)
     v = max(va, MIN_AIRSPEED)
@@ -339,10 +340,13 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
         surf[1] += min(max(c_l - surf[1], -slew), slew)
         de = 0.5 * (surf[0] + surf[1])
         da = 0.5 * (surf[0] - surf[1])
+        v_mean = 0.0
         if w20_mps > 0.0:
-            forces(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], gust[0], gust[1], gust[2],
-                   fm, aux)
-            dryden_output(gust_state, aux[0], -x[2], w20_mps, gust)
+            # the filters take the speed through the mean (steady) air mass: feeding them the gusty
+            # airspeed closes a loop gust -> airspeed -> filter gain -> gust that can run away
+            forces(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], 0.0, 0.0, 0.0, fm, aux)
+            v_mean = aux[0]
+            dryden_output(gust_state, v_mean, -x[2], w20_mps, gust)
         rk4_step(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], gust[0], gust[1], gust[2], h,
                  k1, k2, k3, k4, tmp, fm, aux)
         finite = True
@@ -357,7 +361,7 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
             ok = False
             break
         if w20_mps > 0.0:
-            dryden_step(gust_state, aux[0], -x[2], w20_mps, h, noise[k, 0], noise[k, 1], noise[k, 2])
+            dryden_step(gust_state, v_mean, -x[2], w20_mps, h, noise[k, 0], noise[k, 1], noise[k, 2])
     de = 0.5 * (surf[0] + surf[1])
     da = 0.5 * (surf[0] - surf[1])
     forces(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], gust[0], gust[1], gust[2], fm, aux)
