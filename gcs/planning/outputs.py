@@ -6,7 +6,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-from shapely.geometry import mapping
+import shapely
+from shapely.geometry import LineString, mapping
 
 from gcs.planning import formats
 from gcs.planning import items as it
@@ -95,15 +96,11 @@ def geojson(plan: SurveyPlan) -> dict:
     fld = plan.field
 
     def to_ll(geom):
-        import shapely
-
         def back(c):
             lat, lon = fld.to_geodetic(c[:, 0], c[:, 1])
             return np.column_stack([np.round(lon, 9), np.round(lat, 9)])
 
         return mapping(shapely.transform(geom, back))
-
-    from shapely.geometry import LineString
 
     feats = [
         {
