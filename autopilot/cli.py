@@ -157,6 +157,7 @@ def main(argv: list[str]) -> int:
     try:
         loop.run()
     finally:
+        print(f"cropwing autopilot: {loop.timing_summary()}", file=sys.stderr, flush=True)
         loop.close()
         if plant_tlog is not None:
             plant_tlog.close()

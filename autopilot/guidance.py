@@ -10,6 +10,7 @@ Positions are (north, east) metres in the home NED frame; courses in radians, no
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -73,7 +74,20 @@ def cross_track(a: tuple[float, float], b: tuple[float, float],
     return (dn * pe - de * pn) / length, (dn * pn + de * pe) / length
 
 
-def path_profile(points: list[tuple[float, float]], s: float) -> tuple[float, float]:
+@functools.lru_cache(maxsize=64)
+def _segments(points: tuple[tuple[float, float], ...]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Courses (rad) and lengths (m) of a polyline's non-degenerate segments (cached: a leg's
+    polyline is the same for every guidance step along it)."""
+    courses, lengths = [], []
+    for (n0, e0), (n1, e1) in zip(points[:-1], points[1:], strict=True):
+        length = math.hypot(n1 - n0, e1 - e0)
+        if length > 1e-6:
+            courses.append(math.atan2(e1 - e0, n1 - n0))
+            lengths.append(length)
+    return tuple(courses), tuple(lengths)
+
+
+def path_profile(points: tuple[tuple[float, float], ...], s: float) -> tuple[float, float]:
     """Course (rad) and curvature (1/m, + turning right) at arc length ``s`` along a polyline.
 
     The polyline stands for a smooth path: each vertex's turn is spread over the half-segments on
@@ -81,12 +95,7 @@ def path_profile(points: list[tuple[float, float]], s: float) -> tuple[float, fl
     exactly 1/R), and the course turns linearly across that stretch. Before the first point or past
     the last, the end segment's course with zero curvature.
     """
-    courses, lengths = [], []
-    for (n0, e0), (n1, e1) in zip(points[:-1], points[1:], strict=True):
-        length = math.hypot(n1 - n0, e1 - e0)
-        if length > 1e-6:
-            courses.append(math.atan2(e1 - e0, n1 - n0))
-            lengths.append(length)
+    courses, lengths = _segments(points)
     if not courses:
         return 0.0, 0.0
     start = 0.0  # arc length at the start of segment i
@@ -114,7 +123,7 @@ def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains,
     """
     xtrack, along = cross_track(line.a, line.b, p)
     if line.ahead and gains.lead_s > 0.0:
-        chi_path, curvature = path_profile([line.a, line.b, *line.ahead],
+        chi_path, curvature = path_profile((line.a, line.b, *line.ahead),
                                            max(along, 0.0) + speed_mps * gains.lead_s)
     else:
         chi_path, curvature = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0]), 0.0

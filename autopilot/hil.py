@@ -10,12 +10,12 @@ from __future__ import annotations
 import errno
 import math
 import socket
-import struct
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.control.api import ActuatorCommand
 from autopilot.estimator import TruthSample
+from autopilot.link.hilcodec import FrameReader
 from autopilot.link.mavconn import TlogFile, new_codec
 from autopilot.link.transport import Serial
 from autopilot.link.url import LinkUrl
@@ -24,12 +24,16 @@ SURFACE_FULL_RAD = math.radians(25.0)
 RECONNECT_S = 0.5
 
 
-def truth_from_msg(m) -> TruthSample:
-    """HIL_STATE_QUATERNION -> SI units."""
+MSG_HEARTBEAT, MSG_HIL_SENSOR, MSG_HIL_GPS, MSG_HIL_STATE_QUATERNION = 0, 107, 113, 115
+
+
+def truth_from_fields(f: tuple) -> TruthSample:
+    """HIL_STATE_QUATERNION fields (wire order: time_usec, q[4], p, q, r, lat, lon, alt, vx, vy, vz,
+    ind_airspeed, true_airspeed, acc[3]) -> SI units."""
     return TruthSample(
-        time_s=m.time_usec * 1e-6, q=tuple(m.attitude_quaternion), p=m.rollspeed, q_rate=m.pitchspeed,
-        r=m.yawspeed, lat_deg=m.lat * 1e-7, lon_deg=m.lon * 1e-7, alt_amsl_m=m.alt * 1e-3,
-        vel_ned=(m.vx * 0.01, m.vy * 0.01, m.vz * 0.01), true_airspeed=m.true_airspeed * 0.01)
+        time_s=f[0] * 1e-6, q=(f[1], f[2], f[3], f[4]), p=f[5], q_rate=f[6], r=f[7], lat_deg=f[8] * 1e-7,
+        lon_deg=f[9] * 1e-7, alt_amsl_m=f[10] * 1e-3, vel_ned=(f[11] * 0.01, f[12] * 0.01, f[13] * 0.01),
+        true_airspeed=f[15] * 0.01)
 
 
 def actuator_msg(cmd: ActuatorCommand, time_usec: int, base_mode: int):
@@ -39,6 +43,10 @@ def actuator_msg(cmd: ActuatorCommand, time_usec: int, base_mode: int):
     controls[1] = max(-1.0, min(1.0, cmd.elevon_left_rad / SURFACE_FULL_RAD))
     controls[3] = max(0.0, min(1.0, cmd.throttle))
     return mav.MAVLink_hil_actuator_controls_message(time_usec, controls, base_mode, 1)
+
+
+def _new_reader() -> FrameReader:
+    return FrameReader((MSG_HEARTBEAT, MSG_HIL_SENSOR, MSG_HIL_GPS, MSG_HIL_STATE_QUATERNION))
 
 
 class PlantLink:
@@ -52,11 +60,10 @@ class PlantLink:
         self.connected = False
         self._connecting = False
         self._next_try = 0.0
-        self._codec = new_codec()
+        self._reader = _new_reader()
         self._encoder = new_codec()
         self._gps: tuple[int, int, int, int] | None = None
         self._truth: TruthSample | None = None
-        self.bad_frames = 0
         self.unexpected = 0
         self.ticks = 0
         self.last_rx_wall = 0.0
@@ -111,7 +118,7 @@ class PlantLink:
     def _up(self, wall_s: float) -> bool:
         self.connected = True
         self.last_rx_wall = wall_s
-        self._codec = new_codec()
+        self._reader = _new_reader()
         self.pending_usec = None
         return True
 
@@ -163,32 +170,21 @@ class PlantLink:
         if not data:
             return [], False
         self.last_rx_wall = wall_s
-        try:
-            msgs = self._codec.parse_buffer(data) or []
-        except (mav.MAVError, struct.error, ValueError, IndexError, TypeError):
-            self.bad_frames += 1
-            self._codec = new_codec()
-            return [], False
         ticks = []
-        for m in msgs:
-            kind = m.get_type()
-            if self.tlog is not None and kind != "BAD_DATA":
-                self.tlog.write(wall_us, bytes(m.get_msgbuf()))
-            if kind == "HIL_STATE_QUATERNION":
-                self._truth = truth_from_msg(m)
-            elif kind == "HIL_GPS":
-                self._gps = (m.fix_type, m.eph, m.epv, m.satellites_visible)
-            elif kind == "HIL_SENSOR":
-                if m.id != 0:
-                    continue
+        for msgid, f, raw in self._reader.feed(data):
+            if self.tlog is not None:
+                self.tlog.write(wall_us, raw)
+            if msgid == MSG_HIL_STATE_QUATERNION:
+                self._truth = truth_from_fields(f)
+            elif msgid == MSG_HIL_GPS:
+                self._gps = (f[11], f[4], f[5], f[12])  # fix_type, eph, epv, satellites
+            elif msgid == MSG_HIL_SENSOR:
+                if f[15] != 0:
+                    continue  # only the primary IMU paces lockstep
                 if self._truth is None:
                     self.unexpected += 1  # a tick without ground truth cannot be flown; skip it
                     continue
-                ticks.append((m.time_usec, self._truth, self._gps))
+                ticks.append((f[0], self._truth, self._gps))
                 self._gps = None
                 self.ticks += 1
-            elif kind == "BAD_DATA":
-                self.bad_frames += 1
-            elif kind != "HEARTBEAT":
-                self.unexpected += 1
         return ticks, False

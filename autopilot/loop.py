@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import selectors
 import time
+from collections import deque
 
 from autopilot import telemetry as tm
 from autopilot.hil import PlantLink, actuator_msg
@@ -39,7 +40,9 @@ class Loop:
         self._last_plant_hb = -1.0
         self._tlog_codec = None
         self.stopping = False
-        self.timing = {"link": 0.0, "core": 0.0, "ticks": 0}
+        #: per answered tick: (link s, navigation/guidance s, control s) on the wall clock
+        self.tick_times: deque[tuple[float, float, float]] = deque(maxlen=200_000)
+        self._rx_s = 0.0
         if tlog is not None:
             from autopilot.link.mavconn import new_codec
             self._tlog_codec = new_codec()
@@ -132,8 +135,7 @@ class Loop:
     def _plant_rx(self, wall: float) -> None:
         t0 = self._clock()
         ticks, lost = self.plant.recv(wall, self._tlog_us())
-        t1 = self._clock()
-        self.timing["link"] += t1 - t0
+        self._rx_s = self._clock() - t0
         if lost:
             self.dispatch(self.vehicle.set_plant(False), wall)
             return
@@ -146,15 +148,16 @@ class Loop:
         if not self._answer_due():
             return
         t0 = self._clock()
-        command, outs = self.vehicle.control()
+        self.vehicle.guide()
         t1 = self._clock()
-        base = tm.base_mode(self.vehicle.snapshot())
+        command, outs = self.vehicle.actuate()
+        t2 = self._clock()
+        base = self.vehicle.base_mode()
         self.plant.send(actuator_msg(command, self.plant.pending_usec, base), self._tlog_us())
         self.plant.pending_usec = None
-        t2 = self._clock()
-        self.timing["core"] += t1 - t0
-        self.timing["link"] += t2 - t1
-        self.timing["ticks"] += 1
+        t3 = self._clock()
+        self.tick_times.append((self._rx_s + t3 - t2, t1 - t0, t2 - t1))
+        self._rx_s = 0.0
         if outs:
             self.dispatch(outs, wall)
 
@@ -175,6 +178,18 @@ class Loop:
     def run(self) -> None:
         while not self.stopping:
             self.run_once()
+
+    def timing_summary(self) -> str:
+        """One line: ticks and the median / p99 wall time per tick of link, guidance and control (us)."""
+        import numpy as np
+        if not self.tick_times:
+            return "timing ticks=0"
+        t = np.array(self.tick_times) * 1e6
+        parts = [f"timing ticks={len(t)}"]
+        for index, name in enumerate(("link", "guidance", "control")):
+            parts.append(f"{name}_us_median={np.median(t[:, index]):.1f} {name}_us_p99="
+                         f"{np.percentile(t[:, index], 99):.1f}")
+        return " ".join(parts)
 
     def close(self) -> None:
         for conn in self.links:

@@ -140,18 +140,23 @@ class Snapshot:
 
 
 def base_mode(snap: Snapshot) -> int:
-    bits = 1  # CUSTOM_MODE_ENABLED
-    if snap.hil:
+    return mode_flags(snap.mode, snap.armed, snap.hil)
+
+
+def mode_flags(mode: Mode, armed: bool, hil: bool) -> int:
+    """MAV_MODE_FLAG bits for ``mode``: custom mode enabled always, HIL while simulating."""
+    bits = 1
+    if hil:
         bits |= 32
-    if snap.mode in (Mode.AUTO, Mode.RTL, Mode.LOITER, Mode.TAKEOFF):
+    if mode in (Mode.AUTO, Mode.RTL, Mode.LOITER, Mode.TAKEOFF):
         bits |= 4 | 8 | 16
-    elif snap.mode is Mode.GUIDED:
+    elif mode is Mode.GUIDED:
         bits |= 8 | 16
-    elif snap.mode is Mode.FBWA:
+    elif mode is Mode.FBWA:
         bits |= 16
     else:
         bits |= 64
-    if snap.armed:
+    if armed:
         bits |= 128
     return bits
 

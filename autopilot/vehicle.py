@@ -463,7 +463,19 @@ class Vehicle:
         return self._drain()
 
     def control(self) -> tuple[ActuatorCommand, list[Out]]:
-        """One board tick: guidance at GUID_PERIOD, control every tick. Needs observe() first."""
+        """One board tick: :meth:`guide` then :meth:`actuate`. Needs observe() first."""
+        self.guide()
+        return self.actuate()
+
+    def guide(self) -> None:
+        """The navigation/guidance half of a board tick (runs every GUID_PERIOD)."""
+        every = max(1, int(round(self.params["GUID_PERIOD"] / BOARD_PERIOD_S)))
+        if self._setpoint is None or self._ticks % every == 0:
+            self._guide()
+        self._ticks += 1
+
+    def actuate(self) -> tuple[ActuatorCommand, list[Out]]:
+        """The control half of a board tick: the controller on the current setpoint."""
         if self._controller_dirty:
             self._controller_dirty = False
             try:
@@ -471,10 +483,6 @@ class Vehicle:
             except ValueError as exc:
                 self._statustext(f"controller kept: {exc}", MAV_SEVERITY_WARNING)
         state = self.estimate.state
-        every = max(1, int(round(self.params["GUID_PERIOD"] / BOARD_PERIOD_S)))
-        if self._setpoint is None or self._ticks % every == 0:
-            self._guide()
-        self._ticks += 1
         command = self.controller.step(state, self._setpoint)
         self.actuators = command
         self._armed_time_s += BOARD_PERIOD_S
@@ -553,6 +561,10 @@ class Vehicle:
                 if built is not None:
                     self._outbox.append(Out(link, None, built))
         return self._drain()
+
+    def base_mode(self) -> int:
+        """HEARTBEAT base_mode flags now (also the HIL_ACTUATOR_CONTROLS mode field)."""
+        return tm.mode_flags(self.commander.mode, self.commander.armed, hil=True)
 
     def mission_state(self) -> tuple[int, int]:
         """(MISSION_STATE, mission_mode) for MISSION_CURRENT."""
