@@ -75,3 +75,16 @@ def test_trim_cli_bad_input_exits_2_with_one_line():
         assert r.returncode == 2, (args, r.stderr)
         assert needle in r.stderr and r.stderr.strip().count("\n") == 0 and r.stdout == ""
     assert _cli("trim", "--help").returncode == 0
+
+
+def test_climb_trim_and_its_linear_model():
+    from sim.linearize import linearize
+
+    gamma = math.radians(3.0)
+    lm = linearize(load_airframe("mh850"), airspeed=14.0, altitude=100.0, gamma=gamma, ts=0.1)
+    tr = lm.trim
+    assert tr.theta - tr.alpha == pytest.approx(gamma, abs=1e-9)
+    level = trim(load_airframe("mh850"), airspeed=14.0, altitude=100.0)
+    assert tr.throttle > level.throttle  # climbing takes power
+    # the altitude row of the model carries the climb: h_dot = V sin(gamma) at trim, so d(h_dot)/d(theta) ~ V
+    assert lm.lon.A[4, 2] == pytest.approx(14.0 * math.cos(gamma), rel=0.02)
