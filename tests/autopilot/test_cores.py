@@ -145,9 +145,11 @@ def test_navigator_takeoff_and_loiter_turns():
     for k in range(0, 75):
         a = math.radians(5 * k)
         target, ev = nav.step(50 * math.cos(a), 50 * math.sin(a), 120.0, 0.0, 2.0 + k, 10.0, 60.0)
+        if ev.complete:
+            done = k
+            break
         assert isinstance(target.path, Orbit) and target.path.radius == 50.0
-        done = done or ev.complete
-    assert done
+    assert done in (72, 73)
 
 
 def test_mission_validation_results():
