@@ -176,8 +176,11 @@ class Vehicle:
             self._statustext(text, MAV_SEVERITY_WARNING if result else MAV_SEVERITY_INFO)
             if result == cmdr.ACCEPTED:
                 self._heartbeat_now()
-                if self.commander.mode is Mode.AUTO and self.commander.armed:
-                    self._enter_mode(Mode.AUTO)
+                if self.commander.armed:
+                    # the flight starts now (the plant clock was held while disarmed): anchor the
+                    # mode's path at the aircraft's state now, so the flight does not depend on when
+                    # the mode was chosen relative to the plant's first tick
+                    self._enter_mode(self.commander.mode)
         return result
 
     def _cmd_set_mode(self, link, addr, msg, p, lat, lon, z, is_int) -> int:
