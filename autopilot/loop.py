@@ -160,6 +160,9 @@ class Loop:
         self._rx_s = 0.0
         if outs:
             self.dispatch(outs, wall)
+        if self.tlog is not None:
+            # the recording follows HIL time tick by tick, however fast the run
+            self.dispatch(self.vehicle.poll_streams([RECORD_LINK], wall), wall)
 
     def _plant_heartbeat(self, wall: float) -> None:
         if wall - self._last_plant_hb < PLANT_HEARTBEAT_S:

@@ -90,7 +90,8 @@ class StreamSet:
             last = self._last.get(msg_id)
             if last is not None:
                 sim_gap, wall_gap = sim_s - last[0], wall_s - last[1]
-                if wall_gap < min_wall or (sim_gap < interval and wall_gap < interval):
+                # the tolerance keeps a 0.1 s stream from slipping to 0.15 s on 0.05 s ticks
+                if wall_gap < min_wall or (sim_gap < interval - 1e-6 and wall_gap < interval):
                     continue
             self._last[msg_id] = (sim_s, wall_s)
             out.append(msg_id)

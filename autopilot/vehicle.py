@@ -555,15 +555,26 @@ class Vehicle:
         if action is not None:
             self._statustext(f"failsafe: GCS heartbeat lost, {action.name}", MAV_SEVERITY_WARNING)
             self._enter_mode(action)
+        self._stream([link for link in self.streams if link != RECORD_LINK], wall_s)
+        return self._drain()
+
+    def poll_streams(self, links: list[int], wall_s: float) -> list[Out]:
+        """Due telemetry of ``links`` (the recording link has no wall-clock cap)."""
+        self._stream(links, wall_s)
+        return self._drain()
+
+    def _stream(self, links: list[int], wall_s: float) -> None:
         snap = None
         cap = self.params["SR_WALL_MAX"]
-        for link, streams in self.streams.items():
+        for link in links:
+            streams = self.streams.get(link)
+            if streams is None:
+                continue
             for msg_id in streams.due(self.time_s, wall_s, 0.0 if link == RECORD_LINK else cap):
                 snap = snap or self.snapshot(wall_s)
                 built = tm.build(msg_id, snap)
                 if built is not None:
                     self._outbox.append(Out(link, None, built))
-        return self._drain()
 
     def base_mode(self) -> int:
         """HEARTBEAT base_mode flags now (also the HIL_ACTUATOR_CONTROLS mode field)."""

@@ -272,3 +272,26 @@ def test_mavproxy_wp_load_mode_auto_arm(sim, autopilot, tmp_path):
     assert "Got MISSION_ACK: TYPE_MISSION: ACCEPTED" in out or "Loaded" in out, out[-3000:]
     ap_proc.stop()
     sim_proc.stop()
+
+
+def test_tlog_records_full_rate_telemetry_and_camera_shots(mavsdk_flight):
+    log = mavutil.mavlink_connection(str(mavsdk_flight["tlog"]), dialect="ardupilotmega")
+    kinds: dict[str, list] = {}
+    stamps = []
+    while (m := log.recv_match()) is not None:
+        kinds.setdefault(m.get_type(), []).append(m)
+        stamps.append(m._timestamp)
+    assert np.all(np.diff(stamps) >= 0), "tlog timestamps must not go back"
+    nav = kinds["NAV_CONTROLLER_OUTPUT"]
+    pos = kinds["GLOBAL_POSITION_INT"]
+    sim_span = (pos[-1].time_boot_ms - pos[0].time_boot_ms) / 1e3
+    # streamed on HIL time at 10 Hz (no wall-clock cap on the recording), whatever the run's speed
+    assert len(nav) >= 8 * sim_span
+    assert stamps[-1] - stamps[0] == pytest.approx(sim_span, rel=0.05)
+    triggers, feedback = kinds["CAMERA_TRIGGER"], kinds["CAMERA_FEEDBACK"]
+    assert len(triggers) == len(feedback) >= 64
+    home = mavsdk_flight["home"]
+    for f in feedback:
+        assert abs(f.lat * 1e-7 - home[0]) < 0.01 and abs(f.lng * 1e-7 - home[1]) < 0.01
+        assert abs(f.alt_rel - 100.0) < 15.0 and abs(f.roll) < 45.0
+    assert {"SERVO_OUTPUT_RAW", "VFR_HUD", "ATTITUDE", "MISSION_ITEM_REACHED", "COMMAND_ACK"} <= set(kinds)
