@@ -13,6 +13,7 @@ from pathlib import Path
 from autopilot.estimator import TruthEstimator
 from autopilot.hil import PlantLink
 from autopilot.link.mavconn import MavConn, TlogFile
+from autopilot.link.signing import load_key
 from autopilot.link.transport import open_transport
 from autopilot.link.url import parse_url
 from autopilot.loop import Loop
@@ -50,6 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mission-file", type=Path, help="persisted mission (default STATE_DIR/mission.json)")
     p.add_argument("--tlog", type=Path, help="record the GCS links (and full-rate telemetry) to this .tlog")
     p.add_argument("--tlog-plant", type=Path, help="record the plant link to this .tlog")
+    p.add_argument("--signing-key", type=Path, metavar="FILE",
+                   help="sign the GCS links with this MAVLink 2 key (64 hex digits or a passphrase)")
     p.add_argument("--seed", type=int, default=0, help="seed of the estimator's noise generator")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter for this run (repeatable)")
@@ -129,7 +132,12 @@ def main(argv: list[str]) -> int:
         print(f"cropwing autopilot: controller {kind}: {exc}", file=sys.stderr)
         return 2 if isinstance(exc, ValueError) else 1
     try:
-        conns = [MavConn(open_transport(u), str(u)) for u in urls]
+        key = load_key(args.signing_key, time.time()) if args.signing_key else None
+    except ValueError as exc:
+        print(f"cropwing autopilot: {exc}", file=sys.stderr)
+        return 2
+    try:
+        conns = [MavConn(open_transport(u), str(u), key, index) for index, u in enumerate(urls)]
     except (OSError, ValueError) as exc:
         print(f"cropwing autopilot: cannot open link: {exc}", file=sys.stderr)
         return 1
@@ -153,7 +161,7 @@ def main(argv: list[str]) -> int:
         described.append(f"{u.kind}:{u.host}:{port}")
     print(f"cropwing autopilot: ready identity={args.identity} "
           f"controller={CONTROLLERS[int(params['CTRL_TYPE'])]} sim={sim_url} links={','.join(described)} "
-          f"mission={len(store.items)} items", file=sys.stderr, flush=True)
+          f"mission={len(store.items)} items signing={'on' if key else 'off'}", file=sys.stderr, flush=True)
     try:
         loop.run()
     finally:

@@ -9,6 +9,9 @@ import struct
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from autopilot.link.signing import SigningKey
+from autopilot.link.signing import apply as apply_signing
+
 
 def new_codec(src_system: int = 1, src_component: int = 1) -> mav.MAVLink:
     codec = mav.MAVLink(None, srcSystem=src_system, srcComponent=src_component)
@@ -19,13 +22,20 @@ def new_codec(src_system: int = 1, src_component: int = 1) -> mav.MAVLink:
 class MavConn:
     """MAVLink over one transport (see :mod:`autopilot.link.transport`)."""
 
-    def __init__(self, transport, name: str) -> None:
+    def __init__(self, transport, name: str, signing: SigningKey | None = None, link_id: int = 0) -> None:
         self.transport = transport
         self.name = name
-        self._encoder = new_codec()
+        self._signing = signing
+        self._link_id = link_id
+        self._encoder = self._codec()
         self._parsers: dict[object, mav.MAVLink] = {}
         self.bad_frames = 0
         self.datagrams = getattr(transport, "datagrams", False)
+
+    def _codec(self) -> mav.MAVLink:
+        codec = new_codec()
+        apply_signing(codec, self._signing, self._link_id)
+        return codec
 
     def fileno(self) -> int:
         return self.transport.fileno()
@@ -36,17 +46,16 @@ class MavConn:
         for peer, data in self.transport.recv(wall_s):
             parser = self._parsers.get(peer)
             if parser is None:
-                parser = self._parsers[peer] = new_codec()
+                parser = self._parsers[peer] = self._codec()
             elif self.datagrams and parser.buf_len():
                 # a datagram carries whole frames: a truncated one never continues in the next
                 self.bad_frames += 1
-                parser = self._parsers[peer] = new_codec()
+                parser = self._parsers[peer] = self._codec()
             try:
                 msgs = parser.parse_buffer(data) or []
             except (mav.MAVError, struct.error, ValueError, IndexError, TypeError):
                 self.bad_frames += 1
-                parser.buf = bytearray()
-                parser.buf_index = 0
+                self._parsers[peer] = self._codec()
                 continue
             for msg in msgs:
                 if msg.get_type() == "BAD_DATA":

@@ -91,3 +91,25 @@ def test_px4_identity(autopilot):
     # PX4 encodes integers bytewise in the float field
     assert value.param_type == mav.MAV_PARAM_TYPE_INT32
     assert np.frombuffer(np.float32(value.param_value).tobytes(), np.int32)[0] == 1  # pid
+
+
+def test_signing_accepts_only_signed_frames(autopilot, tmp_path):
+    import hashlib
+    key_file = tmp_path / "key.txt"
+    key_file.write_text("cropwing test passphrase\n")
+    ap, port = autopilot("--signing-key", str(key_file))
+    assert "signing=on" in ap.stderr
+    conn = gcs_connection(port)
+    conn.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0)
+    assert wait_msg(conn, "COMMAND_ACK", 2) is None  # unsigned: dropped
+    conn.setup_signing(hashlib.sha256(b"cropwing test passphrase").digest(), sign_outgoing=True)
+    conn.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0)
+    ack = wait_msg(conn, "COMMAND_ACK", 3)
+    assert ack is not None and ack.result == 0
+    assert conn.mav.signing.goodsig_count > 0  # and the vehicle's frames carry a valid signature
+    bad = tmp_path / "empty.txt"
+    bad.write_text("")
+    import subprocess
+    out = subprocess.run([sys.executable, "-m", "gcs.cli", "autopilot", "--signing-key", str(bad)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "empty.txt" in out.stderr
