@@ -25,6 +25,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from gcs.client import Vehicle, VehicleError
 from gcs.client.mission_transfer import TransferFailed
+from gcs.delay import DelayProxy, ticks_for
 from gcs.processes import ChildFailed, Children, cropwing_argv, terminate_on_sigterm
 from gcs.report import analyse, extract, survey_file, write_report
 from gcs.report.table import print_summary
@@ -258,19 +259,25 @@ def run_flight(
     tlog = out / "flight.tlog"
     start = time.monotonic()
     error = None
+    proxy = None
     vehicle = Vehicle("udpin:127.0.0.1:0", tlog=str(tlog), record=record)
     try:
         with Children() as children:
             sim = children.start("sim", sim_argv(s), out / "sim.log")
             port = int(sim.wait_for_line(r"listening on tcp:[\d.]+:(\d+)", 60).group(1))
+            if s.hil_delay_s > 0:
+                proxy = DelayProxy(port, ticks_for(s.hil_delay_s))
+                port = proxy.port
             children.start(
                 "autopilot", autopilot_argv(s, port, vehicle.local_port, out), out / "autopilot.log"
             )
             vehicle.wait_ready(timeout=90)
             vehicle.upload_mission(items)
             vehicle.set_current(0)
+            # AUTO before arming: the lockstep plant waits for an armed autopilot, so the mission
+            # starts on the first tick, as in an in-process SIL run (gcs.sil)
+            vehicle.set_mode("AUTO")
             vehicle.arm()
-            vehicle.start_mission()
             budget = BUDGET_FACTOR * planned_s + BUDGET_MARGIN_S
             _follow(
                 vehicle,
@@ -285,6 +292,8 @@ def run_flight(
         error = str(exc)
     finally:
         vehicle.close()
+        if proxy is not None:
+            proxy.close()
     return FlightRun(record, time.monotonic() - start, tlog, error)
 
 
