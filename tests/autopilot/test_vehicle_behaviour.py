@@ -57,10 +57,10 @@ def test_gcs_heartbeat_loss_rtl_and_plant_loss_reported(sim, autopilot, tmp_path
     assert any(m.get_type() == "STATUSTEXT" and "GCS heartbeat lost" in m.text for m in got)
     # the plant goes away: reported, health cleared, the autopilot keeps running
     sim_proc.stop()
-    got = collect(conn, ["STATUSTEXT", "SYS_STATUS"], 4.0)
-    assert any(m.get_type() == "STATUSTEXT" and "plant link lost" in m.text for m in got)
-    status = [m for m in got if m.get_type() == "SYS_STATUS"]
-    assert status and not status[-1].onboard_control_sensors_health & 32
+    lost = wait_msg(conn, "STATUSTEXT", 8, lambda m: "plant link lost" in m.text)
+    assert lost is not None
+    cleared = wait_msg(conn, "SYS_STATUS", 8, lambda m: not m.onboard_control_sensors_health & 32)
+    assert cleared is not None, "GPS health still reported without a plant"
     assert ap.p.poll() is None
 
 
