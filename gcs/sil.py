@@ -1,66 +1,34 @@
 """Software in the loop, in one process: the plant, the autopilot's core and the HIL byte path
-between them, with no sockets and no other processes (the paper's SIL).
+between them, with no sockets and no other processes (the paper's SIL); and the replay of a recorded
+plant link into the same core.
 
 This is the one place the ground side imports the other packages at run time (DESIGN.md section 1
 allows it for `cropwing compare`): ``sim.plant`` / ``sim.hil.Lockstep`` (the plant and its pure
 lockstep core) and the autopilot's pure vehicle core (``autopilot.vehicle.Vehicle``, built as
 ``cropwing autopilot`` builds it). The data crossing between them are the very HIL_* frames of
 docs/hil-link.md, encoded and parsed by each side's own code, so SIL and HIL differ only in the
-transport and in the board delay HIL adds.
+transport and in the board delay HIL may add.
 
 Mission upload, mode and arming go through the core's MAVLink handlers as message objects, in the
-order `cropwing fly` sends them (upload, AUTO, arm), so both runs start the mission on the same tick.
-Telemetry is clocked by sim time (the core gets sim time as its wall clock), so the SIL record holds
-every stream at its full rate.
+order `cropwing fly` sends them (upload, AUTO, arm, all before the first answer), so SIL, HIL and a
+replay start the mission on the same tick. Telemetry is clocked by sim time (the core gets sim time
+as its wall clock), so the SIL record holds every stream at its full rate.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from gcs.delay import DelayLine
 from gcs.mavlink import mavlink
 
 BOARD_PERIOD_S = 0.05
 GCS_ADDR = ("sil", 0)
-
-
-@dataclass
-class SilResult:
-    """Ground truth per board tick as the autopilot received it in HIL_STATE_QUATERNION (time_usec;
-    lat/lon deg from the 1e7 integers; alt m AMSL from mm), the vehicle's telemetry as received MAVLink
-    messages (for :func:`gcs.report.telemetry.extract`), and whether the mission completed."""
-
-    t_usec: list[int] = field(default_factory=list)
-    lat: list[float] = field(default_factory=list)
-    lon: list[float] = field(default_factory=list)
-    alt: list[float] = field(default_factory=list)
-    messages: list = field(default_factory=list)
-    complete: bool = False
-
-
-def _make_vehicle(controller: str, seed: int, sets: dict[str, float]):
-    from autopilot.cli import _controller_factory, _pid_defaults
-    from autopilot.estimator import TruthEstimator
-    from autopilot.mission.store import MissionStore
-    from autopilot.modes import Identity
-    from autopilot.params import Params, pid_specs
-    from autopilot.vehicle import Vehicle
-
-    params = Params(pid_specs(_pid_defaults()))
-    params.set("CTRL_TYPE", ("trmpc", "pid", "lqr").index(controller))
-    for name, value in sets.items():
-        params.set(name, value)
-    estimator = TruthEstimator(
-        seed,
-        params["EST_NOISE_POS"],
-        params["EST_NOISE_VEL"],
-        math.radians(params["EST_NOISE_ATT"]),
-        params["EST_WIND_TAU"],
-    )
-    return Vehicle(params, MissionStore(None), Identity("ardupilot"), _controller_factory(), estimator, [0])
+TICK_TYPES = ("HIL_GPS", "HIL_STATE_QUATERNION", "HIL_SENSOR")
+SIM_COMPONENT = 51  # docs/hil-link.md: the sim speaks as 1/51, the autopilot as 1/1
 
 
 class _Wire:
@@ -76,6 +44,152 @@ class _Wire:
     def through(self, msg):
         out = self._dec.parse_buffer(self.bytes(msg)) or []
         return out[0] if out else None
+
+
+class CoreDriver:
+    """The autopilot's vehicle core, configured like `cropwing autopilot --controller C --seed S
+    --set ...`, with the mission uploaded, AUTO set and armed the way `cropwing fly` does it.
+
+    Feed it the plant's tick bytes with :meth:`tick`; it returns the HIL_ACTUATOR_CONTROLS the
+    autopilot answers (after the first tick, which :meth:`start` takes). ``messages`` collects the
+    vehicle's telemetry and the GCS side as received MAVLink messages.
+    """
+
+    def __init__(self, items: list, controller: str = "trmpc", seed: int = 1, sets: dict | None = None):
+        from autopilot.cli import _controller_factory, _pid_defaults
+        from autopilot.estimator import TruthEstimator
+        from autopilot.hil import _new_reader
+        from autopilot.mission.store import MissionStore
+        from autopilot.modes import Identity
+        from autopilot.params import Params, pid_specs
+        from autopilot.vehicle import Vehicle
+
+        params = Params(pid_specs(_pid_defaults()))
+        params.set("CTRL_TYPE", ("trmpc", "pid", "lqr").index(controller))
+        for name, value in (sets or {}).items():
+            params.set(name, value)
+        estimator = TruthEstimator(
+            seed,
+            params["EST_NOISE_POS"],
+            params["EST_NOISE_VEL"],
+            math.radians(params["EST_NOISE_ATT"]),
+            params["EST_WIND_TAU"],
+        )
+        self.vehicle = Vehicle(
+            params, MissionStore(None), Identity("ardupilot"), _controller_factory(), estimator, [0]
+        )
+        self.items = list(items)
+        self.reader = _new_reader()
+        self.gcs, self.ap = _Wire(255, 190), _Wire(1, 1)
+        self.messages: list = []
+        self.truth = None
+        self.usec = None
+        self._next_heartbeat = 1.0
+
+    def _collect(self, outs) -> None:
+        for out in outs:
+            msg = self.ap.through(out.msg)
+            if msg is not None:
+                self.messages.append(msg)
+
+    def _from_gcs(self, msg, now: float) -> None:
+        parsed = self.gcs.through(msg)
+        self.messages.append(parsed)
+        self._collect(self.vehicle.handle(0, GCS_ADDR, parsed, now))
+
+    def _observe(self, data: bytes) -> bool:
+        """Parse tick bytes as the autopilot's plant link does; True when a tick closed."""
+        from autopilot.hil import MSG_HIL_GPS, MSG_HIL_SENSOR, MSG_HIL_STATE_QUATERNION, truth_from_fields
+
+        gps = None
+        for msgid, f, _raw in self.reader.feed(data):
+            if msgid == MSG_HIL_STATE_QUATERNION:
+                self.truth = truth_from_fields(f)
+            elif msgid == MSG_HIL_GPS:
+                gps = (f[11], f[4], f[5], f[12])  # fix_type, eph, epv, satellites (as autopilot/hil.py)
+            elif msgid == MSG_HIL_SENSOR and f[15] == 0:
+                self.usec = f[0]
+                self._collect(self.vehicle.observe(self.truth, gps))
+                return True
+        return False
+
+    def start(self, first_tick: bytes) -> None:
+        """The plant link comes up (as the autopilot's loop reports it), tick 0 arrives, then the
+        GCS's upload, AUTO and arm."""
+        self._collect(self.vehicle.set_plant(True))
+        if not self._observe(first_tick):
+            raise RuntimeError("the first tick has no HIL_SENSOR")
+        self._from_gcs(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), 0.0)
+        self._from_gcs(mavlink.MAVLink_mission_count_message(1, 1, len(self.items), 0), 0.0)
+        for seq, it in enumerate(self.items):
+            self._from_gcs(
+                mavlink.MAVLink_mission_item_int_message(
+                    1,
+                    1,
+                    seq,
+                    int(it.frame),
+                    int(it.command),
+                    int(seq == 0),
+                    int(it.autocontinue),
+                    float(it.param1),
+                    float(it.param2),
+                    float(it.param3),
+                    float(it.param4),
+                    int(it.x),
+                    int(it.y),
+                    float(it.z),
+                    0,
+                ),
+                0.0,
+            )
+        self._from_gcs(
+            mavlink.MAVLink_command_long_message(1, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 10, 0, 0, 0, 0, 0),
+            0.0,
+        )
+        self._from_gcs(
+            mavlink.MAVLink_command_long_message(
+                1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+            ),
+            0.0,
+        )
+
+    def answer(self):
+        """The autopilot's HIL_ACTUATOR_CONTROLS for the tick last observed."""
+        from autopilot.hil import actuator_msg
+
+        now = self.usec * 1e-6
+        if now >= self._next_heartbeat:
+            self._from_gcs(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), now)
+            self._next_heartbeat += 1.0
+        self.vehicle.guide()
+        command, outs = self.vehicle.actuate()
+        self._collect(outs)
+        return actuator_msg(command, self.usec, self.vehicle.base_mode())
+
+    def next_tick(self, data: bytes) -> bool:
+        """Observe the next tick's bytes (True when a tick closed) and run the telemetry timers."""
+        closed = self._observe(data)
+        if closed:
+            self._collect(self.vehicle.poll(self.usec * 1e-6))
+        return closed
+
+    @property
+    def mission_complete(self) -> bool:
+        return self.vehicle.mission_state()[0] == 5
+
+
+@dataclass
+class SilResult:
+    """Ground truth per board tick as the autopilot received it in HIL_STATE_QUATERNION (time_usec;
+    lat/lon deg from the 1e7 integers; alt m AMSL from mm), the vehicle's telemetry as received MAVLink
+    messages (for :func:`gcs.report.telemetry.extract`), and whether the mission completed."""
+
+    t_usec: list[int] = field(default_factory=list)
+    lat: list[float] = field(default_factory=list)
+    lon: list[float] = field(default_factory=list)
+    alt: list[float] = field(default_factory=list)
+    messages: list = field(default_factory=list)
+    complete: bool = False
 
 
 def run_sil(
@@ -96,14 +210,6 @@ def run_sil(
     """Fly ``items`` (objects with MISSION_ITEM_INT fields) in-process until the mission completes or
     ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back that many board
     ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses)."""
-    from autopilot.hil import (
-        MSG_HIL_GPS,
-        MSG_HIL_SENSOR,
-        MSG_HIL_STATE_QUATERNION,
-        _new_reader,
-        actuator_msg,
-        truth_from_fields,
-    )
     from sim.airframe import load_airframe
     from sim.hil import Lockstep
     from sim.plant import Plant, PlantConfig
@@ -112,96 +218,82 @@ def run_sil(
         load_airframe(airframe),
         PlantConfig(seed=seed, wind_ned=wind, turbulence=turbulence, disturbance=disturbance, spread=spread),
     )
-    core = Lockstep(plant, BOARD_PERIOD_S)
-    reader = _new_reader()
-    vehicle = _make_vehicle(controller, seed, sets or {})
-    gcs, ap = _Wire(255, 190), _Wire(1, 1)
-    result = SilResult()
+    lockstep = Lockstep(plant, BOARD_PERIOD_S)
+    driver = CoreDriver(items, controller, seed, sets)
+    lockstep.feed(driver.ap.bytes(mavlink.MAVLink_heartbeat_message(1, 3, 0, 0, 3, 3)))
+    driver.start(lockstep.make_tick())
     line = DelayLine(delay_ticks)
-
-    def collect(outs) -> None:
-        for out in outs:
-            msg = ap.through(out.msg)
-            if msg is not None:
-                result.messages.append(msg)
-
-    def from_gcs(msg, now: float) -> None:
-        parsed = gcs.through(msg)
-        result.messages.append(parsed)
-        collect(vehicle.handle(0, GCS_ADDR, parsed, now))
-
-    core.feed(ap.bytes(mavlink.MAVLink_heartbeat_message(1, 3, 0, 0, 3, 3)))
-
-    def tick():
-        """Parse one tick's frames as the autopilot's plant link does: (time_usec, truth, gps)."""
-        truth = gps = None
-        for msgid, f, _raw in reader.feed(core.make_tick()):
-            if msgid == MSG_HIL_STATE_QUATERNION:
-                truth = truth_from_fields(f)
-            elif msgid == MSG_HIL_GPS:
-                gps = (f[11], f[4], f[5], f[12])  # fix_type, eph, epv, satellites (autopilot/hil.py)
-            elif msgid == MSG_HIL_SENSOR and f[15] == 0:
-                return f[0], truth, gps
-        raise RuntimeError("the plant's tick had no HIL_SENSOR")
-
-    usec, truth_fields, gps = tick()
-    collect(vehicle.observe(truth_fields, gps))
-    from_gcs(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), 0.0)
-    from_gcs(mavlink.MAVLink_mission_count_message(1, 1, len(items), 0), 0.0)
-    for seq, it in enumerate(items):
-        from_gcs(
-            mavlink.MAVLink_mission_item_int_message(
-                1,
-                1,
-                seq,
-                int(it.frame),
-                int(it.command),
-                int(seq == 0),
-                int(it.autocontinue),
-                float(it.param1),
-                float(it.param2),
-                float(it.param3),
-                float(it.param4),
-                int(it.x),
-                int(it.y),
-                float(it.z),
-                0,
-            ),
-            0.0,
-        )
-    from_gcs(
-        mavlink.MAVLink_command_long_message(1, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 10, 0, 0, 0, 0, 0), 0.0
-    )
-    from_gcs(
-        mavlink.MAVLink_command_long_message(
-            1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
-        ),
-        0.0,
-    )
-    next_gcs_heartbeat = 1.0
+    result = SilResult(messages=driver.messages)
     while True:
-        now = usec * 1e-6
-        result.t_usec.append(int(usec))
-        result.lat.append(truth_fields.lat_deg)
-        result.lon.append(truth_fields.lon_deg)
-        result.alt.append(truth_fields.alt_amsl_m)
+        now = driver.usec * 1e-6
+        result.t_usec.append(int(driver.usec))
+        result.lat.append(driver.truth.lat_deg)
+        result.lon.append(driver.truth.lon_deg)
+        result.alt.append(driver.truth.alt_amsl_m)
         if on_tick:
             on_tick(now)
-        state = vehicle.mission_state()
-        if state[0] == 5 or now >= max_sim_s:
-            result.complete = state[0] == 5
-            break
-        if now >= next_gcs_heartbeat:
-            from_gcs(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), now)
-            next_gcs_heartbeat += 1.0
-        vehicle.guide()
-        command, outs = vehicle.actuate()
-        collect(outs)
-        answer = actuator_msg(command, usec, vehicle.base_mode())
+        if driver.mission_complete or now >= max_sim_s:
+            result.complete = driver.mission_complete
+            return result
+        answer = driver.answer()
         answer.controls = line.push(list(answer.controls))
-        if not core.feed(ap.bytes(answer)):
+        if not lockstep.feed(driver.ap.bytes(answer)):
             raise RuntimeError(f"the plant did not take the actuator answer at t = {now:.2f} s")
-        usec, truth_fields, gps = tick()
-        collect(vehicle.observe(truth_fields, gps))
-        collect(vehicle.poll(now))
-    return result
+        driver.next_tick(lockstep.make_tick())
+
+
+@dataclass
+class ReplayCheck:
+    """Ticks replayed, and the first tick (time_usec) whose answer differs from the recording."""
+
+    ticks: int
+    first_mismatch_usec: int | None
+    recorded: tuple | None = None
+    replayed: tuple | None = None
+
+
+def recorded_plant_link(messages: Iterable) -> tuple[list[bytes], dict[int, tuple]]:
+    """From a plant-link tlog's messages: each tick's bytes (sim -> autopilot, in order, a re-sent
+    tick once) and the autopilot's first answer per tick, time_usec -> (controls, mode, flags)."""
+    ticks: list[bytes] = []
+    seen: set[int] = set()
+    current: list[bytes] = []
+    answers: dict[int, tuple] = {}
+    for msg in messages:
+        kind = msg.get_type()
+        if msg.get_srcComponent() == SIM_COMPONENT and kind in TICK_TYPES:
+            current.append(bytes(msg.get_msgbuf()))
+            if kind == "HIL_SENSOR":
+                if msg.time_usec not in seen:
+                    seen.add(msg.time_usec)
+                    ticks.append(b"".join(current))
+                current = []
+        elif kind == "HIL_ACTUATOR_CONTROLS" and msg.time_usec not in answers:
+            answers[msg.time_usec] = (tuple(msg.controls), msg.mode, msg.flags)
+    return ticks, answers
+
+
+def replay_plant_link(
+    plant_tlog: str | Path, items: list, controller: str = "trmpc", seed: int = 1, sets: dict | None = None
+) -> ReplayCheck:
+    """Feed a recorded plant link's ticks into a fresh core and compare every answer with the
+    recorded one, bit for bit (the float32 controls as they travel, mode and flags)."""
+    from gcs.tlog import read_tlog
+
+    ticks, answers = recorded_plant_link(read_tlog(plant_tlog))
+    if not ticks:
+        raise ValueError(f"{plant_tlog}: no plant ticks recorded")
+    driver = CoreDriver(items, controller, seed, sets)
+    driver.start(ticks[0])
+    count = 0
+    for data in ticks[1:] + [b""]:
+        if driver.usec not in answers:
+            break
+        got = driver.ap.through(driver.answer())
+        replayed = (tuple(got.controls), got.mode, got.flags)
+        count += 1
+        if replayed != answers[driver.usec]:
+            return ReplayCheck(count, driver.usec, answers[driver.usec], replayed)
+        if not data or not driver.next_tick(data):
+            break
+    return ReplayCheck(count, None)
