@@ -46,9 +46,11 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("HOME_AGL", 100.0, 0.0, 1000.0, "height above ground of the aircraft at its first fix (m); "
        "home altitude = first fix altitude - HOME_AGL"),
     _f("GUID_PERIOD", 0.05, 0.05, 1.0, "guidance period (s), a multiple of the 0.05 s board tick"),
-    _f("GUID_CHI_INF", 60.0, 10.0, 90.0, "vector field: course offset far from the path (deg)"),
-    _f("GUID_K_PATH", 0.04, 0.001, 1.0, "vector field: path gain (1/m)"),
-    _f("GUID_K_ORBIT", 2.0, 0.1, 10.0, "vector field: orbit gain (-)"),
+    # the field's convergence rate (about V chi_inf 2/pi k_path, or V k_orbit / R) must stay well
+    # below the course loop's bandwidth (about 0.1 rad/s for the mh850 design), else it limit-cycles
+    _f("GUID_CHI_INF", 30.0, 10.0, 90.0, "vector field: course offset far from the path (deg)"),
+    _f("GUID_K_PATH", 0.01, 0.001, 1.0, "vector field: path gain (1/m)"),
+    _f("GUID_K_ORBIT", 0.3, 0.05, 10.0, "vector field: orbit gain (-)"),
     _f("GUID_FF_GAIN", 1.0, 0.0, 1.5, "scale of the roll feed-forward on turns and orbits (-)"),
     _f("GUID_LEAD", 2.0, 0.0, 10.0, "time ahead at which turns are anticipated (s)"),
     _i("MIS_SKIP_HOME", 0, 0, 1, "1: under the ArduPilot identity skip seq 0 if it is a frame-0 waypoint"),
