@@ -44,6 +44,7 @@ class GuidanceGains:
     k_orbit: float
     ff_gain: float
     lead_s: float = 0.0
+    rate_gain: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,41 +114,63 @@ def path_profile(points: tuple[tuple[float, float], ...], s: float) -> tuple[flo
     return courses[-1], 0.0
 
 
-def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains,
-                speed_mps: float = 0.0) -> GuidanceOutput:
+def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains, speed_mps: float = 0.0,
+                course_rad: float | None = None) -> GuidanceOutput:
     """Course reference and roll feed-forward for the leg ``line.a`` -> ``line.b`` at position ``p``.
 
     The cross-track error is taken on the current leg; the path course and curvature are read
     ``gains.lead_s`` seconds ahead along the leg and the waypoints after it, so the roll for a turn
-    is asked for before the turn begins (the roll loop needs that long to get there).
+    is asked for before the turn begins (the roll loop needs that long to get there). With the
+    aircraft's ground course given, the feed-forward also carries the rate at which the field's
+    course command changes, so the course loop does not lag its own reference (Beard & McLain's
+    field converges for a course loop that tracks both the command and its rate).
     """
     xtrack, along = cross_track(line.a, line.b, p)
+    chi_leg = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0])
     if line.ahead and gains.lead_s > 0.0:
         chi_path, curvature = path_profile((line.a, line.b, *line.ahead),
                                            max(along, 0.0) + speed_mps * gains.lead_s)
     else:
-        chi_path, curvature = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0]), 0.0
-    course = wrap_pi(chi_path - gains.chi_inf_rad * (2.0 / math.pi) * math.atan(gains.k_path * xtrack))
-    # the feed-forward belongs to flying the path: it fades out with distance from it, else far
-    # off the path it would hold a bank the course loop must fight
+        chi_path, curvature = chi_leg, 0.0
+    gain = gains.chi_inf_rad * (2.0 / math.pi)
+    course = wrap_pi(chi_path - gain * math.atan(gains.k_path * xtrack))
+    # the path's own turn rate belongs to flying the path: it fades out with distance from it, else
+    # far off the path it would hold a bank the course loop must fight
     near = min(1.0, max(0.0, (FF_FADE_END_M - abs(xtrack)) / (FF_FADE_END_M - FF_FADE_START_M)))
-    roll_ff = near * gains.ff_gain * math.atan(speed_mps * speed_mps * curvature / G)
+    rate = near * curvature * speed_mps
+    if course_rad is not None:
+        xtrack_rate = speed_mps * math.sin(course_rad - chi_leg)
+        rate -= gains.rate_gain * gain * gains.k_path / (1.0 + (gains.k_path * xtrack) ** 2) * xtrack_rate
+    roll_ff = gains.ff_gain * math.atan(speed_mps * rate / G)
     dist = math.hypot(line.b[0] - p[0], line.b[1] - p[1])
     bearing = math.atan2(line.b[1] - p[1], line.b[0] - p[0])
     return GuidanceOutput(course, roll_ff, xtrack, dist, bearing)
 
 
-def follow_orbit(orbit: Orbit, p: tuple[float, float], airspeed_mps: float,
-                 gains: GuidanceGains) -> GuidanceOutput:
-    """Course reference and roll feed-forward for ``orbit`` at position ``p``."""
+def follow_orbit(orbit: Orbit, p: tuple[float, float], speed_mps: float, gains: GuidanceGains,
+                 course_rad: float | None = None) -> GuidanceOutput:
+    """Course reference and roll feed-forward for ``orbit`` at position ``p`` (ground speed m/s).
+
+    Without the aircraft's course, the feed-forward is the circle's own bank near the circle; with
+    it, the rate of the field's course command (the circle's turn rate included).
+    """
     dn, de = p[0] - orbit.center[0], p[1] - orbit.center[1]
     d = math.hypot(dn, de)
     phase = math.atan2(de, dn)
     lam = -1.0 if orbit.ccw else 1.0
     error = d - orbit.radius
-    course = wrap_pi(phase + lam * (math.pi / 2.0 + math.atan(gains.k_orbit * error / orbit.radius)))
-    # feed-forward only near the circle: far away the aircraft flies a straight approach
-    near = max(0.0, 1.0 - abs(error) / orbit.radius)
-    roll_ff = lam * near * gains.ff_gain * math.atan(airspeed_mps ** 2 / (G * orbit.radius))
+    scaled = gains.k_orbit * error / orbit.radius
+    course = wrap_pi(phase + lam * (math.pi / 2.0 + math.atan(scaled)))
+    if course_rad is None:
+        # feed-forward only near the circle: far away the aircraft flies a straight approach
+        near = max(0.0, 1.0 - abs(error) / orbit.radius)
+        rate = lam * near * speed_mps / orbit.radius
+    else:
+        d_eff = max(d, 0.5 * orbit.radius)  # the phase rate is singular at the centre
+        phase_rate = speed_mps * math.sin(course_rad - phase) / d_eff
+        d_rate = speed_mps * math.cos(course_rad - phase)
+        field = gains.rate_gain * lam * gains.k_orbit / orbit.radius / (1.0 + scaled * scaled)
+        rate = phase_rate + field * d_rate
+    roll_ff = gains.ff_gain * math.atan(speed_mps * rate / G)
     bearing = math.atan2(-de, -dn)
     return GuidanceOutput(course, roll_ff, error, abs(error), bearing)

@@ -53,6 +53,7 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("GUID_K_ORBIT", 0.3, 0.05, 10.0, "vector field: orbit gain (-)"),
     _f("GUID_FF_GAIN", 1.0, 0.0, 1.5, "scale of the roll feed-forward on turns and orbits (-)"),
     _f("GUID_LEAD", 2.0, 0.0, 10.0, "time ahead at which turns are anticipated (s)"),
+    _f("GUID_RATE_FF", 1.0, 0.0, 1.5, "scale of the field's course-rate feed-forward (-)"),
     _i("MIS_SKIP_HOME", 0, 0, 1, "1: under the ArduPilot identity skip seq 0 if it is a frame-0 waypoint"),
     _f("CAM_TRIGG_DIST", 0.0, 0.0, 1000.0, "camera trigger distance until a mission item sets one (m)"),
     _i("FS_GCS_ENABL", 1, 0, 1, "1: GCS heartbeat-loss failsafe on"),

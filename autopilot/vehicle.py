@@ -517,12 +517,13 @@ class Vehicle:
             self._enter_mode(Mode.LOITER)
         gains = GuidanceGains(math.radians(self.params["GUID_CHI_INF"]), self.params["GUID_K_PATH"],
                               self.params["GUID_K_ORBIT"], self.params["GUID_FF_GAIN"],
-                              self.params["GUID_LEAD"])
+                              self.params["GUID_LEAD"], self.params["GUID_RATE_FF"])
         airspeed = self._speed_override or self.params["AIRSPEED_CRUISE"]
+        speed = math.hypot(s.velocity_ned_mps[0], s.velocity_ned_mps[1])
         if isinstance(self._path, Orbit):
-            g = follow_orbit(self._path, p, s.airspeed_mps, gains)
+            g = follow_orbit(self._path, p, speed, gains, s.course_rad)
         else:
-            g = follow_line(self._path, p, gains, math.hypot(*s.velocity_ned_mps[:2]))
+            g = follow_line(self._path, p, gains, speed, s.course_rad)
         self._setpoint = Setpoint(airspeed, self._alt_ref, g.course_rad, g.roll_ff_rad)
         self.nav = tm.NavStatus(g.roll_ff_rad, 0.0, g.course_rad, g.target_bearing_rad, g.dist_to_target_m,
                                 self._alt_ref - s.altitude_m, airspeed - s.airspeed_mps, g.xtrack_m)
