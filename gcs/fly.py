@@ -2,12 +2,15 @@
 
 Plans the field (or takes a .plan / .waypoints), starts `cropwing sim` and `cropwing autopilot` as
 child processes on free loopback ports, uploads the mission over MAVLink with the scripting client,
-arms, starts it, shows the mission progress, records the GCS link to ``flight.tlog`` (and the plant
-link to ``plant.tlog``), and ends with a summary table and a report folder. The children end with
+arms, starts it, shows the mission progress, records the GCS link to ``flight.tlog`` (the autopilot
+records the plant link to ``plant.tlog`` and its full-rate telemetry to ``vehicle.tlog``), and ends
+with a summary table and a report folder. The children end with
 this process, also on Ctrl-C or an error.
 
-The live summary is computed from the messages as they arrived; ``cropwing replay OUT/flight.tlog``
-computes the same figures from the tlog.
+The live summary is computed from the messages as they arrived on the GCS link; ``cropwing replay
+OUT/flight.tlog`` computes the same figures from the tlog. At high speed factors the vehicle paces its
+GCS streams by the wall clock, so ``cropwing replay OUT/vehicle.tlog`` (streams on HIL time) gives the
+same figures from denser samples.
 """
 
 from __future__ import annotations
@@ -217,6 +220,8 @@ def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list
         str(out / "autopilot-state"),
         "--tlog-plant",
         str(out / "plant.tlog"),
+        "--tlog",
+        str(out / "vehicle.tlog"),
     )
     for name, table, value in (
         ("CTRL_VARIANT", VARIANTS, s.variant),

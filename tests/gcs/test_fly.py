@@ -102,6 +102,45 @@ def test_replay_of_the_fly_tlog_reproduces_the_live_summary(flown):
 
 
 @pytest.mark.slow
+def test_replay_of_the_onboard_full_rate_tlog(flown):
+    _, out = flown
+    replay = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gcs.cli",
+            "replay",
+            str(out / "vehicle.tlog"),
+            "--survey",
+            str(out / "survey.json"),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert replay.returncode == 0, replay.stderr
+    full, live = json.loads(replay.stdout), json.loads((out / "summary.json").read_text())
+    assert full["mission_complete"] and full["lanes"] == live["lanes"]
+    assert full["triggers"] == live["triggers"] and full["coverage_pct"] == live["coverage_pct"]
+
+
+@pytest.mark.slow
+def test_fly_a_waypoints_file(tmp_path):
+    mission = Path(__file__).parents[1] / "data" / "mission.waypoints"
+    run = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "fly", str(mission), "--out", str(tmp_path), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    result = json.loads(run.stdout)
+    assert result["mission_complete"] and result["lanes_flown"] == 8
+    assert result["coverage_pct"] is None, "a .waypoints file has no field outline"
+
+
+@pytest.mark.slow
 def test_fly_tlog_opens_with_pymavlink_and_mavlogdump(flown):
     _, out = flown
     conn = mavutil.mavlink_connection(str(out / "flight.tlog"))
