@@ -59,7 +59,7 @@ def test_fly_defaults_summary_and_report(flown):
     result = json.loads(lines[0])
     assert result["mission_complete"] is True
     assert result["lanes_flown"] == result["lanes"] == 8
-    assert result["coverage_pct"] >= 99.0
+    assert result["coverage_pct"] is not None
     assert result["wall_time_s"] < 120
     for name in (
         "flight.tlog",
@@ -74,6 +74,14 @@ def test_fly_defaults_summary_and_report(flown):
         "summary.json",
     ):
         assert (out / name).stat().st_size > 0, name
+
+
+@pytest.mark.slow
+def test_default_field_coverage_is_at_least_99_pct(flown):
+    """The issue's acceptance figure; it measures how well the autopilot tracks the lanes."""
+    run, _ = flown
+    assert run.returncode == 0
+    assert json.loads(run.stdout)["coverage_pct"] >= 99.0
 
 
 @pytest.mark.slow
