@@ -27,9 +27,3 @@ def cross_track(e, n, a: tuple[float, float], b: tuple[float, float]) -> np.ndar
         return np.hypot(np.asarray(e) - a[0], np.asarray(n) - a[1])
     return ((np.asarray(e) - a[0]) * dn - (np.asarray(n) - a[1]) * de) / length
 
-
-def along_track(e, n, a: tuple[float, float], b: tuple[float, float]) -> np.ndarray:
-    """Distance (m) along a -> b of the points' projections (0 at a)."""
-    de, dn = b[0] - a[0], b[1] - a[1]
-    length = np.hypot(de, dn)
-    return ((np.asarray(e) - a[0]) * de + (np.asarray(n) - a[1]) * dn) / max(length, 1e-12)

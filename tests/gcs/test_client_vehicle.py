@@ -1,5 +1,6 @@
 """The pymavlink scripting client against the real autopilot process (and the real sim)."""
 
+import asyncio
 import math
 import time
 
@@ -74,3 +75,23 @@ def test_modes_and_rtl(vehicle):
     assert _wait_mode(vehicle, "RTL") == "RTL"
     with pytest.raises(CommandRejected, match="UNSUPPORTED"):
         vehicle.command(31999)
+
+
+def test_subscriptions_callback_and_async_iterator(vehicle):
+    seen = []
+    remove = vehicle.subscribe("ATTITUDE", seen.append)
+    time.sleep(1.0)
+    remove()
+    count = len(seen)
+    assert count > 0 and all(m.get_type() == "ATTITUDE" for m in seen)
+    time.sleep(0.5)
+    assert len(seen) == count, "unsubscribed"
+
+    async def first_two():
+        out = []
+        async for msg in vehicle.messages(["GLOBAL_POSITION_INT", "VFR_HUD"]):
+            out.append(msg.get_type())
+            if len(out) == 2:
+                return out
+    kinds = asyncio.run(asyncio.wait_for(first_two(), timeout=10))
+    assert set(kinds) <= {"GLOBAL_POSITION_INT", "VFR_HUD"}
