@@ -103,7 +103,7 @@ def mavsdk_flight(tmp_path_factory):
     try:
         ap_args = ["autopilot", "--sim", f"tcp:127.0.0.1:{sim_proc.match.group(1)}", "--gcs", "none",
                    "--api", f"udpout:127.0.0.1:{api_port}", "--state-dir", str(tmp), "--seed", "1",
-                   "--tlog", str(tmp / "flight.tlog")]
+                   "--tlog", str(tmp / "flight.tlog"), "--tlog-plant", str(tmp / "plant.tlog")]
         ap_proc = Proc(CROPWING + ap_args, r"ready")
         result = asyncio.run(_mavsdk_flight(f"udpin://0.0.0.0:{api_port}", items))
     finally:
@@ -112,7 +112,7 @@ def mavsdk_flight(tmp_path_factory):
         sim_proc.stop()
     home = planning.plan_survey(planning.default_scenario()).home
     yield dict(zip(("plan", "downloaded", "seen", "finished"), result, strict=True), items=items, truth=truth,
-               home=home, tlog=tmp / "flight.tlog")
+               home=home, tlog=tmp / "flight.tlog", plant_tlog=tmp / "plant.tlog")
 
 
 def test_mavsdk_mission_to_the_end_and_download_equal(mavsdk_flight):
@@ -295,3 +295,17 @@ def test_tlog_records_full_rate_telemetry_and_camera_shots(mavsdk_flight):
         assert abs(f.lat * 1e-7 - home[0]) < 0.01 and abs(f.lng * 1e-7 - home[1]) < 0.01
         assert abs(f.alt_rel - 100.0) < 15.0 and abs(f.roll) < 45.0
     assert {"SERVO_OUTPUT_RAW", "VFR_HUD", "ATTITUDE", "MISSION_ITEM_REACHED", "COMMAND_ACK"} <= set(kinds)
+
+
+def test_plant_tlog_one_lockstep_answer_per_tick(mavsdk_flight):
+    log = mavutil.mavlink_connection(str(mavsdk_flight["plant_tlog"]), dialect="ardupilotmega")
+    sensors, answers = [], []
+    while (m := log.recv_match(type=["HIL_SENSOR", "HIL_ACTUATOR_CONTROLS"])) is not None:
+        (sensors if m.get_type() == "HIL_SENSOR" else answers).append(m)
+    assert len(answers) > 1000
+    assert all(a.flags & 1 and a.mode & 128 for a in answers)
+    answered = [a.time_usec for a in answers]
+    assert answered == sorted(set(answered))  # exactly one answer per tick, in order
+    assert set(answered) <= {s.time_usec for s in sensors}
+    assert np.all(np.diff(answered) == 50000)  # the board period, exactly
+    assert max(max(abs(a.controls[0]), abs(a.controls[1])) for a in answers) <= 1.0

@@ -180,3 +180,16 @@ def test_modes_without_plant(autopilot):
     assert command(conn, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH).result == 0
     assert wait_msg(conn, "HEARTBEAT", 3, lambda m: m.custom_mode == 11) is not None
     assert command(conn, mav.MAV_CMD_DO_SET_MODE, 1, 77).result == mav.MAV_RESULT_DENIED
+
+
+def test_cli_help_and_bad_input():
+    import subprocess
+    import sys as _sys
+    run = [_sys.executable, "-m", "gcs.cli", "autopilot"]
+    out = subprocess.run(run + ["--help"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "--signing-key" in out.stdout
+    cases = ((["--sim", "udp:nowhere"], "udp:nowhere"), (["--gcs", "udpout:127.0.0.1:99999"], "99999"),
+             (["--set", "WP_RADIUS=5000"], "5000"), (["--set", "NOPE=1"], "NOPE"))
+    for bad, word in cases:
+        out = subprocess.run(run + bad, capture_output=True, text=True, timeout=60)
+        assert out.returncode == 2 and word in out.stderr and out.stderr.count("\n") == 1, (bad, out.stderr)
