@@ -393,6 +393,11 @@ def main(argv: list[str]) -> int:
         "out": str(out),
         "tlog": str(run.tlog),
         "report": files,
+        "plan": {
+            k: source.summary[k]
+            for k in ("lanes", "photos", "estimated_time_s", "path_length_m")
+            if k in source.summary
+        },
         "settings": {
             "controller": s.controller,
             "airframe": s.airframe,
