@@ -365,9 +365,16 @@ def main(argv: list[str]) -> int:
         return 2
     terminate_on_sigterm()
     out = s.out
-    out.mkdir(parents=True, exist_ok=True)
-    mission_source.write_plan_files(source, out)
-    survey_file.write(out / survey_file.NAME, source.survey, source.swath_width_m)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        mission_source.write_plan_files(source, out)
+        survey_file.write(out / survey_file.NAME, source.survey, source.swath_width_m)
+    except OSError as exc:
+        print(
+            f"cropwing fly: cannot write the report folder --out {str(out)!r}: {exc.strerror}",
+            file=sys.stderr,
+        )
+        return 2
     try:
         run = run_flight(s, source.items, out, console, source.estimated_time_s)
     except KeyboardInterrupt:
