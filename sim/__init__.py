@@ -2,7 +2,9 @@
 
 Modules (pure cores first, I/O shells last):
 
-- ``airframe``  -- airframe TOML sets (mh850 surrogate, zagi, aerosonde), validation, scaling
+- ``airframe``  -- airframe TOML sets (mh850 surrogate, zagi, aerosonde), validation, scaling; the
+  surrogate's derivation (Zagi derivatives plus wingtip fins; not published MH850 data) is in
+  ``sim/airframes/README.md``
 - ``atmosphere`` -- ISA troposphere
 - ``dynamics``  -- compiled 6-DOF kernels: forces, RK4 at 0.01 s, surface limits, Dryden filters
 - ``trim``, ``linearize`` -- trim for (V, gamma, R); decoupled lon/lat linear models, ZOH, modes
