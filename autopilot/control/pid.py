@@ -3,8 +3,9 @@
 course -> roll (PI, in the shared base), roll -> aileron (PD, with sideslip and yaw-rate
 augmentation), altitude -> pitch (PI), pitch -> elevator (PD), airspeed -> throttle (PI). Every
 integrator has conditional-integration anti-windup: it freezes while its loop's output is saturated
-in the direction the error pushes. The augmentation is needed because this tailless airframe has no
-rudder and almost no weathercock stability: a plain roll PD loop has an unstable real pole.
+in the direction the error pushes. The augmentation damps the Dutch roll, which a tailless airframe
+without a rudder cannot damp by itself (a plain roll PD loop leaves the mh850 at zeta 0.11, and
+diverges on a weathercock-neutral wing).
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ class PidController(BaseController):
                dt: float) -> tuple[float, float, float]:
         g, trim, lim = self.gains, self.artifact.trim, self.artifact.limits
         # Stability augmentation (v, r) about the steady turn at roll_ref: this tailless airframe has no
-        # rudder and almost no weathercock stability, so a plain roll PD loop diverges in sideslip.
+        # rudder, so without it the Dutch roll is barely damped and the sideslip rings.
         # The steady turn scales with sin(phi) (gravity's side component), not with phi itself.
         turn = math.sin(roll_ref)
         rest = (g.aileron_per_roll * turn - g.kd_roll * state.p_radps

@@ -23,8 +23,8 @@ from autopilot.control.artifact import Artifact, AxisDesign
 
 #: reference integrators for airspeed (m/s), altitude (m), roll (rad): rates (1/s), clamps, and the
 #: error zone inside which they integrate (outside it a transient is under way and they would wind
-#: up). Roll has none: on this airframe the turn's feed-forward is accurate and an integrator on roll
-#: fights the lateral axis' non-minimum-phase response.
+#: up). Roll has none: the turn's feed-forward is accurate and the course PI around the roll loop
+#: already integrates what is left.
 INTEGRATOR_RATES = (0.4, 0.3, 0.0)
 INTEGRATOR_LIMITS = (2.0, 8.0, 0.15)
 INTEGRATOR_ZONES = (0.3, 1.0, 0.05)

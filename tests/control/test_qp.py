@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from autopilot.control.artifact import load
+from autopilot.control.qp import QpData
 from autopilot.control.trmpc import AxisMpc
 
 
@@ -14,25 +15,37 @@ def _states(ax, rng, count):
     return xs
 
 
+def _feasible_with_margin(mpc: AxisMpc, x: np.ndarray, margin: float) -> bool:
+    """True if the QP from deviation x (target 0) stays feasible with every bound tightened by
+    ``margin`` (scaled units: a fraction of each constraint's half-range)."""
+    zero_x, zero_u = np.zeros(len(mpc.dx)), np.zeros(len(mpc.du))
+    data = QpData(dz0=x / mpc.dx, xs=zero_x, us=zero_u, z_lo=mpc.z_lo + margin, z_hi=mpc.z_hi - margin,
+                  v_lo=mpc.v_lo + margin, v_hi=mpc.v_hi - margin, hf_rhs=mpc._hf_rhs(zero_x, zero_u) - margin)
+    return mpc.backend.solve(data).dv0 is not None
+
+
 @pytest.mark.parametrize("weights", ["default", "paper"])
 @pytest.mark.parametrize("axis", ["lon", "lat"])
 def test_backends_agree_on_first_move(weights, axis):
     """All three agree within 1e-4. With the Table I weights sparse OSQP often stops at its iteration
-    cap (trmpc.md finding 5); it must then report failure, never a wrong move, and the condensed
-    solvers must still agree."""
+    cap (trmpc.md finding 5), and with any weights it may on a QP within 1 % of infeasibility; it must
+    then report failure, never a wrong move, and the condensed solvers must still agree."""
     art = load(weights=weights)
     ax = getattr(art, axis)
     mpcs = {b: AxisMpc(ax, "paper", b) for b in ("daqp", "osqp", "clarabel")}
     rng = np.random.default_rng(3)
     xs_t, us_t = np.zeros(len(ax.z_max)), np.zeros(len(ax.v_max))
     active = compared = 0
-    for x in _states(ax, rng, 40):
+    # 200: under the Table I lateral weights (R = 1e6) only about 1 % of these states drive the aileron
+    # to its bound, and the comparison must include some that do
+    for x in _states(ax, rng, 200):
         moves = {}
         for name, mpc in mpcs.items():
             u, ok, _ = mpc.control(x, xs_t, us_t)
             moves[name] = (u, ok)
         assert moves["daqp"][1] == moves["clarabel"][1], moves
-        if weights == "default":
+        if weights == "default" and _feasible_with_margin(mpcs["daqp"], x, 0.01):
+            # OSQP (first order) may stall only on a QP at the edge of feasibility
             assert moves["osqp"][1] == moves["daqp"][1], moves
         if not moves["daqp"][1]:
             continue  # infeasible from this state, and the back ends agree on that

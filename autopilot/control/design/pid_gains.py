@@ -21,10 +21,15 @@ GRAVITY = 9.80665
 
 @dataclass(frozen=True)
 class LoopBandwidths:
-    """Design choices (rad/s, dimensionless): inner loop natural frequencies and separations, damping."""
+    """Design choices (rad/s, dimensionless): inner loop natural frequencies and separations, damping.
+
+    The course loop sits course_separation (B&M's W_chi, 5..20) below the roll loop:
+    omega_course = omega_roll / course_separation = 1 rad/s, so a 200 m lane is settled on within
+    a few seconds of a turn's end.
+    """
 
     omega_roll: float = 12.0
-    omega_course: float = 0.1
+    course_separation: float = 12.0
     omega_pitch: float = 25.0
     altitude_separation: float = 30.0
     omega_speed: float = 2.0
@@ -36,8 +41,10 @@ def lateral_augmentation(a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, k
     """Sideslip and yaw-rate gains (kv rad/(m/s), kr rad/(rad/s)) that stabilise the roll PD loop.
 
     With aileron = -kp phi - kd p + kv v + kr r on the continuous lateral model, choose (kv, kr) to
-    minimise the spectral abscissa plus gain_penalty (kv^2 + kr^2) (Nelder-Mead from zero). Needed
-    because the roll PD loop alone has an unstable real pole on a rudderless, weathercock-neutral wing.
+    minimise the spectral abscissa plus gain_penalty (kv^2 + kr^2) (Nelder-Mead from zero). On a
+    rudderless flying wing the roll PD loop alone leaves the Dutch roll barely damped (the mh850
+    surrogate: zeta 0.11); on a weathercock-neutral one (the Zagi's derivatives) it has an unstable
+    real pole.
     """
     def cost(k):
         gain = np.array([[k[0], -kd_roll, k[1], -kp_roll]])
@@ -59,9 +66,7 @@ def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np
     z = bw.zeta
     kp_roll = bw.omega_roll ** 2 / a_phi2
     kd_roll = (2 * z * bw.omega_roll - a_phi1) / a_phi2
-    # The course loop's bandwidth is set directly, well below the (slow, non-minimum-phase) closed
-    # roll response of this airframe rather than as omega_roll / W_chi.
-    w_chi = bw.omega_course
+    w_chi = bw.omega_roll / bw.course_separation
     kp_course = 2 * z * w_chi * airspeed_mps / GRAVITY
     ki_course = w_chi ** 2 * airspeed_mps / GRAVITY
     kp_pitch = (bw.omega_pitch ** 2 - a_th2) / a_th3
