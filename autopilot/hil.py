@@ -67,6 +67,8 @@ class PlantLink:
         self.unexpected = 0
         self.ticks = 0
         self.last_rx_wall = 0.0
+        self.connected_at = 0.0
+        self.ticks_at_connect = 0
         self.pending_usec: int | None = None  # tick received, not yet answered
 
     def fileno(self) -> int:
@@ -106,10 +108,15 @@ class PlantLink:
                 self._drop()
                 return False
             try:
-                self.sock.getpeername()
+                peer = self.sock.getpeername()
             except OSError:
                 if wall_s >= self._next_try:
                     self._drop()
+                return False
+            if peer == self.sock.getsockname():
+                # TCP self-connect: retrying a dead port in the ephemeral range can land on the
+                # same port as source and destination; that is no plant
+                self._drop()
                 return False
             self._connecting = False
             return self._up(wall_s)
@@ -117,6 +124,8 @@ class PlantLink:
 
     def _up(self, wall_s: float) -> bool:
         self.connected = True
+        self.connected_at = wall_s
+        self.ticks_at_connect = self.ticks
         self.last_rx_wall = wall_s
         self._reader = _new_reader()
         self.pending_usec = None

@@ -106,7 +106,9 @@ class Loop:
     def run_once(self) -> None:
         wall = self.wall()
         if self.plant.maintain(wall):
-            self.dispatch(self.vehicle.set_plant(True), wall)
+            # the plant counts as up on its first tick, not on a TCP connect: whatever listens on
+            # a recycled port is not necessarily a plant
+            self._last_plant_hb = -1.0
             self._plant_heartbeat(wall)
         self._sync_selector()
         timeout = 0.0 if self._answer_due() else IDLE_SELECT_S
@@ -139,6 +141,8 @@ class Loop:
         if lost:
             self.dispatch(self.vehicle.set_plant(False), wall)
             return
+        if ticks and not self.vehicle.plant_ok:
+            self.dispatch(self.vehicle.set_plant(True), wall)
         for time_usec, truth, gps in ticks:
             self.dispatch(self.vehicle.observe(truth, gps), wall)
             self.plant.pending_usec = time_usec
@@ -171,12 +175,15 @@ class Loop:
         self.plant.send(tm.build(tm.HEARTBEAT, self.vehicle.snapshot()), self._tlog_us())
 
     def _plant_silence(self, wall: float) -> None:
+        timeout = self.vehicle.params["FS_SIM_TIMEOUT"]
+        silent_since_connect = self.plant.ticks == self.plant.ticks_at_connect
+        if silent_since_connect and wall - self.plant.connected_at > 2 * timeout + 3:
+            self.plant.close()  # connected, but no tick ever came: not a plant; try again later
+            return
         # silence counts only while the sim owes us a tick (we answered and wait for the next)
         if self.plant.pending_usec is None and self.plant.ticks > 0 and self.vehicle.plant_ok \
-                and wall - self.plant.last_rx_wall > self.vehicle.params["FS_SIM_TIMEOUT"]:
+                and wall - self.plant.last_rx_wall > timeout:
             self.dispatch(self.vehicle.set_plant(False), wall)
-        elif not self.vehicle.plant_ok and self.plant.connected and wall - self.plant.last_rx_wall < 0.5:
-            self.dispatch(self.vehicle.set_plant(True), wall)
 
     def run(self) -> None:
         while not self.stopping:

@@ -7,9 +7,13 @@ import time
 
 def gcs_connection(port: int, timeout: float = 15.0):
     """A pymavlink GCS (255/190) listening on ``port`` that has heard the vehicle's heartbeat."""
+    import socket
+
     from pymavlink import mavutil
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190,
                                       dialect="ardupilotmega")
+    # a 100x run streams fast: a test that pauses reading must not lose datagrams to a full buffer
+    conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
     hb = conn.wait_heartbeat(timeout=timeout)
     assert hb is not None, "no heartbeat from the vehicle"
     return conn

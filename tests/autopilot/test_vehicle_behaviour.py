@@ -57,10 +57,19 @@ def test_gcs_heartbeat_loss_rtl_and_plant_loss_reported(sim, autopilot, tmp_path
     assert any(m.get_type() == "STATUSTEXT" and "GCS heartbeat lost" in m.text for m in got)
     # the plant goes away: reported, health cleared, the autopilot keeps running
     sim_proc.stop()
-    lost = wait_msg(conn, "STATUSTEXT", 8, lambda m: "plant link lost" in m.text)
-    assert lost is not None
-    cleared = wait_msg(conn, "SYS_STATUS", 8, lambda m: not m.onboard_control_sensors_health & 32)
-    assert cleared is not None, "GPS health still reported without a plant"
+    # (on a loaded machine a stall may already have counted as a loss and a recovery: what matters is
+    # that the loss is the last word and the health follows it)
+    texts, cleared = [], False
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and not cleared:
+        m = wait_msg(conn, ["SYS_STATUS", "STATUSTEXT"], 1)
+        if m is None:
+            continue
+        if m.get_type() == "STATUSTEXT" and "plant link" in m.text:
+            texts.append(m.text)
+        elif m.get_type() == "SYS_STATUS" and texts and "lost" in texts[-1]:
+            cleared = not m.onboard_control_sensors_health & 32
+    assert cleared, texts
     assert ap.p.poll() is None
 
 
