@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import asyncio
 import queue
+import socket
 import threading
 import time
 from collections.abc import AsyncIterator, Callable, Iterable
@@ -72,6 +73,7 @@ class Vehicle:
                                                 source_system=source_system,
                                                 source_component=source_component)
         self.own_system, self.own_component = source_system, source_component
+        _widen_receive_buffer(self._conn)
         self._tlog = TlogWriter(tlog) if tlog else None
         self._record = record
         self._reparser = mavlink.MAVLink(None)
@@ -468,6 +470,21 @@ class Vehicle:
                                                 wire, current.param_type)
         answer = self._param_value(name, req, timeout, retries, expect=wire)
         return decode(answer.param_value, answer.param_type, self.autopilot)
+
+
+#: UDP receive buffer asked for (bytes; the kernel caps it at net.core.rmem_max)
+RECEIVE_BUFFER_BYTES = 4 << 20
+
+
+def _widen_receive_buffer(conn) -> None:
+    """A fast lockstep vehicle bursts telemetry faster than a Python reader drains it; a deep UDP
+    buffer keeps the kernel from dropping datagrams (camera shots among them) meanwhile."""
+    sock = getattr(conn, "port", None)
+    if isinstance(sock, socket.socket) and sock.type == socket.SOCK_DGRAM:
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+        except OSError:
+            pass  # keep the default buffer
 
 
 def connect(url: str, tlog: str | None = None, timeout: float = 15.0, **kwargs) -> Vehicle:

@@ -30,7 +30,12 @@ def test_sil_and_hil_without_delay_are_the_same_flight(tmp_path):
     result = _compare(tmp_path, "0")
     d = result["discrepancy"]
     assert d["ticks"] > 1000 and d["max_m"] == 0.0
-    assert result["sil"]["triggers"] == result["hil"]["triggers"]
+    # camera shots as the vehicle logged them on board (the GCS link is UDP and may drop some)
+    from gcs.replay import replay
+
+    _, onboard, _ = replay(tmp_path / "hil" / "vehicle.tlog", survey_path=tmp_path / "survey.json")
+    assert onboard.summary["triggers"] == result["sil"]["triggers"]
+    assert onboard.summary["coverage_pct"] == result["sil"]["coverage_pct"]
     assert (tmp_path / "compare_trajectories.png").stat().st_size > 0
 
 
