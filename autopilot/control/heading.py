@@ -20,14 +20,17 @@ class CoursePI:
     """phi_c = kp * e + ki * integral(e), e = wrap(chi_c - chi), clipped to +-roll_limit_rad.
 
     kp (rad roll / rad course), ki (1/s), roll_limit_rad (rad). Anti-windup: the integrator only moves
-    inside zone_rad of course error (a large course change is a transient, not an offset to learn) and
-    while the output is not saturated or the error drives it back out of saturation.
+    inside zone_rad of course error and while the roll feed-forward is below turn_zone_rad (a large
+    course change or a turn is a transient, not an offset to learn: learnt in a turn, it is carried
+    onto the straight after it and pushes the aircraft off the lane), and while the output is not
+    saturated or the error drives it back out of saturation.
     """
 
     kp: float
     ki: float
     roll_limit_rad: float
     zone_rad: float = 0.2
+    turn_zone_rad: float = 0.035
     integral: float = 0.0
 
     def reset(self) -> None:
@@ -39,7 +42,7 @@ class CoursePI:
         err = wrap_pi(course_ref_rad - course_rad)
         unsat = feedforward_rad + self.kp * err + self.ki * self.integral
         pushing_out = (unsat > self.roll_limit_rad and err > 0) or (unsat < -self.roll_limit_rad and err < 0)
-        if abs(err) < self.zone_rad and not pushing_out:
+        if abs(err) < self.zone_rad and abs(feedforward_rad) < self.turn_zone_rad and not pushing_out:
             self.integral += err * dt_s
         out = feedforward_rad + self.kp * err + self.ki * self.integral
         return min(max(out, -self.roll_limit_rad), self.roll_limit_rad)

@@ -28,7 +28,11 @@ HORIZON = 15
 SPREAD = 0.10
 #: elevon budget given to the lateral axis (rad); the rest of the 25 deg goes to the elevator
 AILERON_BUDGET_RAD = math.radians(7.0)
-ROLL_LIMIT_RAD = math.radians(30.0)
+#: roll reference limit (rad): 5 deg above the 30 deg bank the survey planner turns at, so the course
+#: loop keeps authority on a planned turn (at 30 deg the feed-forward alone used it all up and the
+#: aircraft ran wide of every tight turn); a level 35 deg turn trims at elevator -16.2 deg, inside
+#: the elevator budget
+ROLL_LIMIT_RAD = math.radians(35.0)
 #: bump when the design code changes in a way that changes artifacts
 DESIGN_VERSION = 1
 
