@@ -118,18 +118,20 @@ def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains, speed_
                 course_rad: float | None = None) -> GuidanceOutput:
     """Course reference and roll feed-forward for the leg ``line.a`` -> ``line.b`` at position ``p``.
 
-    The cross-track error is taken on the current leg; the path course and curvature are read
-    ``gains.lead_s`` seconds ahead along the leg and the waypoints after it, so the roll for a turn
-    is asked for before the turn begins (the roll loop needs that long to get there). With the
+    The cross-track error is taken on the current leg; the path course is read where the aircraft
+    is along the leg (and the waypoints after it), the curvature ``gains.lead_s`` seconds ahead, so
+    the roll for a turn is asked for before the turn begins (the roll loop needs that long to get
+    there) while the course reference does not cut the corner. With the
     aircraft's ground course given, the feed-forward also carries the rate at which the field's
     course command changes, so the course loop does not lag its own reference (Beard & McLain's
     field converges for a course loop that tracks both the command and its rate).
     """
     xtrack, along = cross_track(line.a, line.b, p)
     chi_leg = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0])
-    if line.ahead and gains.lead_s > 0.0:
-        chi_path, curvature = path_profile((line.a, line.b, *line.ahead),
-                                           max(along, 0.0) + speed_mps * gains.lead_s)
+    if line.ahead:
+        points = (line.a, line.b, *line.ahead)
+        chi_path, _ = path_profile(points, max(along, 0.0))
+        _, curvature = path_profile(points, max(along, 0.0) + speed_mps * gains.lead_s)
     else:
         chi_path, curvature = chi_leg, 0.0
     gain = gains.chi_inf_rad * (2.0 / math.pi)

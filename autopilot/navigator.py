@@ -127,7 +127,7 @@ class Navigator:
             radius = nav.item.param2 if math.isfinite(nav.item.param2) and nav.item.param2 > 0 \
                 else default_radius_m
             line = Line(self._leg_start, target_point, self._ahead())
-            if _passed(line, p) or math.dist(p, target_point) <= radius:
+            if _passed(line, p) or math.dist(p, target_point) <= radius * _turn_fraction(line):
                 self._advance(events, target_point, p, alt, land=cmd == mi.NAV_LAND)
             return NavTarget(line, nav.alt_m), events
         if cmd == mi.NAV_TAKEOFF:
@@ -246,3 +246,16 @@ def _passed(line: Line, p) -> bool:
     """True once ``p`` is beyond the perpendicular to the line through its end ``b``."""
     dn, de = line.b[0] - line.a[0], line.b[1] - line.a[1]
     return bool(dn or de) and (p[0] - line.b[0]) * dn + (p[1] - line.b[1]) * de > 0.0
+
+
+def _turn_fraction(line: Line) -> float:
+    """Share of the acceptance radius that applies at ``line.b``: |turn onto the next leg| / 90 deg,
+    at most 1 (as ArduPilot's L1 turn distance). A waypoint the path runs straight through (a lane's
+    start or end, where the camera switches) is reached where the aircraft passes it, not up to a
+    radius early; the full radius applies where the path turns sharply or ends."""
+    if not line.ahead:
+        return 1.0
+    leg = math.atan2(line.b[1] - line.a[1], line.b[0] - line.a[0])
+    nxt = math.atan2(line.ahead[0][1] - line.b[1], line.ahead[0][0] - line.b[0])
+    turn = abs((nxt - leg + math.pi) % (2.0 * math.pi) - math.pi)
+    return min(1.0, turn / (math.pi / 2.0))

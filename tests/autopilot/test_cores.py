@@ -130,6 +130,24 @@ def test_navigator_waypoints_jump_speed_camera_and_completion():
     assert ev.complete and nav.complete and ev.reached == [5]
 
 
+def test_navigator_acceptance_radius_scales_with_the_turn():
+    # ArduPilot's L1 turn distance: a waypoint the path runs straight through (a lane's start, where
+    # the camera switches on) is reached at its perpendicular, a 45 deg turn at half the radius
+    items = [_wp(0, 100, 0), MissionItem(1, 2, 206, 0, 1, 20.0, 0, 1, 0, 0, 0, 0), _wp(2, 200, 0),
+             _wp(3, 300, 100)]
+    nav = Navigator()
+    nav.load(_nav(items))
+    nav.start(0, 0.0, 0.0, 100.0)
+    _, ev = nav.step(95.0, 0.0, 100.0, 0.0, 1.0, 10.0, 60.0)
+    assert ev.reached == [] and nav.seq == 0
+    _, ev = nav.step(100.1, 0.0, 100.0, 0.0, 2.0, 10.0, 60.0)
+    assert ev.reached == [0, 1] and ev.camera_distance_m == 20.0 and nav.seq == 2
+    _, ev = nav.step(193.0, 0.0, 100.0, 0.0, 3.0, 10.0, 60.0)  # 7 m before a 45 deg turn: not yet
+    assert ev.reached == []
+    _, ev = nav.step(196.0, 0.0, 100.0, 0.0, 4.0, 10.0, 60.0)  # 4 m: within half the radius
+    assert ev.reached == [2] and nav.seq == 3
+
+
 def test_navigator_takeoff_and_loiter_turns():
     items = [MissionItem(0, 3, 22, 0, 1, 0, 0, 0, math.nan, 0, 0, 120.0), _wp(1, 0, 0, cmd=18, radius=0)]
     items[1] = MissionItem(1, 3, 18, 0, 1, 1.0, 0, 50.0, 0, items[1].x, items[1].y, 120.0)
