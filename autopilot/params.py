@@ -46,14 +46,16 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("HOME_AGL", 100.0, 0.0, 1000.0, "height above ground of the aircraft at its first fix (m); "
        "home altitude = first fix altitude - HOME_AGL"),
     _f("GUID_PERIOD", 0.05, 0.05, 1.0, "guidance period (s), a multiple of the 0.05 s board tick"),
-    # the field's convergence rate (about V chi_inf 2/pi k_path, or V k_orbit / R) must stay well
-    # below the course loop's bandwidth (about 0.1 rad/s for the mh850 design), else it limit-cycles
-    _f("GUID_CHI_INF", 30.0, 10.0, 90.0, "vector field: course offset far from the path (deg)"),
-    _f("GUID_K_PATH", 0.01, 0.001, 1.0, "vector field: path gain (1/m)"),
-    _f("GUID_K_ORBIT", 0.3, 0.05, 10.0, "vector field: orbit gain (-)"),
-    _f("GUID_FF_GAIN", 1.0, 0.0, 1.5, "scale of the roll feed-forward on turns and orbits (-)"),
-    _f("GUID_LEAD", 2.0, 0.0, 10.0, "time ahead at which turns are anticipated (s)"),
-    _f("GUID_RATE_FF", 1.0, 0.0, 1.5, "scale of the field's course-rate feed-forward (-)"),
+    # the field's convergence rate (about V chi_inf 2/pi k_path, or V k_orbit / R) must stay below
+    # the course loop's bandwidth (about 1 rad/s for the mh850 design), else it limit-cycles
+    _f("GUID_CHI_INF", 60.0, 10.0, 90.0, "vector field: course offset far from the path (deg)"),
+    _f("GUID_K_PATH", 0.08, 0.001, 1.0, "vector field: path gain (1/m)"),
+    _f("GUID_K_ORBIT", 2.0, 0.05, 10.0, "vector field: orbit gain (-)"),
+    # 1.5: the mh850 design's roll loop holds about 2/3 of a commanded bank in a steady turn
+    # (17 deg asked, 11 deg held), so the turn's bank is asked for with that margin
+    _f("GUID_FF_GAIN", 1.5, 0.0, 3.0, "scale of the roll feed-forward on turns and orbits (-)"),
+    _f("GUID_LEAD", 0.5, 0.0, 10.0, "time ahead at which turns are anticipated (s)"),
+    _f("GUID_RATE_FF", 0.5, 0.0, 1.5, "scale of the field's course-rate feed-forward (-)"),
     _i("MIS_SKIP_HOME", 0, 0, 1, "1: under the ArduPilot identity skip seq 0 if it is a frame-0 waypoint"),
     _f("CAM_TRIGG_DIST", 0.0, 0.0, 1000.0, "camera trigger distance until a mission item sets one (m)"),
     _i("FS_GCS_ENABL", 1, 0, 1, "1: GCS heartbeat-loss failsafe on"),

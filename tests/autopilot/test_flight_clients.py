@@ -139,7 +139,6 @@ def test_every_lane_flown_surfaces_within_limits(mavsdk_flight):
     assert all(c > 148 for c in counts.values()), f"a lane was not flown: {counts}"
 
 
-@pytest.mark.xfail(strict=True, reason="lateral loop too slow for 20 m lanes with 32 m turns (see report)")
 def test_lane_cross_track_goal(mavsdk_flight):
     errors, counts = lane_cte(mavsdk_flight["truth"], mavsdk_flight["items"], mavsdk_flight["home"])
     err = np.array(errors)
