@@ -151,7 +151,7 @@ def test_lane_cross_track_goal(mavsdk_flight):
 def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
     from pymavlink.dialects.v20 import ardupilotmega as mav
     items = default_survey()
-    sim_proc, ap_proc, port, truth = start_pair(sim, autopilot, tmp_path)
+    sim_proc, ap_proc, port, truth = start_pair(sim, autopilot, tmp_path, extra=("--controller", "trmpc"))
     conn = gcs_connection(port)
     conn.mav.mission_count_send(1, 1, len(items), 0)
     while True:
@@ -221,6 +221,11 @@ def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
     assert wait_msg(conn, "HEARTBEAT", 5, lambda h: h.custom_mode == 15) is not None
     ap_proc.stop()
     sim_proc.stop()
+    import gcs.planning as planning
+    errors, counts = lane_cte(truth, items, planning.plan_survey(planning.default_scenario()).home)
+    err = np.array(errors)
+    assert all(c > 250 for c in counts.values()), counts
+    assert np.sqrt(np.mean(err ** 2)) <= 1.0 and np.abs(err).max() <= 3.0
 
 
 def test_mavproxy_wp_load_mode_auto_arm(sim, autopilot, tmp_path):
