@@ -15,8 +15,18 @@ import pytest
 from pymavlink import mavutil
 
 sys.path.insert(0, str(Path(__file__).parent))
-from ap_helpers import collect, default_survey, gcs_connection, lane_cte, lane_legs, read_truth, wait_msg  # noqa: E402
-from conftest import free_port  # noqa: E402
+from ap_helpers import (  # noqa: E402
+    CROPWING,
+    Proc,
+    collect,
+    default_survey,
+    free_port,
+    gcs_connection,
+    lane_cte,
+    lane_legs,
+    read_truth,
+    wait_msg,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -88,13 +98,11 @@ async def _mavsdk_flight(url: str, items):
 @pytest.fixture(scope="module")
 def mavsdk_flight(tmp_path_factory):
     """The default survey flown once by MAVSDK (udpin on a free port), shared by the tests below."""
-    from conftest import CROPWING, Proc
-    from conftest import free_port as port
 
     import gcs.planning as planning
     tmp = tmp_path_factory.mktemp("mavsdk")
     truth = tmp / "truth.csv"
-    api_port = port()
+    api_port = free_port()
     items = default_survey()
     sim_args = ["sim", "--listen", "tcp:127.0.0.1:0", "--speed", "max", "--disturbance", "paper",
                 "--spread", "0.1", "--seed", "1", "--log", str(truth)]
