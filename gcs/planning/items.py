@@ -89,7 +89,12 @@ def waypoint(lat_deg: float, lon_deg: float, alt_m: float, acceptance_m: float) 
 
 
 def camera_trigger_distance(distance_m: float) -> MissionItem:
-    """DO_SET_CAM_TRIGG_DIST: distance > 0 starts triggering (and shoots once now), 0 stops."""
+    """DO_SET_CAM_TRIGG_DIST: distance > 0 starts triggering, 0 stops; both shoot once now (param3 = 1).
+
+    The start's shot is the lane's first image; the stop's is its last, taken where the aircraft
+    passes the lane's end: the distance trigger alone, stepped at the board rate, fires the shot due
+    there a fraction of a tick after the stop half of the time, and loses it.
+    """
     return MissionItem(
         0,
         MAV_FRAME_MISSION,
@@ -98,7 +103,7 @@ def camera_trigger_distance(distance_m: float) -> MissionItem:
         1,
         float(distance_m),
         0.0,
-        1.0 if distance_m > 0 else 0.0,
+        1.0,
         0.0,
         0,
         0,

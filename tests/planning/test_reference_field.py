@@ -113,6 +113,8 @@ def test_mission_items(plan):
     assert all(m.param1 == 0.0 and 0 < m.param2 <= 10.0 and math.isnan(m.param4) for m in wps)
     trig = [m for m in its if m.command == items.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
     assert [m.param1 for m in trig] == pytest.approx([20.0, 0.0] * 8)
+    # both shoot once at once: the lane's first image at its start, its last at its end
+    assert all(m.param3 == 1.0 for m in trig)
     # each trigger-on follows the lane-start waypoint, which is a full band after the lead-in waypoint
     for on in (m.seq for m in trig if m.param1 > 0):
         start, lead = its[on - 1], its[on - 2]
