@@ -193,3 +193,18 @@ def test_cli_help_and_bad_input():
     for bad, word in cases:
         out = subprocess.run(run + bad, capture_output=True, text=True, timeout=60)
         assert out.returncode == 2 and word in out.stderr and out.stderr.count("\n") == 1, (bad, out.stderr)
+
+
+def test_stream_rates_by_request_data_stream_and_message_interval(autopilot):
+    proc, port = autopilot()
+    conn = gcs_connection(port)
+    # no plant: HIL time stands still, so streams run on the wall clock
+    before = len(collect(conn, ["SYS_STATUS"], 2.0))
+    conn.mav.request_data_stream_send(1, 1, 1, 10, 1)  # EXTENDED_STATUS at 10 Hz
+    time.sleep(0.3)
+    after = len(collect(conn, ["SYS_STATUS"], 2.0))
+    assert before <= 3 and after >= 12
+    ack = command(conn, mav.MAV_CMD_SET_MESSAGE_INTERVAL, 1, -1)  # SYS_STATUS off
+    assert ack.result == 0
+    time.sleep(0.3)
+    assert collect(conn, ["SYS_STATUS"], 1.5) == []
