@@ -111,7 +111,7 @@ class TruthEstimator:
         horizontal_air = math.sqrt(max(tas * tas - vd * vd, 0.0))
         raw_wind = (vn - horizontal_air * math.cos(yaw), ve - horizontal_air * math.sin(yaw))
         if self._last_time is None:
-            self._wind = [0.0, 0.0]  # no history: assume calm rather than trust one sample
+            self._wind = list(raw_wind)  # no history: one sample is the best estimate there is
         else:
             dt = max(sample.time_s - self._last_time, 0.0)
             k = dt / (self.wind_tau_s + dt)
