@@ -17,7 +17,7 @@ import sys
 SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "sim": ("sim.cli", "main", "run the 6-DOF plant as a MAVLink HIL server; `sim trim`, `sim linearize`"),
     "autopilot": ("autopilot.cli", "main", "run the autopilot process (MAVLink vehicle, TRMPC/PID/LQR)"),
-    "design": ("autopilot.control.design_cli", "main", "offline TRMPC design: K, tube, tightening, terminal set"),
+    "design": ("autopilot.control.design_cli", "main", "TRMPC design: K, tube, tightening, terminal set"),
     "plan": ("gcs.planning.cli", "main", "plan a snake survey mission from a field polygon and camera/GSD"),
     "fly": ("gcs.fly", "main", "plan, start sim + autopilot, upload, fly in lockstep, report (the main job)"),
     "upload": ("gcs.commands", "upload_main", "upload a mission (.plan/.waypoints) to a vehicle"),
