@@ -3,7 +3,9 @@ disturbances with a different seed per run (so a different +-spread draw of V0, 
 
 Each run is an in-process SIL flight (:mod:`gcs.sil`: the plant and the autopilot's core in one
 process; `cropwing compare --hil-delay 0` shows it equals the MAVLink HIL flight tick for tick), run
-in ``--jobs`` worker processes. Per-run summaries and the aggregate go to ``campaign.json``; the
+in ``--jobs`` local worker processes or, with ``--scheduler tcp://HOST:PORT``, on a dask.distributed
+cluster (each worker needs cropwing installed; the scheduler's workers decide the parallelism). Per-run
+summaries and the aggregate go to ``campaign.json``; the
 spread of the figures to ``campaign.png``.
 """
 
@@ -12,7 +14,8 @@ from __future__ import annotations
 import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +33,16 @@ FIGURES = (
     "max_surface_deg",
     "flight_time_s",
 )
+
+
+def _executor(stack: ExitStack, jobs: int, scheduler: str | None) -> Executor:
+    """Local process pool, or a dask.distributed client's executor (closed with ``stack``)."""
+    if scheduler is None:
+        return stack.enter_context(ProcessPoolExecutor(max_workers=jobs))
+    from distributed import Client
+
+    client = stack.enter_context(Client(scheduler, timeout=10))
+    return stack.enter_context(client.get_executor())
 
 
 def one_run(items: list, survey, seed: int, settings: dict, budget_s: float) -> dict:
@@ -96,7 +109,9 @@ def main(argv: list[str]) -> int:
     p.prog = "cropwing campaign"
     p.description = __doc__.split("\n\n")[0].replace("\n", " ")
     p.add_argument("--runs", required=True, metavar="N", help="number of flights (seeds SEED .. SEED+N-1)")
-    p.add_argument("--jobs", default="1", metavar="J", help="worker processes (default 1)")
+    p.add_argument("--jobs", default="1", metavar="J", help="local worker processes (default 1)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on this dask.distributed scheduler instead of local processes")
     args = p.parse_args(argv)
     console = Console(stderr=True)
     try:
@@ -138,7 +153,13 @@ def main(argv: list[str]) -> int:
     results: list[dict] = []
     start = time.monotonic()
     columns = [TextColumn("[bold]campaign"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn()]
-    with Progress(*columns, console=console) as progress, ProcessPoolExecutor(max_workers=jobs) as pool:
+    with ExitStack() as stack:
+        try:
+            pool = _executor(stack, jobs, args.scheduler)
+        except (OSError, TimeoutError, ValueError) as exc:
+            print(f"cropwing campaign: cannot reach scheduler {args.scheduler!r}: {exc}", file=sys.stderr)
+            return 1
+        progress = stack.enter_context(Progress(*columns, console=console))
         task = progress.add_task("campaign", total=runs)
         futures = [
             pool.submit(one_run, source.items, source.survey, s.seed + i, settings, budget)
