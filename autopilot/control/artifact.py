@@ -136,7 +136,11 @@ class AxisDesign:
 
 @dataclass(frozen=True)
 class Artifact:
-    """A complete design: trim, limits, PID gains, and (once designed) both MPC axes."""
+    """A complete design: trim, limits, PID gains, and (once designed) both MPC axes.
+
+    q_lat_phi: the factor on the weight set's roll weight Q_lat(4,4) the design used (1: the set's
+    own; stored in the file only when it is not 1, so the shipped designs' files stay as they were).
+    """
 
     airframe: str
     weights: str
@@ -147,6 +151,7 @@ class Artifact:
     lon: AxisDesign | None = None
     lat: AxisDesign | None = None
     summary: dict = field(default_factory=dict)
+    q_lat_phi: float = 1.0
 
 
 def _axis_to_json(axis: AxisDesign) -> dict:
@@ -191,6 +196,8 @@ def to_json(artifact: Artifact) -> str:
         "lat": None if artifact.lat is None else _axis_to_json(artifact.lat),
         "summary": artifact.summary,
     }
+    if artifact.q_lat_phi != 1.0:
+        data["q_lat_phi"] = artifact.q_lat_phi
     return json.dumps(data, indent=1, sort_keys=True) + "\n"
 
 
@@ -211,6 +218,7 @@ def from_json(text: str, source: str = "<artifact>") -> Artifact:
             lon=None if data.get("lon") is None else _axis_from_json(data["lon"]),
             lat=None if data.get("lat") is None else _axis_from_json(data["lat"]),
             summary=dict(data.get("summary") or {}),
+            q_lat_phi=float(data.get("q_lat_phi", 1.0)),
         )
     except ArtifactError:
         raise

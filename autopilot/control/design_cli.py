@@ -20,6 +20,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="airframe name (default mh850, the project's surrogate)")
     p.add_argument("--weights", default="default", choices=("default", "paper"),
                    help="MPC weights: 'default' (scaled, tuned for tracking) or 'paper' (Table I)")
+    p.add_argument("--q-lat-phi", default="1", metavar="FACTOR",
+                   help="multiply the weight set's roll weight Q_lat(4,4) by FACTOR (the paper's HIL "
+                        "retune; default 1); needs --out, the shipped artifacts keep the sets' own weights")
     p.add_argument("--out", help="write the artifact here instead of the shipped location")
     p.add_argument("--check", action="store_true",
                    help="do not write; verify the shipped artifact matches a fresh design (exit 1 if not)")
@@ -50,15 +53,27 @@ def _close(a, b, path: str = "") -> str | None:
 
 def main(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
+    try:
+        q_lat_phi = float(args.q_lat_phi)
+    except ValueError:
+        q_lat_phi = float("nan")
+    if not (np.isfinite(q_lat_phi) and q_lat_phi > 0):
+        print(f"cropwing design: --q-lat-phi {args.q_lat_phi!r} must be a positive number", file=sys.stderr)
+        return 2
+    if q_lat_phi != 1.0 and not args.out:
+        print(f"cropwing design: --q-lat-phi {args.q_lat_phi} needs --out FILE (the shipped artifacts "
+              "hold the weight sets' own designs)", file=sys.stderr)
+        return 2
     from autopilot.control.design.build import design
     from autopilot.control.design.sets import DesignError
     try:
-        art = design(args.airframe, args.weights)
+        art = design(args.airframe, args.weights, q_lat_phi)
     except (DesignError, ValueError) as exc:
         print(f"cropwing design: {exc}", file=sys.stderr)
         return 2
     target = args.out or artifact_path(art.airframe, args.weights)
-    result = {"airframe": art.airframe, "weights": args.weights, "artifact": str(target),
+    result = {"airframe": art.airframe, "weights": args.weights, "q_lat_phi": q_lat_phi,
+              "Q_lat_diag": np.diag(art.lat.q).tolist(), "artifact": str(target),
               "input_hash": art.input_hash,
               "K": {"lon": art.lon.k_tube.tolist(), "lat": art.lat.k_tube.tolist()},
               "K_lqr": {"lon": art.lon.k_lqr.tolist(), "lat": art.lat.k_lqr.tolist()},

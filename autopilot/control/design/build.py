@@ -37,24 +37,34 @@ ROLL_LIMIT_RAD = math.radians(35.0)
 DESIGN_VERSION = 1
 
 
-def _settings(weights: str) -> dict:
-    return {"version": DESIGN_VERSION, "weights": weights, "airspeed": REFERENCE_AIRSPEED_MPS,
+def _settings(weights: str, q_lat_phi: float = 1.0) -> dict:
+    settings = {"version": DESIGN_VERSION, "weights": weights, "airspeed": REFERENCE_AIRSPEED_MPS,
             "altitude": REFERENCE_ALTITUDE_M, "ts": TS_S, "horizon": HORIZON, "spread": SPREAD,
             "aileron_budget": AILERON_BUDGET_RAD, "roll_limit": ROLL_LIMIT_RAD,
             "lon_x_max": wts.LON_X_MAX.tolist(), "lat_x_max": wts.LAT_X_MAX.tolist(),
             "w_long": wts.W_LONG_PAPER.tolist(), "w_lat": wts.W_LAT_PAPER.tolist(),
             "bandwidths": dataclasses.asdict(LoopBandwidths())}
+    # only an override enters the hash: the weight sets' own designs keep the hashes they shipped with
+    if q_lat_phi != 1.0:
+        settings["q_lat_phi"] = q_lat_phi
+    return settings
 
 
-def input_hash(airframe, weights: str) -> str:
+def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
     """sha256 over the airframe parameters (not its file path) and every design setting."""
     params = {k: v for k, v in dataclasses.asdict(airframe).items() if k != "source"}
-    blob = json.dumps({"airframe": params, "settings": _settings(weights)}, sort_keys=True, default=repr)
+    blob = json.dumps({"airframe": params, "settings": _settings(weights, q_lat_phi)}, sort_keys=True,
+                      default=repr)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
-def design(airframe_name: str = "mh850", weights: str = "default") -> Artifact:
-    """Run the full design; raises DesignError / TrimError / ValueError with a one-line reason."""
+def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: float = 1.0) -> Artifact:
+    """Run the full design; raises DesignError / TrimError / ValueError with a one-line reason.
+
+    ``q_lat_phi`` multiplies the weight set's roll weight Q_lat(4,4) (see ``weights.weights``); it
+    changes the lateral Q, hence P, K_lqr and the terminal set (K_tube and the tube do not depend
+    on Q), and is recorded in the artifact and its input hash.
+    """
     from sim.airframe import load_airframe
     from sim.linearize import linearize
 
@@ -85,7 +95,7 @@ def design(airframe_name: str = "mh850", weights: str = "default") -> Artifact:
     lat_u_min = np.array([-AILERON_BUDGET_RAD - tr.aileron])
     lat_u_max = np.array([AILERON_BUDGET_RAD - tr.aileron])
     q_lon, r_lon = wts.weights("lon", weights, wts.LON_X_MAX, 0.5 * (lon_u_max - lon_u_min))
-    q_lat, r_lat = wts.weights("lat", weights, wts.LAT_X_MAX, 0.5 * (lat_u_max - lat_u_min))
+    q_lat, r_lat = wts.weights("lat", weights, wts.LAT_X_MAX, 0.5 * (lat_u_max - lat_u_min), q_lat_phi)
     lon, s_lon = design_axis(wts.LON_STATES, wts.LON_INPUTS, TS_S, (nominal.lon.Ad, nominal.lon.Bd),
                              [(v.lon.Ad, v.lon.Bd) for v in vertices], wts.LON_X_MAX, lon_u_min, lon_u_max,
                              q_lon, r_lon, wts.W_LONG_PAPER, HORIZON)
@@ -94,5 +104,6 @@ def design(airframe_name: str = "mh850", weights: str = "default") -> Artifact:
                              q_lat, r_lat, wts.W_LAT_PAPER, HORIZON)
     summary = {"lon": s_lon, "lat": s_lat, "models_seconds": t_models,
                "seconds": time.perf_counter() - t0}
-    return Artifact(airframe=af.name, weights=weights, input_hash=input_hash(af, weights), trim=trim,
-                    limits=limits, pid=gains, lon=lon, lat=lat, summary=summary)
+    return Artifact(airframe=af.name, weights=weights, input_hash=input_hash(af, weights, q_lat_phi),
+                    trim=trim, limits=limits, pid=gains, lon=lon, lat=lat, summary=summary,
+                    q_lat_phi=q_lat_phi)

@@ -44,11 +44,27 @@ def unscale(w_scaled: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return d @ w_scaled @ d
 
 
-def weights(axis: str, name: str, x_max: np.ndarray, u_half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(Q, R) in physical units for axis "lon"/"lat" and weight set ``name`` ("default" or "paper")."""
+#: index of phi in LAT_STATES: Q_lat(4,4) of the paper (1-based) is Q_lat[PHI, PHI] here
+PHI = LAT_STATES.index("phi")
+
+
+def weights(axis: str, name: str, x_max: np.ndarray, u_half: np.ndarray,
+            q_lat_phi: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, R) in physical units for axis "lon"/"lat" and weight set ``name`` ("default" or "paper").
+
+    ``q_lat_phi`` multiplies the set's roll weight Q_lat(4,4) (the paper's HIL retune); a factor
+    scales the physical and the scaled weight alike, so it means the same for both sets.
+    """
     if name not in WEIGHT_SETS:
         raise ValueError(f"unknown weights {name!r} (choose from {', '.join(WEIGHT_SETS)})")
+    if not (np.isfinite(q_lat_phi) and q_lat_phi > 0):
+        raise ValueError(f"Q_lat(4,4) factor {q_lat_phi!r} must be a positive number")
     if name == "paper":
-        return (PAPER_Q_LON, PAPER_R_LON) if axis == "lon" else (PAPER_Q_LAT, PAPER_R_LAT)
-    qs, rs = (DEFAULT_QS_LON, DEFAULT_RS_LON) if axis == "lon" else (DEFAULT_QS_LAT, DEFAULT_RS_LAT)
-    return unscale(qs, x_max), unscale(rs, u_half)
+        q, r = (PAPER_Q_LON, PAPER_R_LON) if axis == "lon" else (PAPER_Q_LAT, PAPER_R_LAT)
+    else:
+        qs, rs = (DEFAULT_QS_LON, DEFAULT_RS_LON) if axis == "lon" else (DEFAULT_QS_LAT, DEFAULT_RS_LAT)
+        q, r = unscale(qs, x_max), unscale(rs, u_half)
+    if axis == "lat":
+        q = q.copy()
+        q[PHI, PHI] *= q_lat_phi
+    return q, r
