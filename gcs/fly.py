@@ -7,10 +7,13 @@ records the plant link to ``plant.tlog`` and its full-rate telemetry to ``vehicl
 with a summary table and a report folder. The children end with
 this process, also on Ctrl-C or an error.
 
-The live summary is computed from the messages as they arrived on the GCS link; ``cropwing replay
-OUT/flight.tlog`` computes the same figures from the tlog. At high speed factors the vehicle paces its
-GCS streams by the wall clock, so ``cropwing replay OUT/vehicle.tlog`` (streams on HIL time) gives the
-same figures from denser samples.
+The summary is computed from the autopilot's onboard log ``vehicle.tlog`` (standard messages at full
+rate, stamped with HIL time), so it is the same for the same seed however loaded the machine is, and
+``cropwing replay OUT/vehicle.tlog`` reproduces it exactly. The GCS link's ``flight.tlog`` is what a
+ground station saw: at high speed factors the vehicle paces its GCS streams by the wall clock, so its
+position samples are sparser (``cropwing replay OUT/flight.tlog`` gives the same mission, shots and
+coverage, and tracking figures from fewer samples). Without an onboard log (a vehicle that writes none)
+the summary falls back to the GCS link's messages.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from gcs.delay import DelayProxy, ticks_for
 from gcs.processes import ChildFailed, Children, cropwing_argv, terminate_on_sigterm
 from gcs.report import analyse, extract, survey_file, write_report
 from gcs.report.table import print_summary
+from gcs.tlog import read_tlog
 
 AIRFRAMES = ("mh850", "zagi", "aerosonde")
 CONTROLLERS = ("trmpc", "pid", "lqr")
@@ -382,7 +386,9 @@ def main(argv: list[str]) -> int:
         return 1
     if run.error:
         print(f"cropwing fly: {run.error} (logs in {out})", file=sys.stderr)
-    flight = extract(run.messages)
+    onboard = out / "vehicle.tlog"
+    use_onboard = onboard.is_file() and onboard.stat().st_size > 0
+    flight = extract(list(read_tlog(onboard)) if use_onboard else run.messages)
     if not len(flight.position["t"]):
         return 1
     an = analyse(flight, source.survey)
@@ -398,7 +404,8 @@ def main(argv: list[str]) -> int:
         **an.summary,
         **extra,
         "out": str(out),
-        "tlog": str(run.tlog),
+        "tlog": str(onboard if use_onboard else run.tlog),
+        "gcs_tlog": str(run.tlog),
         "report": files,
         "plan": {
             k: source.summary[k]

@@ -88,13 +88,15 @@ def test_default_field_coverage_is_at_least_99_pct(flown):
 def test_replay_of_the_fly_tlog_reproduces_the_live_summary(flown):
     run, out = flown
     live = json.loads((out / "summary.json").read_text())
+    tlog = json.loads(run.stdout)["tlog"]
+    assert tlog == str(out / "vehicle.tlog"), "the summary comes from the onboard full-rate log"
     replay = subprocess.run(
         [
             sys.executable,
             "-m",
             "gcs.cli",
             "replay",
-            str(out / "flight.tlog"),
+            tlog,
             "--json",
             "--out",
             str(out / "replay"),
@@ -110,7 +112,7 @@ def test_replay_of_the_fly_tlog_reproduces_the_live_summary(flown):
 
 
 @pytest.mark.slow
-def test_replay_of_the_onboard_full_rate_tlog(flown):
+def test_replay_of_the_gcs_link_tlog_sees_the_same_mission_and_shots(flown):
     _, out = flown
     replay = subprocess.run(
         [
@@ -118,7 +120,7 @@ def test_replay_of_the_onboard_full_rate_tlog(flown):
             "-m",
             "gcs.cli",
             "replay",
-            str(out / "vehicle.tlog"),
+            str(out / "flight.tlog"),
             "--survey",
             str(out / "survey.json"),
             "--json",
