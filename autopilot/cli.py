@@ -45,6 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="another link: udpout:/udpin:/tcpin:HOST:PORT or serial:DEV:BAUD (repeatable)")
     p.add_argument("--identity", choices=[i.value for i in Identity], default="ardupilot")
     p.add_argument("--controller", choices=CONTROLLERS, help="controller (sets CTRL_TYPE for this run)")
+    p.add_argument("--artifact", type=Path, metavar="FILE",
+                   help="fly this design artifact (e.g. from `cropwing design --q-lat-phi F --out FILE`) "
+                        "instead of the shipped one CTRL_WEIGHTS picks")
     p.add_argument("--state-dir", type=Path, help="where the parameter and mission files live "
                    f"(default {_default_state_dir()})")
     p.add_argument("--params", type=Path, help="parameter file (default STATE_DIR/params.parm)")
@@ -59,7 +62,11 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _controller_factory(airframe: str = "mh850"):
+def controller_factory(airframe: str = "mh850", artifact=None):
+    """``make(params) -> Controller`` as the vehicle core calls it whenever a CTRL_* parameter
+    changes: kind, variant, backend and PID gains from the parameters; the design from ``artifact``
+    (an :class:`~autopilot.control.artifact.Artifact`) when given, else the shipped one for
+    ``airframe`` and CTRL_WEIGHTS."""
     from autopilot.control.factory import make_controller
 
     def make(params: Params):
@@ -67,15 +74,25 @@ def _controller_factory(airframe: str = "mh850"):
         return make_controller(
             CONTROLLERS[int(params["CTRL_TYPE"])], variant=VARIANTS[int(params["CTRL_VARIANT"])],
             backend=BACKENDS[int(params["CTRL_BACKEND"])], weights=WEIGHTS[int(params["CTRL_WEIGHTS"])],
-            gains=gains, airframe=airframe)
+            artifact=artifact, gains=gains, airframe=airframe)
     return make
 
 
-def _pid_defaults() -> dict[str, float]:
+def pid_defaults(artifact=None) -> dict[str, float]:
+    """The PID gain parameters' defaults: the gains of ``artifact``, else of the shipped mh850 design."""
     from dataclasses import asdict
 
     from autopilot.control.artifact import load
-    return asdict(load(None, airframe="mh850", weights="default").pid)
+    return asdict((artifact or load(None, airframe="mh850", weights="default")).pid)
+
+
+def load_artifact(path: Path):
+    """The design artifact at ``path``; ValueError with a one-line reason naming it."""
+    from autopilot.control.artifact import load
+    art = load(path)
+    if art.lon is None or art.lat is None:
+        raise ValueError(f"design artifact {str(path)!r} has no MPC/LQR design")
+    return art
 
 
 def main(argv: list[str]) -> int:
@@ -91,7 +108,12 @@ def main(argv: list[str]) -> int:
     param_path = args.params or state_dir / "params.parm"
     mission_path = args.mission_file or state_dir / "mission.json"
     try:
-        params = Params(pid_specs(_pid_defaults()))
+        artifact = load_artifact(args.artifact) if args.artifact else None
+    except ValueError as exc:
+        print(f"cropwing autopilot: --artifact: {exc}", file=sys.stderr)
+        return 2
+    try:
+        params = Params(pid_specs(pid_defaults(artifact)))
     except (OSError, ValueError) as exc:
         print(f"cropwing autopilot: cannot load the control design artifact: {exc}", file=sys.stderr)
         return 1
@@ -124,7 +146,7 @@ def main(argv: list[str]) -> int:
     problem = store.load()
     if problem:
         print(f"cropwing autopilot: {problem}; starting with no mission", file=sys.stderr)
-    make = _controller_factory()
+    make = controller_factory(artifact=artifact)
     try:
         make(params)
     except (ValueError, ImportError, OSError) as exc:
@@ -160,7 +182,8 @@ def main(argv: list[str]) -> int:
         port = getattr(conn.transport, "port", u.port)
         described.append(f"{u.kind}:{u.host}:{port}")
     print(f"cropwing autopilot: ready identity={args.identity} "
-          f"controller={CONTROLLERS[int(params['CTRL_TYPE'])]} sim={sim_url} links={','.join(described)} "
+          f"controller={CONTROLLERS[int(params['CTRL_TYPE'])]} "
+          f"artifact={args.artifact or 'shipped'} sim={sim_url} links={','.join(described)} "
           f"mission={len(store.items)} items signing={'on' if key else 'off'}", file=sys.stderr, flush=True)
     try:
         loop.run()

@@ -122,7 +122,7 @@ def fly_sitl(controller: str, items, state_dir: str) -> dict:
 
 def fly_in_process(controller: str, items) -> dict:
     """The baseline: the same survey with the plant and the vehicle core in one process."""
-    from autopilot.cli import CONTROLLERS, _controller_factory, _pid_defaults
+    from autopilot.cli import CONTROLLERS, controller_factory, pid_defaults
     from autopilot.estimator import TruthEstimator, TruthSample
     from autopilot.mission.items import MissionItem
     from autopilot.mission.store import MissionStore
@@ -132,12 +132,12 @@ def fly_in_process(controller: str, items) -> dict:
     from sim.airframe import load_airframe
     from sim.plant import Plant, PlantConfig
 
-    params = Params(pid_specs(_pid_defaults()))
+    params = Params(pid_specs(pid_defaults()))
     params.set("CTRL_TYPE", CONTROLLERS.index(controller))
     store = MissionStore(None)
     store.replace([MissionItem(it.seq, it.frame, it.command, it.current, it.autocontinue, it.param1,
                                it.param2, it.param3, it.param4, it.x, it.y, it.z) for it in items])
-    vehicle = Vehicle(params, store, Identity.ARDUPILOT, _controller_factory(), TruthEstimator(1), [])
+    vehicle = Vehicle(params, store, Identity.ARDUPILOT, controller_factory(), TruthEstimator(1), [])
     vehicle.set_plant(True)
     plant = Plant(load_airframe("mh850"), PlantConfig(seed=1, disturbance="paper", spread=0.1))
     t = plant.truth

@@ -48,15 +48,23 @@ class _Wire:
 
 class CoreDriver:
     """The autopilot's vehicle core, configured like `cropwing autopilot --controller C --seed S
-    --set ...`, with the mission uploaded, AUTO set and armed the way `cropwing fly` does it.
+    --set ... [--artifact FILE]` (``artifact``: a path, or None for the shipped design), with the
+    mission uploaded, AUTO set and armed the way `cropwing fly` does it.
 
     Feed it the plant's tick bytes with :meth:`tick`; it returns the HIL_ACTUATOR_CONTROLS the
     autopilot answers (after the first tick, which :meth:`start` takes). ``messages`` collects the
     vehicle's telemetry and the GCS side as received MAVLink messages.
     """
 
-    def __init__(self, items: list, controller: str = "trmpc", seed: int = 1, sets: dict | None = None):
-        from autopilot.cli import _controller_factory, _pid_defaults
+    def __init__(
+        self,
+        items: list,
+        controller: str = "trmpc",
+        seed: int = 1,
+        sets: dict | None = None,
+        artifact: str | Path | None = None,
+    ):
+        from autopilot.cli import controller_factory, load_artifact, pid_defaults
         from autopilot.estimator import TruthEstimator
         from autopilot.hil import _new_reader
         from autopilot.mission.store import MissionStore
@@ -64,7 +72,8 @@ class CoreDriver:
         from autopilot.params import Params, pid_specs
         from autopilot.vehicle import Vehicle
 
-        params = Params(pid_specs(_pid_defaults()))
+        art = load_artifact(Path(artifact)) if artifact is not None else None
+        params = Params(pid_specs(pid_defaults(art)))
         params.set("CTRL_TYPE", ("trmpc", "pid", "lqr").index(controller))
         for name, value in (sets or {}).items():
             params.set(name, value)
@@ -76,7 +85,12 @@ class CoreDriver:
             params["EST_WIND_TAU"],
         )
         self.vehicle = Vehicle(
-            params, MissionStore(None), Identity("ardupilot"), _controller_factory(), estimator, [0]
+            params,
+            MissionStore(None),
+            Identity("ardupilot"),
+            controller_factory(artifact=art),
+            estimator,
+            [0],
         )
         self.items = list(items)
         self.reader = _new_reader()
@@ -204,12 +218,14 @@ def run_sil(
     wind: tuple[float, float, float] = (0.0, 0.0, 0.0),
     turbulence: str = "none",
     delay_ticks: int = 0,
+    artifact: str | Path | None = None,
     max_sim_s: float = 900.0,
     on_tick: Callable[[float], None] | None = None,
 ) -> SilResult:
     """Fly ``items`` (objects with MISSION_ITEM_INT fields) in-process until the mission completes or
     ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back that many board
-    ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses)."""
+    ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses). ``artifact``: a design
+    artifact file the autopilot core flies instead of the shipped one."""
     from sim.airframe import load_airframe
     from sim.hil import Lockstep
     from sim.plant import Plant, PlantConfig
@@ -219,7 +235,7 @@ def run_sil(
         PlantConfig(seed=seed, wind_ned=wind, turbulence=turbulence, disturbance=disturbance, spread=spread),
     )
     lockstep = Lockstep(plant, BOARD_PERIOD_S)
-    driver = CoreDriver(items, controller, seed, sets)
+    driver = CoreDriver(items, controller, seed, sets, artifact)
     lockstep.feed(driver.ap.bytes(mavlink.MAVLink_heartbeat_message(1, 3, 0, 0, 3, 3)))
     driver.start(lockstep.make_tick())
     line = DelayLine(delay_ticks)
