@@ -5,6 +5,20 @@ trajectories overlaid and their discrepancy reported (the paper's Fig. 5 and 7).
 SIL imports the plant and the autopilot's pure core (see :mod:`gcs.sil`). Both runs start the
 mission on the first tick and are clocked by the plant, so they are compared tick by tick on the
 plant's ground truth (HIL: the plant-link tlog). With ``--hil-delay 0`` the two are identical.
+
+The retune (the paper's Q_lat(4,4), ``--retune-phi F``): a third run flies HIL at the same delay
+with a lateral TRMPC designed with the roll weight Q_lat(4,4) times F (`cropwing design --q-lat-phi
+F`, flown with `cropwing autopilot --artifact`). The delay adds phase lag to the roll loop: n board
+ticks of dead time cost omega * n * 0.05 rad of phase at the loop's crossover, so a roll loop with
+ample margin in SIL rings in HIL (0.1 s: lane roll RMS ~8 deg against ~1 deg in SIL, and the
+tilted camera footprints lose a quarter of the coverage). The roll weight sets how hard the MPC
+drives phi to its reference: a larger Q_lat(4,4) raises the roll gain of K_lqr (and P), a faster
+loop with less delay margin, which measures worse here; a smaller one lowers the crossover, where
+the same dead time costs less phase, so the delayed roll loop is damped again. The default F is the
+one measured best over F = 0.1 ... 50 on the default survey at 0.1 s (lane roll RMS and coverage
+closest to SIL). The position discrepancy is reported both tick by tick (which also counts an
+along-track lead or lag that builds up over the mission) and against the SIL path (nearest point,
+the overlap the paper's figures show).
 """
 
 from __future__ import annotations
@@ -22,8 +36,12 @@ from gcs import fly
 from gcs.delay import ticks_for
 from gcs.report import analyse, extract, survey_file, write_report
 from gcs.report.geometry import to_en
-from gcs.report.table import print_summary
+from gcs.report.table import ROWS
 from gcs.tlog import read_tlog
+
+#: factor on Q_lat(4,4) of the retuned HIL run: measured best (0.1 s delay, default survey) over
+#: 0.1, 0.25, 0.35, 0.5, 0.7, 1.5, 2, 5, 10, 20, 50 by lane roll RMS and coverage against SIL
+DEFAULT_RETUNE_PHI = 0.25
 
 
 @dataclass
@@ -54,7 +72,16 @@ class Discrepancy:
             "at_lane": bool(on_lane[i]),
             "lane_rms_m": rms(lanes),
             "turn_rms_m": rms(turns),
+            "path_max_m": round(float(self.path_distance.max()), 4),
+            "path_rms_m": rms(self.path_distance),
         }
+
+    @property
+    def path_distance(self) -> np.ndarray:
+        """Per HIL tick: distance (m) to the nearest SIL tick's position, whatever its time."""
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.sil_en).query(self.hil_en)[0]
 
 
 def hil_truth(plant_tlog: Path) -> dict[int, tuple[float, float]]:
@@ -79,14 +106,41 @@ def discrepancy(sil, hil: dict[int, tuple[float, float]], origin) -> Discrepancy
     return Discrepancy(a[:, 0] * 1e-6, sil_en, hil_en, np.hypot(se - he, sn - hn))
 
 
-def _plots(out: Path, d: Discrepancy, an, delay_s: float) -> list[str]:
+def lane_roll_rms_deg(flight, an) -> float | None:
+    """RMS roll angle (deg) while on a lane, where SIL holds wings level: the delayed roll loop's ringing."""
+    att = flight.attitude
+    if not len(att["t"]) or not len(an.t):
+        return None
+    on = np.interp(att["t"], an.t, an.on_lane.astype(float), left=0, right=0) > 0.5
+    return round(float(np.degrees(np.sqrt(np.mean(att["roll"][on] ** 2)))), 3) if on.any() else None
+
+
+@dataclass
+class HilRun:
+    """One HIL flight of the comparison: its key and label, analysis summary, lane roll RMS (deg), and
+    its discrepancy to SIL (per tick and summarised)."""
+
+    key: str
+    label: str
+    summary: dict
+    roll_deg: float | None
+    d: Discrepancy
+    d_summary: dict
+    flight: object
+
+
+#: plot style per HIL run key: colour, line style
+STYLE = {"hil": ("#cc0000", "-."), "hil_retuned": ("#000000", ":")}
+
+
+def _plots(out: Path, runs: list[HilRun], an, sil_flight, delay_s: float) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon
 
-    fig, ax = plt.subplots(figsize=(9, 7.5))
+    fig, ax = plt.subplots(figsize=(9.5, 7.5))
     if an.field_en is not None:
         ax.add_patch(
             Polygon(an.field_en, closed=True, facecolor="#d9ead3", edgecolor="#38761d", label="field")
@@ -100,22 +154,25 @@ def _plots(out: Path, d: Discrepancy, an, delay_s: float) -> list[str]:
             lw=1,
             label="lane" if i == 0 else None,
         )
-    ax.plot(d.sil_en[:, 0], d.sil_en[:, 1], color="#1155cc", lw=1.3, label="SIL (in-process)")
-    ax.plot(
-        d.hil_en[:, 0],
-        d.hil_en[:, 1],
-        color="#cc0000",
-        lw=1.0,
-        ls="-.",
-        label=f"HIL (MAVLink, board delay {delay_s:g} s)",
-    )
-    if len(d.t):
-        i = int(np.argmax(d.distance))
-        ax.plot(*d.sil_en[i], "ko", ms=6, label=f"largest gap {d.distance[i]:.2f} m at t = {d.t[i]:.1f} s")
+    sil_en = runs[0].d.sil_en
+    ax.plot(sil_en[:, 0], sil_en[:, 1], color="#1155cc", lw=1.6, label="SIL (in-process)")
+    for run in runs:
+        colour, ls = STYLE[run.key]
+        ax.plot(run.d.hil_en[:, 0], run.d.hil_en[:, 1], color=colour, lw=1.0, ls=ls, label=run.label)
+        if len(run.d.t):
+            i = int(np.argmax(run.d.distance))
+            ax.plot(
+                *run.d.sil_en[i],
+                "o",
+                color=colour,
+                ms=6,
+                label=f"largest gap, {run.key.replace('_', ' ')}: {run.d.distance[i]:.2f} m "
+                f"at t = {run.d.t[i]:.1f} s",
+            )
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east of home [m]")
     ax.set_ylabel("north of home [m]")
-    ax.set_title("SIL vs HIL trajectories (ground truth)")
+    ax.set_title(f"SIL vs HIL trajectories (ground truth), board delay {delay_s:g} s")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.tight_layout()
@@ -124,17 +181,78 @@ def _plots(out: Path, d: Discrepancy, an, delay_s: float) -> list[str]:
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(10, 4))
-    ax.plot(d.t, d.distance, lw=0.9, label="|SIL - HIL| horizontal distance")
+    for run in runs:
+        colour, ls = STYLE[run.key]
+        ax.plot(run.d.t, run.d.distance, lw=0.9, color=colour, label=f"|SIL - {run.label}|")
     ax.set_xlabel("sim time [s]")
-    ax.set_ylabel("discrepancy [m]")
+    ax.set_ylabel("horizontal distance, same tick [m]")
     ax.set_title(f"SIL vs HIL discrepancy, board delay {delay_s:g} s")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     gap = out / "compare_discrepancy.png"
     fig.savefig(gap, dpi=120)
     plt.close(fig)
-    return [str(traj), str(gap)]
+
+    # the mechanism: the delayed roll loop rings on the lanes, the retune damps it
+    fig, ax = plt.subplots(figsize=(10, 4))
+    att = sil_flight.attitude
+    ax.plot(att["t"], np.degrees(att["roll"]), color="#1155cc", lw=1.2, label="SIL (in-process)")
+    for run in runs:
+        colour, ls = STYLE[run.key]
+        att = run.flight.attitude
+        ax.plot(att["t"], np.degrees(att["roll"]), color=colour, lw=0.8, ls=ls, label=run.label)
+    ax.set_xlabel("sim time [s]")
+    ax.set_ylabel("roll angle [deg]")
+    ax.set_title(f"Roll angle, SIL vs HIL, board delay {delay_s:g} s")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    roll = out / "compare_roll.png"
+    fig.savefig(roll, dpi=120)
+    plt.close(fig)
+    return [str(traj), str(gap), str(roll)]
+
+
+def retune_factor(text: str) -> float | None:
+    """``--retune-phi``: a positive factor, or None for 0 / none (no retuned run); ValueError otherwise."""
+    if text.strip().lower() in ("0", "none"):
+        return None
+    try:
+        factor = float(text)
+    except ValueError:
+        factor = float("nan")
+    if not (np.isfinite(factor) and factor > 0):
+        raise ValueError(f"--retune-phi {text!r} must be a positive factor, or 0 / none")
+    return factor
+
+
+def _table(console: Console, title: str, sil_summary: dict, sil_roll, runs: list[HilRun]) -> None:
+    from rich.table import Table
+
+    table = Table(title=title)
+    table.add_column("figure")
+    for name in ["SIL", *(r.key.replace("hil", "HIL").replace("_", " ") for r in runs)]:
+        table.add_column(name, justify="right")
+    table.add_column("unit")
+
+    def cell(value):
+        return "-" if value is None else str(value)
+
+    for key, label, unit in ROWS:
+        table.add_row(label, *(cell(x.get(key)) for x in [sil_summary, *(r.summary for r in runs)]), unit)
+    table.add_row("roll on lanes, RMS", cell(sil_roll), *(cell(r.roll_deg) for r in runs), "deg")
+    for key, label, unit in (
+        ("max_m", "gap to SIL, same tick, max", "m"),
+        ("rms_m", "gap to SIL, same tick, RMS", "m"),
+        ("path_max_m", "gap to SIL path, max", "m"),
+        ("path_rms_m", "gap to SIL path, RMS", "m"),
+        ("at_time_s", "largest gap at sim time", "s"),
+    ):
+        table.add_row(label, "", *(cell(r.d_summary.get(key)) for r in runs), unit)
+    where = [f"E {r.d_summary.get('at_east_m')} N {r.d_summary.get('at_north_m')}" for r in runs]
+    table.add_row("largest gap at (SIL)", "", *where, "m")
+    console.print(table)
 
 
 def main(argv: list[str]) -> int:
@@ -147,12 +265,20 @@ def main(argv: list[str]) -> int:
         metavar="S",
         help="emulated board delay on the HIL link, a multiple of 0.05 s (default 0.1)",
     )
+    p.add_argument(
+        "--retune-phi",
+        default=repr(DEFAULT_RETUNE_PHI),
+        metavar="FACTOR",
+        help="also fly HIL with the roll weight Q_lat(4,4) times FACTOR (the paper's retune; default "
+        f"{DEFAULT_RETUNE_PHI:g}, measured); 0 or none: no retuned run",
+    )
     args = p.parse_args(argv)
     console = Console(stderr=True)
     try:
         s = fly.settings_from(args, time.localtime())
         s.hil_delay_s = float(args.hil_delay)
         ticks_for(s.hil_delay_s)
+        factor = retune_factor(args.retune_phi)
     except (fly.BadInput, ValueError) as exc:
         print(f"cropwing compare: {exc}", file=sys.stderr)
         return 2
@@ -203,29 +329,86 @@ def main(argv: list[str]) -> int:
     hil_flight = extract(run.messages)
     hil_an = analyse(hil_flight, source.survey)
     write_report(out / "hil", hil_flight, hil_an, f"HIL, delay {s.hil_delay_s:g} s", source.swath_width_m)
-    d = discrepancy(sil, hil_truth(out / "hil" / "plant.tlog"), sil_an.origin)
+    runs = [
+        _hil_run(
+            "hil",
+            f"HIL (MAVLink, board delay {s.hil_delay_s:g} s)",
+            out,
+            hil_flight,
+            hil_an,
+            sil,
+            sil_an,
+            run.wall_s,
+        )
+    ]
+    result = {"hil_delay_s": s.hil_delay_s, "retune_phi": factor}
+    if factor is not None:
+        from autopilot.control.artifact import save
+        from autopilot.control.design.build import design
+        from autopilot.control.design.sets import DesignError
+
+        try:
+            art = design(s.airframe, s.weights or "default", factor)
+        except (DesignError, ValueError) as exc:
+            print(f"cropwing compare: --retune-phi {factor:g}: {exc}", file=sys.stderr)
+            return 2
+        s.artifact = out / "retuned-artifact.json"
+        save(art, s.artifact)
+        result["retune"] = {
+            "q_lat_phi": factor,
+            "artifact": str(s.artifact),
+            "input_hash": art.input_hash,
+            "Q_lat_diag": np.diag(art.lat.q).tolist(),
+            "K_lqr_lat": art.lat.k_lqr.tolist(),
+        }
+        label = f"HIL retuned (Q_lat(4,4) x {factor:g})"
+        try:
+            rerun = fly.run_flight(
+                s, source.items, out / "hil-retuned", console, source.estimated_time_s, label=label
+            )
+        except KeyboardInterrupt:
+            print("cropwing compare: interrupted; sim and autopilot stopped", file=sys.stderr)
+            return 1
+        if rerun.error:
+            print(
+                f"cropwing compare: HIL retuned: {rerun.error} (logs in {out / 'hil-retuned'})",
+                file=sys.stderr,
+            )
+            return 1
+        re_flight = extract(rerun.messages)
+        re_an = analyse(re_flight, source.survey)
+        write_report(out / "hil-retuned", re_flight, re_an, label, source.swath_width_m)
+        runs.append(_hil_run("hil_retuned", label, out, re_flight, re_an, sil, sil_an, rerun.wall_s))
+    sil_roll = lane_roll_rms_deg(sil_flight, sil_an)
+    result["sil"] = {**sil_an.summary, "lane_roll_rms_deg": sil_roll, "wall_time_s": round(sil_wall, 2)}
+    for r in runs:
+        result[r.key] = r.summary
+        result["discrepancy" + r.key[3:]] = r.d_summary
+    result["plots"] = _plots(out, runs, sil_an, sil_flight, s.hil_delay_s)
+    result["out"] = str(out)
+    (out / "compare.json").write_text(json.dumps(result, indent=1))
+    if args.json:
+        print(json.dumps(result))
+    else:
+        retuned = f", retuned: Q_lat(4,4) x {factor:g}" if factor is not None else ""
+        _table(
+            console, f"SIL vs HIL, board delay {s.hil_delay_s:g} s{retuned}", result["sil"], sil_roll, runs
+        )
+        console.print(f"report written to {out}")
+    return 0 if sil.complete and all(r.summary["mission_complete"] for r in runs) else 1
+
+
+def _hil_run(key, label, out, flight, an, sil, sil_an, wall_s) -> HilRun:
+    """Analyse one HIL flight against SIL (its plant-link tlog is ``out / key-with-dashes``)."""
+    d = discrepancy(sil, hil_truth(out / key.replace("_", "-") / "plant.tlog"), sil_an.origin)
     lane_at = (
         np.interp(d.t, sil_an.t, sil_an.on_lane.astype(float), left=0, right=0) > 0.5
         if len(d.t)
         else np.zeros(0, dtype=bool)
     )
-    result = {
-        "hil_delay_s": s.hil_delay_s,
-        "discrepancy": d.summary(lane_at),
-        "sil": {**sil_an.summary, "wall_time_s": round(sil_wall, 2)},
-        "hil": {**hil_an.summary, "wall_time_s": round(run.wall_s, 2)},
-        "plots": _plots(out, d, sil_an, s.hil_delay_s),
-        "out": str(out),
-    }
-    (out / "compare.json").write_text(json.dumps(result, indent=1))
-    if args.json:
-        print(json.dumps(result))
-    else:
-        print_summary(sil_an.summary, "SIL")
-        print_summary(hil_an.summary, f"HIL (board delay {s.hil_delay_s:g} s)")
-        console.print(f"SIL vs HIL discrepancy: {json.dumps(result['discrepancy'])}")
-        console.print(f"report written to {out}")
-    return 0 if sil.complete and hil_an.summary["mission_complete"] else 1
+    roll = lane_roll_rms_deg(flight, an)
+    summary = {**an.summary, "lane_roll_rms_deg": roll, "wall_time_s": round(wall_s, 2)}
+    return HilRun(key, label, summary, roll, d, d.summary(lane_at), flight)
 
 
 def _param(item: str) -> tuple[str, float]:

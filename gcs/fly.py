@@ -72,6 +72,8 @@ class Settings:
     json: bool
     hil_delay_s: float = 0.0
     extra_params: tuple[str, ...] = ()
+    #: a design artifact file the autopilot flies instead of the shipped one (`cropwing compare`'s retune)
+    artifact: Path | None = None
 
 
 def parser() -> argparse.ArgumentParser:
@@ -236,6 +238,8 @@ def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list
             argv += ["--set", f"{name}={table[value]}"]
     for item in s.extra_params:
         argv += ["--set", item]
+    if s.artifact is not None:
+        argv += ["--artifact", str(s.artifact)]
     return argv
 
 
