@@ -41,7 +41,7 @@ def _executor(stack: ExitStack, jobs: int, scheduler: str | None) -> Executor:
         return stack.enter_context(ProcessPoolExecutor(max_workers=jobs))
     from distributed import Client
 
-    client = stack.enter_context(Client(scheduler, timeout=10))
+    client = stack.enter_context(Client(scheduler, timeout=5))
     return stack.enter_context(client.get_executor())
 
 
