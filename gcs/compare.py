@@ -41,6 +41,7 @@ from gcs.tlog import read_tlog
 
 #: factor on Q_lat(4,4) of the retuned HIL run: measured best (0.1 s delay, default survey) over
 #: 0.1, 0.25, 0.35, 0.5, 0.7, 1.5, 2, 5, 10, 20, 50 by lane roll RMS and coverage against SIL
+#: (benchmarks/retune_sweep.py prints them)
 DEFAULT_RETUNE_PHI = 0.25
 
 
@@ -104,6 +105,13 @@ def discrepancy(sil, hil: dict[int, tuple[float, float]], origin) -> Discrepancy
     he, hn = to_en(a[:, 3], a[:, 4], origin)
     sil_en, hil_en = np.column_stack([se, sn]), np.column_stack([he, hn])
     return Discrepancy(a[:, 0] * 1e-6, sil_en, hil_en, np.hypot(se - he, sn - hn))
+
+
+def on_lane_at(d: Discrepancy, sil_an) -> np.ndarray:
+    """Per discrepancy tick: whether SIL is on a lane then."""
+    if not len(d.t):
+        return np.zeros(0, dtype=bool)
+    return np.interp(d.t, sil_an.t, sil_an.on_lane.astype(float), left=0, right=0) > 0.5
 
 
 def lane_roll_rms_deg(flight, an) -> float | None:
@@ -401,14 +409,9 @@ def main(argv: list[str]) -> int:
 def _hil_run(key, label, out, flight, an, sil, sil_an, wall_s) -> HilRun:
     """Analyse one HIL flight against SIL (its plant-link tlog is ``out / key-with-dashes``)."""
     d = discrepancy(sil, hil_truth(out / key.replace("_", "-") / "plant.tlog"), sil_an.origin)
-    lane_at = (
-        np.interp(d.t, sil_an.t, sil_an.on_lane.astype(float), left=0, right=0) > 0.5
-        if len(d.t)
-        else np.zeros(0, dtype=bool)
-    )
     roll = lane_roll_rms_deg(flight, an)
     summary = {**an.summary, "lane_roll_rms_deg": roll, "wall_time_s": round(wall_s, 2)}
-    return HilRun(key, label, summary, roll, d, d.summary(lane_at), flight)
+    return HilRun(key, label, summary, roll, d, d.summary(on_lane_at(d, sil_an)), flight)
 
 
 def _param(item: str) -> tuple[str, float]:
