@@ -26,7 +26,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -287,6 +287,11 @@ def main(argv: list[str]) -> int:
         s.hil_delay_s = float(args.hil_delay)
         ticks_for(s.hil_delay_s)
         factor = retune_factor(args.retune_phi)
+        if factor is not None and s.controller == "pid":
+            raise ValueError(
+                f"--retune-phi {args.retune_phi} retunes the MPC/LQR design, which "
+                "--controller pid does not fly (add --retune-phi none)"
+            )
     except (fly.BadInput, ValueError) as exc:
         print(f"cropwing compare: {exc}", file=sys.stderr)
         return 2
@@ -304,6 +309,29 @@ def main(argv: list[str]) -> int:
     fly.terminate_on_sigterm()
     out = s.out
     out.mkdir(parents=True, exist_ok=True)
+    result = {"hil_delay_s": s.hil_delay_s, "retune_phi": factor}
+    flights = [("hil", f"HIL (MAVLink, board delay {s.hil_delay_s:g} s)", s)]
+    if factor is not None:
+        # designed before anything flies, so a design that fails costs no flight
+        from autopilot.control.artifact import save
+        from autopilot.control.design.build import design
+        from autopilot.control.design.sets import DesignError
+
+        try:
+            art = design(s.airframe, s.weights or "default", factor)
+        except (DesignError, ValueError) as exc:
+            print(f"cropwing compare: --retune-phi {factor:g}: {exc}", file=sys.stderr)
+            return 2
+        retuned = replace(s, artifact=out / "retuned-artifact.json")
+        save(art, retuned.artifact)
+        result["retune"] = {
+            "q_lat_phi": factor,
+            "artifact": str(retuned.artifact),
+            "input_hash": art.input_hash,
+            "Q_lat_diag": np.diag(art.lat.q).tolist(),
+            "K_lqr_lat": art.lat.k_lqr.tolist(),
+        }
+        flights.append(("hil_retuned", f"HIL retuned (Q_lat(4,4) x {factor:g})", retuned))
     mission_source.write_plan_files(source, out)
     survey_file.write(out / survey_file.NAME, source.survey, source.swath_width_m)
     budget = fly.BUDGET_FACTOR * source.estimated_time_s + fly.BUDGET_MARGIN_S
@@ -326,67 +354,23 @@ def main(argv: list[str]) -> int:
     sil_flight = extract(sil.messages)
     sil_an = analyse(sil_flight, source.survey)
     write_report(out / "sil", sil_flight, sil_an, "SIL", source.swath_width_m)
-    try:
-        run = fly.run_flight(s, source.items, out / "hil", console, source.estimated_time_s, label="HIL")
-    except KeyboardInterrupt:
-        print("cropwing compare: interrupted; sim and autopilot stopped", file=sys.stderr)
-        return 1
-    if run.error:
-        print(f"cropwing compare: HIL: {run.error} (logs in {out / 'hil'})", file=sys.stderr)
-        return 1
-    hil_flight = extract(run.messages)
-    hil_an = analyse(hil_flight, source.survey)
-    write_report(out / "hil", hil_flight, hil_an, f"HIL, delay {s.hil_delay_s:g} s", source.swath_width_m)
-    runs = [
-        _hil_run(
-            "hil",
-            f"HIL (MAVLink, board delay {s.hil_delay_s:g} s)",
-            out,
-            hil_flight,
-            hil_an,
-            sil,
-            sil_an,
-            run.wall_s,
-        )
-    ]
-    result = {"hil_delay_s": s.hil_delay_s, "retune_phi": factor}
-    if factor is not None:
-        from autopilot.control.artifact import save
-        from autopilot.control.design.build import design
-        from autopilot.control.design.sets import DesignError
-
+    runs = []
+    for key, label, settings in flights:
+        folder = out / key.replace("_", "-")
         try:
-            art = design(s.airframe, s.weights or "default", factor)
-        except (DesignError, ValueError) as exc:
-            print(f"cropwing compare: --retune-phi {factor:g}: {exc}", file=sys.stderr)
-            return 2
-        s.artifact = out / "retuned-artifact.json"
-        save(art, s.artifact)
-        result["retune"] = {
-            "q_lat_phi": factor,
-            "artifact": str(s.artifact),
-            "input_hash": art.input_hash,
-            "Q_lat_diag": np.diag(art.lat.q).tolist(),
-            "K_lqr_lat": art.lat.k_lqr.tolist(),
-        }
-        label = f"HIL retuned (Q_lat(4,4) x {factor:g})"
-        try:
-            rerun = fly.run_flight(
-                s, source.items, out / "hil-retuned", console, source.estimated_time_s, label=label
+            run = fly.run_flight(
+                settings, source.items, folder, console, source.estimated_time_s, label=label
             )
         except KeyboardInterrupt:
             print("cropwing compare: interrupted; sim and autopilot stopped", file=sys.stderr)
             return 1
-        if rerun.error:
-            print(
-                f"cropwing compare: HIL retuned: {rerun.error} (logs in {out / 'hil-retuned'})",
-                file=sys.stderr,
-            )
+        if run.error:
+            print(f"cropwing compare: {label}: {run.error} (logs in {folder})", file=sys.stderr)
             return 1
-        re_flight = extract(rerun.messages)
-        re_an = analyse(re_flight, source.survey)
-        write_report(out / "hil-retuned", re_flight, re_an, label, source.swath_width_m)
-        runs.append(_hil_run("hil_retuned", label, out, re_flight, re_an, sil, sil_an, rerun.wall_s))
+        flight = extract(run.messages)
+        an = analyse(flight, source.survey)
+        write_report(folder, flight, an, label, source.swath_width_m)
+        runs.append(_hil_run(key, label, folder, flight, an, sil, sil_an, run.wall_s))
     sil_roll = lane_roll_rms_deg(sil_flight, sil_an)
     result["sil"] = {**sil_an.summary, "lane_roll_rms_deg": sil_roll, "wall_time_s": round(sil_wall, 2)}
     for r in runs:
@@ -398,17 +382,15 @@ def main(argv: list[str]) -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        retuned = f", retuned: Q_lat(4,4) x {factor:g}" if factor is not None else ""
-        _table(
-            console, f"SIL vs HIL, board delay {s.hil_delay_s:g} s{retuned}", result["sil"], sil_roll, runs
-        )
+        tail = f", retuned: Q_lat(4,4) x {factor:g}" if factor is not None else ""
+        _table(console, f"SIL vs HIL, board delay {s.hil_delay_s:g} s{tail}", result["sil"], sil_roll, runs)
         console.print(f"report written to {out}")
     return 0 if sil.complete and all(r.summary["mission_complete"] for r in runs) else 1
 
 
-def _hil_run(key, label, out, flight, an, sil, sil_an, wall_s) -> HilRun:
-    """Analyse one HIL flight against SIL (its plant-link tlog is ``out / key-with-dashes``)."""
-    d = discrepancy(sil, hil_truth(out / key.replace("_", "-") / "plant.tlog"), sil_an.origin)
+def _hil_run(key, label, folder: Path, flight, an, sil, sil_an, wall_s) -> HilRun:
+    """Analyse one HIL flight (its plant-link tlog in ``folder``) against SIL."""
+    d = discrepancy(sil, hil_truth(folder / "plant.tlog"), sil_an.origin)
     roll = lane_roll_rms_deg(flight, an)
     summary = {**an.summary, "lane_roll_rms_deg": roll, "wall_time_s": round(wall_s, 2)}
     return HilRun(key, label, summary, roll, d, d.summary(on_lane_at(d, sil_an)), flight)

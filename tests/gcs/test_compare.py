@@ -82,7 +82,8 @@ def test_the_roll_weight_override_changes_the_lateral_design_and_its_hash():
 
 @pytest.mark.parametrize("args", [["design", "--q-lat-phi", "-2", "--out", "x.json"],
                                   ["design", "--q-lat-phi", "2"],
-                                  ["compare", "--retune-phi", "abc"]])
+                                  ["compare", "--retune-phi", "abc"],
+                                  ["compare", "--retune-phi", "0.5", "--controller", "pid"]])
 def test_bad_retune_factor_is_exit_2_naming_it(tmp_path, args):
     run = subprocess.run([sys.executable, "-m", "gcs.cli", *args], capture_output=True, text=True, timeout=60,
                          cwd=tmp_path)
