@@ -18,6 +18,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 
 def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -46,7 +48,7 @@ def main(argv: list[str]) -> int:
     rows = [
         {
             "factor": "SIL",
-            "lane_roll_rms_deg": lane_roll_rms_deg(sil_flight, sil_an),
+            "lane_roll_rms_deg": lane_roll_rms_deg(np.asarray(sil.t_usec) * 1e-6, sil.roll, sil_an),
             "coverage_pct": sil_an.summary["coverage_pct"],
             "cte_lane_rms_m": sil_an.summary["cte_lane_rms_m"],
         }
@@ -65,7 +67,7 @@ def main(argv: list[str]) -> int:
                 {
                     "factor": factor,
                     "complete": run.complete,
-                    "lane_roll_rms_deg": lane_roll_rms_deg(flight, an),
+                    "lane_roll_rms_deg": lane_roll_rms_deg(np.asarray(run.t_usec) * 1e-6, run.roll, sil_an),
                     "coverage_pct": an.summary["coverage_pct"],
                     "cte_lane_rms_m": an.summary["cte_lane_rms_m"],
                     "gap_max_m": d.get("max_m"),

@@ -85,18 +85,27 @@ class Discrepancy:
         return cKDTree(self.sil_en).query(self.hil_en)[0]
 
 
-def hil_truth(plant_tlog: Path) -> dict[int, tuple[float, float]]:
-    """time_usec -> (lat, lon) deg of each tick's HIL_STATE_QUATERNION (first copy of re-sent ticks)."""
-    out: dict[int, tuple[float, float]] = {}
+def hil_truth(plant_tlog: Path) -> dict[int, tuple[float, float, float]]:
+    """time_usec -> (lat, lon) deg and roll rad of each tick's HIL_STATE_QUATERNION (first copy of
+    re-sent ticks)."""
+    from autopilot.estimator import quat_to_euler
+
+    out: dict[int, tuple[float, float, float]] = {}
     for msg in read_tlog(plant_tlog):
         if msg.get_type() == "HIL_STATE_QUATERNION" and msg.time_usec not in out:
-            out[msg.time_usec] = (msg.lat * 1e-7, msg.lon * 1e-7)
+            out[msg.time_usec] = (
+                msg.lat * 1e-7,
+                msg.lon * 1e-7,
+                quat_to_euler(tuple(msg.attitude_quaternion))[0],
+            )
     return out
 
 
-def discrepancy(sil, hil: dict[int, tuple[float, float]], origin) -> Discrepancy:
+def discrepancy(sil, hil: dict[int, tuple], origin) -> Discrepancy:
     """Tick-by-tick distance between the SIL record and the HIL truth (common ticks only)."""
-    rows = [(u, la, lo, *hil[u]) for u, la, lo in zip(sil.t_usec, sil.lat, sil.lon, strict=True) if u in hil]
+    rows = [
+        (u, la, lo, *hil[u][:2]) for u, la, lo in zip(sil.t_usec, sil.lat, sil.lon, strict=True) if u in hil
+    ]
     if not rows:
         empty = np.zeros((0, 2))
         return Discrepancy(np.zeros(0), empty, empty, np.zeros(0))
@@ -114,19 +123,20 @@ def on_lane_at(d: Discrepancy, sil_an) -> np.ndarray:
     return np.interp(d.t, sil_an.t, sil_an.on_lane.astype(float), left=0, right=0) > 0.5
 
 
-def lane_roll_rms_deg(flight, an) -> float | None:
-    """RMS roll angle (deg) while on a lane, where SIL holds wings level: the delayed roll loop's ringing."""
-    att = flight.attitude
-    if not len(att["t"]) or not len(an.t):
+def lane_roll_rms_deg(t_s, roll_rad, an) -> float | None:
+    """RMS of the true roll angle (deg) over the ticks (time s, roll rad) that fall in the lane phases
+    of the analysis ``an``, where SIL holds the wings level: the delayed roll loop's ringing."""
+    t, roll = np.asarray(t_s, dtype=float), np.asarray(roll_rad, dtype=float)
+    if not len(t) or not len(an.t):
         return None
-    on = np.interp(att["t"], an.t, an.on_lane.astype(float), left=0, right=0) > 0.5
-    return round(float(np.degrees(np.sqrt(np.mean(att["roll"][on] ** 2)))), 3) if on.any() else None
+    on = np.interp(t, an.t, an.on_lane.astype(float), left=0, right=0) > 0.5
+    return round(float(np.degrees(np.sqrt(np.mean(roll[on] ** 2)))), 3) if on.any() else None
 
 
 @dataclass
 class HilRun:
-    """One HIL flight of the comparison: its key and label, analysis summary, lane roll RMS (deg), and
-    its discrepancy to SIL (per tick and summarised)."""
+    """One HIL flight of the comparison: its key and label, analysis summary, lane roll RMS (deg), its
+    discrepancy to SIL (per tick and summarised), and its true roll (rad) per tick (time s)."""
 
     key: str
     label: str
@@ -134,14 +144,15 @@ class HilRun:
     roll_deg: float | None
     d: Discrepancy
     d_summary: dict
-    flight: object
+    t_s: np.ndarray
+    roll_rad: np.ndarray
 
 
 #: plot style per HIL run key: colour, line style
 STYLE = {"hil": ("#cc0000", "-."), "hil_retuned": ("#000000", ":")}
 
 
-def _plots(out: Path, runs: list[HilRun], an, sil_flight, delay_s: float) -> list[str]:
+def _plots(out: Path, runs: list[HilRun], an, sil, delay_s: float) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -204,14 +215,13 @@ def _plots(out: Path, runs: list[HilRun], an, sil_flight, delay_s: float) -> lis
 
     # the mechanism: the delayed roll loop rings on the lanes, the retune damps it
     fig, ax = plt.subplots(figsize=(10, 4))
-    att = sil_flight.attitude
-    ax.plot(att["t"], np.degrees(att["roll"]), color="#1155cc", lw=1.2, label="SIL (in-process)")
+    sil_t = np.asarray(sil.t_usec, dtype=float) * 1e-6
+    ax.plot(sil_t, np.degrees(sil.roll), color="#1155cc", lw=1.2, label="SIL (in-process)")
     for run in runs:
         colour, ls = STYLE[run.key]
-        att = run.flight.attitude
-        ax.plot(att["t"], np.degrees(att["roll"]), color=colour, lw=0.8, ls=ls, label=run.label)
+        ax.plot(run.t_s, np.degrees(run.roll_rad), color=colour, lw=0.8, ls=ls, label=run.label)
     ax.set_xlabel("sim time [s]")
-    ax.set_ylabel("roll angle [deg]")
+    ax.set_ylabel("roll angle, ground truth [deg]")
     ax.set_title(f"Roll angle, SIL vs HIL, board delay {delay_s:g} s")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
@@ -370,13 +380,13 @@ def main(argv: list[str]) -> int:
         flight = extract(run.messages)
         an = analyse(flight, source.survey)
         write_report(folder, flight, an, label, source.swath_width_m)
-        runs.append(_hil_run(key, label, folder, flight, an, sil, sil_an, run.wall_s))
-    sil_roll = lane_roll_rms_deg(sil_flight, sil_an)
+        runs.append(_hil_run(key, label, folder, an, sil, sil_an, run.wall_s))
+    sil_roll = lane_roll_rms_deg(np.asarray(sil.t_usec) * 1e-6, sil.roll, sil_an)
     result["sil"] = {**sil_an.summary, "lane_roll_rms_deg": sil_roll, "wall_time_s": round(sil_wall, 2)}
     for r in runs:
         result[r.key] = r.summary
         result["discrepancy" + r.key[3:]] = r.d_summary
-    result["plots"] = _plots(out, runs, sil_an, sil_flight, s.hil_delay_s)
+    result["plots"] = _plots(out, runs, sil_an, sil, s.hil_delay_s)
     result["out"] = str(out)
     (out / "compare.json").write_text(json.dumps(result, indent=1))
     if args.json:
@@ -388,12 +398,16 @@ def main(argv: list[str]) -> int:
     return 0 if sil.complete and all(r.summary["mission_complete"] for r in runs) else 1
 
 
-def _hil_run(key, label, folder: Path, flight, an, sil, sil_an, wall_s) -> HilRun:
+def _hil_run(key, label, folder: Path, an, sil, sil_an, wall_s) -> HilRun:
     """Analyse one HIL flight (its plant-link tlog in ``folder``) against SIL."""
-    d = discrepancy(sil, hil_truth(folder / "plant.tlog"), sil_an.origin)
-    roll = lane_roll_rms_deg(flight, an)
-    summary = {**an.summary, "lane_roll_rms_deg": roll, "wall_time_s": round(wall_s, 2)}
-    return HilRun(key, label, summary, roll, d, d.summary(on_lane_at(d, sil_an)), flight)
+    truth = hil_truth(folder / "plant.tlog")
+    d = discrepancy(sil, truth, sil_an.origin)
+    usec = sorted(truth)
+    t_s, roll = np.array(usec, dtype=float) * 1e-6, np.array([truth[u][2] for u in usec])
+    # SIL's lane phases for every run: HIL's come from UDP telemetry, whose sampling varies run to run
+    lane_roll = lane_roll_rms_deg(t_s, roll, sil_an)
+    summary = {**an.summary, "lane_roll_rms_deg": lane_roll, "wall_time_s": round(wall_s, 2)}
+    return HilRun(key, label, summary, lane_roll, d, d.summary(on_lane_at(d, sil_an)), t_s, roll)
 
 
 def _param(item: str) -> tuple[str, float]:

@@ -195,13 +195,15 @@ class CoreDriver:
 @dataclass
 class SilResult:
     """Ground truth per board tick as the autopilot received it in HIL_STATE_QUATERNION (time_usec;
-    lat/lon deg from the 1e7 integers; alt m AMSL from mm), the vehicle's telemetry as received MAVLink
-    messages (for :func:`gcs.report.telemetry.extract`), and whether the mission completed."""
+    lat/lon deg from the 1e7 integers; alt m AMSL from mm; roll rad from the attitude quaternion), the
+    vehicle's telemetry as received MAVLink messages (for :func:`gcs.report.telemetry.extract`), and
+    whether the mission completed."""
 
     t_usec: list[int] = field(default_factory=list)
     lat: list[float] = field(default_factory=list)
     lon: list[float] = field(default_factory=list)
     alt: list[float] = field(default_factory=list)
+    roll: list[float] = field(default_factory=list)
     messages: list = field(default_factory=list)
     complete: bool = False
 
@@ -226,6 +228,7 @@ def run_sil(
     ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back that many board
     ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses). ``artifact``: a design
     artifact file the autopilot core flies instead of the shipped one."""
+    from autopilot.estimator import quat_to_euler
     from sim.airframe import load_airframe
     from sim.hil import Lockstep
     from sim.plant import Plant, PlantConfig
@@ -246,6 +249,7 @@ def run_sil(
         result.lat.append(driver.truth.lat_deg)
         result.lon.append(driver.truth.lon_deg)
         result.alt.append(driver.truth.alt_amsl_m)
+        result.roll.append(quat_to_euler(driver.truth.q)[0])
         if on_tick:
             on_tick(now)
         if driver.mission_complete or now >= max_sim_s:
