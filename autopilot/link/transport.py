@@ -13,30 +13,30 @@ import termios
 PEER_SILENT_S = 10.0  # a udpin peer silent this long stops getting telemetry (as MAVSDK drops senders)
 
 
-class UdpOut:
-    """Pushes to a fixed address (PX4 SITL style); the peer becomes whoever last sent to us."""
+class _Udp:
+    """A non-blocking UDP socket: drains every datagram waiting, sends fire-and-forget."""
 
     datagrams = True
 
-    def __init__(self, host: str, port: int, bind: tuple[str, int] = ("0.0.0.0", 0)) -> None:
+    def __init__(self, bind: tuple[str, int]) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(bind)
         self.sock.setblocking(False)
-        self.peer = (socket.gethostbyname(host), port)
 
     def fileno(self) -> int:
         return self.sock.fileno()
+
+    def _heard(self, addr: tuple[str, int], wall_s: float) -> None:
+        raise NotImplementedError
 
     def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
         out = []
         while True:
             try:
                 data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
+            except OSError:  # nothing waiting, or ICMP port unreachable from a peer not listening yet
                 return out
-            except OSError:  # ICMP port unreachable from a peer not listening yet
-                return out
-            self.peer = addr
+            self._heard(addr, wall_s)
             out.append((addr, data))
 
     def send(self, peer, data: bytes) -> None:
@@ -45,48 +45,37 @@ class UdpOut:
         except OSError:
             pass  # nobody listening yet: UDP telemetry is fire-and-forget
 
-    def broadcast(self, data: bytes, wall_s: float) -> None:
-        self.send(self.peer, data)
-
     def close(self) -> None:
         self.sock.close()
 
 
-class UdpIn:
+class UdpOut(_Udp):
+    """Pushes to a fixed address (PX4 SITL style); the peer becomes whoever last sent to us."""
+
+    def __init__(self, host: str, port: int, bind: tuple[str, int] = ("0.0.0.0", 0)) -> None:
+        super().__init__(bind)
+        self.peer = (socket.gethostbyname(host), port)
+
+    def _heard(self, addr: tuple[str, int], wall_s: float) -> None:
+        self.peer = addr
+
+    def broadcast(self, data: bytes, wall_s: float) -> None:
+        self.send(self.peer, data)
+
+
+class UdpIn(_Udp):
     """Listens; every address heard within PEER_SILENT_S is a peer."""
 
-    datagrams = True
-
     def __init__(self, host: str, port: int) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind((host, port))
-        self.sock.setblocking(False)
+        super().__init__((host, port))
         self.peers: dict[tuple[str, int], float] = {}
 
     @property
     def port(self) -> int:
         return self.sock.getsockname()[1]
 
-    def fileno(self) -> int:
-        return self.sock.fileno()
-
-    def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
-        out = []
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                return out
-            except OSError:
-                return out
-            self.peers[addr] = wall_s
-            out.append((addr, data))
-
-    def send(self, peer, data: bytes) -> None:
-        try:
-            self.sock.sendto(data, peer)
-        except OSError:
-            pass
+    def _heard(self, addr: tuple[str, int], wall_s: float) -> None:
+        self.peers[addr] = wall_s
 
     def broadcast(self, data: bytes, wall_s: float) -> None:
         for addr, heard in list(self.peers.items()):
@@ -94,9 +83,6 @@ class UdpIn:
                 del self.peers[addr]
             else:
                 self.send(addr, data)
-
-    def close(self) -> None:
-        self.sock.close()
 
 
 class TcpIn:
