@@ -130,13 +130,8 @@ def main(argv: list[str]) -> int:
         return 2
     if not args.out:
         s.out = Path("flights") / time.strftime("campaign-%Y%m%d-%H%M%S", time.localtime())
-    from gcs import mission_source
-    from gcs.planning.errors import PlanningError
-
-    try:
-        source = mission_source.load(s.target, s.scenario)
-    except PlanningError as exc:
-        print(f"cropwing campaign: {exc}", file=sys.stderr)
+    source = fly.load_source("cropwing campaign", s)
+    if source is None:
         return 2
     fly.terminate_on_sigterm()
     s.out.mkdir(parents=True, exist_ok=True)

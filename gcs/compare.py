@@ -308,13 +308,10 @@ def main(argv: list[str]) -> int:
     if not args.out:
         s.out = Path("flights") / time.strftime("compare-%Y%m%d-%H%M%S", time.localtime())
     from gcs import mission_source
-    from gcs.planning.errors import PlanningError
     from gcs.sil import run_sil
 
-    try:
-        source = mission_source.load(s.target, s.scenario)
-    except PlanningError as exc:
-        print(f"cropwing compare: {exc}", file=sys.stderr)
+    source = fly.load_source("cropwing compare", s)
+    if source is None:
         return 2
     fly.terminate_on_sigterm()
     out = s.out

@@ -355,6 +355,19 @@ def _follow(
         progress.update(task, completed=max(total - 1, 1))
 
 
+def load_source(prog: str, s: Settings):
+    """The mission to fly for ``s`` (a field planned now, or a plan file), or None after printing a
+    one-line error naming the bad input (the caller exits 2)."""
+    from gcs import mission_source
+    from gcs.planning.errors import PlanningError
+
+    try:
+        return mission_source.load(s.target, s.scenario)
+    except PlanningError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return None
+
+
 def main(argv: list[str]) -> int:
     args = parser().parse_args(argv)
     console = Console(stderr=True)
@@ -364,12 +377,9 @@ def main(argv: list[str]) -> int:
         print(f"cropwing fly: {exc}", file=sys.stderr)
         return 2
     from gcs import mission_source
-    from gcs.planning.errors import PlanningError
 
-    try:
-        source = mission_source.load(s.target, s.scenario)
-    except PlanningError as exc:
-        print(f"cropwing fly: {exc}", file=sys.stderr)
+    source = load_source("cropwing fly", s)
+    if source is None:
         return 2
     terminate_on_sigterm()
     out = s.out
