@@ -256,7 +256,7 @@ def project(
         if not repair:
             where = _reason_lonlat(reason, origin)
             raise PlanningError(
-                f"the field polygon is invalid ({where}); pass --repair to fix it with make_valid"
+                f"the field polygon is invalid ({where}); `cropwing plan --repair` fixes it with make_valid"
             )
         fixed = _polygons_only(shapely.make_valid(local), "the repaired field")
         warnings.append(
