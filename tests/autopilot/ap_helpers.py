@@ -119,11 +119,13 @@ def lane_legs(items) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     return legs
 
 
-def lane_cte(truth_csv, items, home, window_m: float = 15.0) -> tuple[list[float], dict]:
+def lane_cte(truth_csv, items, home, window_m: float = 15.0,
+             until_s: float = float("inf")) -> tuple[list[float], dict]:
     """Cross-track errors (m) on the lanes from the sim's ground-truth log, plus per-lane counts.
 
     A truth row counts for a lane when its along-track position lies within the lane; its error is
-    the cross-product form of the paper's CTE on that lane's line.
+    the cross-product form of the paper's CTE on that lane's line. Rows after ``until_s`` (sim time, s)
+    are left out: what the aircraft does after the mission (RTL across the lanes) is not lane flying.
     """
     import numpy as np
     import pymap3d
@@ -140,6 +142,7 @@ def lane_cte(truth_csv, items, home, window_m: float = 15.0) -> tuple[list[float
         # the pass along this lane: near its line and between its ends, in its direction
         heading_ok = (data["vn_mps"] * dn + data["ve_mps"] * de) > 0
         mask = (along >= 0) & (along <= length) & (np.abs(cross) < window_m) & heading_ok
+        mask &= data["time_s"] <= until_s
         counts[index] = int(mask.sum())
         errors.extend(cross[mask].tolist())
     return errors, counts

@@ -198,6 +198,8 @@ def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
             if m.mission_state == 5:
                 break
     assert last is not None and last.mission_state == 5 and last.seq == len(items) - 1
+    done = wait_msg(conn, "GLOBAL_POSITION_INT", 5)  # its time_boot_ms is HIL time: the mission's end
+    assert done is not None
     assert reached == set(range(len(items)))
     assert shots >= 8 * 8  # 8 lanes, every 20 m over 200 m
     # after the mission it loiters; RTL from mavutil returns home
@@ -230,7 +232,8 @@ def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
     ap_proc.stop()
     sim_proc.stop()
     import gcs.planning as planning
-    errors, counts = lane_cte(truth, items, planning.plan_survey(planning.default_scenario()).home)
+    errors, counts = lane_cte(truth, items, planning.plan_survey(planning.default_scenario()).home,
+                              until_s=done.time_boot_ms / 1000.0)
     err = np.array(errors)
     assert all(c > 250 for c in counts.values()), counts
     assert np.sqrt(np.mean(err ** 2)) <= 1.0 and np.abs(err).max() <= 3.0
