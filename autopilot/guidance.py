@@ -39,6 +39,13 @@ class Orbit:
 
 @dataclass(frozen=True, slots=True)
 class GuidanceGains:
+    """Vector-field gains (parameters GUID_*).
+
+    chi_inf_rad: course offset from the path far from it (rad); k_path: line transition gain (1/m);
+    k_orbit: orbit transition gain (-); ff_gain: scale of the roll feed-forward (-); lead_s: how far
+    ahead turns are read (s); rate_gain: scale of the field's own course-rate feed-forward (-).
+    """
+
     chi_inf_rad: float
     k_path: float
     k_orbit: float
