@@ -149,7 +149,7 @@ class HilRun:
 
 
 #: plot style per HIL run key: colour, line style
-STYLE = {"hil": ("#cc0000", "-."), "hil_retuned": ("#000000", ":")}
+STYLE = {"hil": ("#cc0000", "-."), "hil_retuned": ("#1f9e3a", "-")}
 
 
 def _plots(out: Path, runs: list[HilRun], an, sil, delay_s: float) -> list[str]:
