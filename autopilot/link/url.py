@@ -22,7 +22,8 @@ def parse_url(text: str, allowed: tuple[str, ...] = KINDS) -> LinkUrl:
     """Parse ``text``; raises ValueError naming it if it is not a link URL of an ``allowed`` kind."""
     kind, sep, rest = text.partition(":")
     if not sep or kind not in allowed:
-        raise ValueError(f"link {text!r}: expected one of {', '.join(k + ':HOST:PORT' for k in allowed)}")
+        forms = ", ".join(k + (":DEV:BAUD" if k == "serial" else ":HOST:PORT") for k in allowed)
+        raise ValueError(f"link {text!r}: expected one of {forms}")
     host, sep, port_text = rest.rpartition(":")
     if not sep or not host:
         raise ValueError(f"link {text!r}: missing host/device or port/baud")
