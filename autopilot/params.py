@@ -73,7 +73,8 @@ SPECS: tuple[ParamSpec, ...] = (
 #: PID gain parameters -> PidGains field (autopilot.control.artifact); defaults come from the design
 #: artifact at start-up, so they are built by :func:`pid_specs`.
 PID_GAIN_PARAMS = {
-    "PID_KP_CRS": "kp_course", "PID_KI_CRS": "ki_course", "PID_KP_ROLL": "kp_roll",
+    "PID_KP_CRS": "kp_course", "PID_KI_CRS": "ki_course", "PID_KP_CRS_PID": "kp_course_pid",
+    "PID_KI_CRS_PID": "ki_course_pid", "PID_KP_ROLL": "kp_roll",
     "PID_KD_ROLL": "kd_roll", "PID_KP_PITCH": "kp_pitch", "PID_KD_PITCH": "kd_pitch",
     "PID_KP_ALT": "kp_alt", "PID_KI_ALT": "ki_alt", "PID_KP_SPD": "kp_speed", "PID_KI_SPD": "ki_speed",
 }

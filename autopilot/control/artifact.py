@@ -60,7 +60,9 @@ class Limits:
 class PidGains:
     """Successive-loop-closure gains (Beard & McLain ch. 6); SI, rad.
 
-    course: roll_rad = kp_course * course_err_rad + ki_course * integral.
+    course: roll_rad = kp_course * course_err_rad + ki_course * integral: the course PI the LQR and
+        TRMPC share, designed for a fast closed roll loop. The PID baseline flies its own,
+        kp_course_pid / ki_course_pid, designed on its slower closed roll loop (pid_gains.py).
     roll: aileron_rad = aileron_per_roll * sin(phi_c) + kp_roll * roll_err - kd_roll * p
         + kv_slip * (v - v_per_roll * sin(phi_c)) + kr_yaw * (r - r_per_roll * sin(phi_c)):
         lateral stability augmentation through the ailerons' adverse yaw, about the linear model's
@@ -72,6 +74,8 @@ class PidGains:
 
     kp_course: float
     ki_course: float
+    kp_course_pid: float
+    ki_course_pid: float
     kp_roll: float
     kd_roll: float
     kp_pitch: float

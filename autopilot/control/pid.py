@@ -1,11 +1,11 @@
 """PID baseline: successive loop closure (Beard & McLain ch. 6) with trim feed-forward.
 
-course -> roll (PI, in the shared base), roll -> aileron (PD, with sideslip and yaw-rate
-augmentation), altitude -> pitch (PI), pitch -> elevator (PD), airspeed -> throttle (PI). Every
-integrator has conditional-integration anti-windup: it freezes while its loop's output is saturated
-in the direction the error pushes. The augmentation damps the Dutch roll, which a tailless airframe
-without a rudder cannot damp by itself (a plain roll PD loop leaves the mh850 at zeta 0.11, and
-diverges on a weathercock-neutral wing).
+course -> roll (PI, in the shared base, with the PID's own gains kp_course_pid / ki_course_pid),
+roll -> aileron (PD, with sideslip and yaw-rate augmentation), altitude -> pitch (PI), pitch ->
+elevator (PD), airspeed -> throttle (PI). Every integrator has conditional-integration anti-windup: it
+freezes while its loop's output is saturated in the direction the error pushes. The augmentation
+damps the Dutch roll, which a tailless airframe without a rudder cannot damp by itself (a plain roll
+PD loop leaves the mh850 at zeta 0.11, and diverges on a weathercock-neutral wing).
 """
 
 from __future__ import annotations
@@ -45,9 +45,9 @@ class PidController(BaseController):
         super().__init__(artifact)
         self.gains = gains or artifact.pid
         trim, lim = artifact.trim, artifact.limits
-        if gains is not None:
-            self.course_pi.kp, self.course_pi.ki = gains.kp_course, gains.ki_course
         g = self.gains
+        # its own course PI: the shared one is matched to the MPC/LQR's faster roll loop and rings on this one
+        self.course_pi.kp, self.course_pi.ki = g.kp_course_pid, g.ki_course_pid
         self._alt = _PI(g.kp_alt, g.ki_alt, trim.theta_rad - g.pitch_dev_limit_rad,
                         trim.theta_rad + g.pitch_dev_limit_rad)
         self._speed = _PI(g.kp_speed, g.ki_speed, lim.throttle_min, lim.throttle_max)

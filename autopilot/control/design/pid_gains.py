@@ -25,7 +25,9 @@ class LoopBandwidths:
 
     The course loop sits course_separation (B&M's W_chi, 5..20) below the roll loop:
     omega_course = omega_roll / course_separation = 1 rad/s, so a 200 m lane is settled on within
-    a few seconds of a turn's end.
+    a few seconds of a turn's end. That holds for the LQR/TRMPC's fast closed roll loop; the PID's
+    own closed roll loop is slower, so its course PI sits pid_course_separation below that loop's
+    slowest closed-loop pole (course_pid_gains).
     """
 
     omega_roll: float = 12.0
@@ -34,6 +36,7 @@ class LoopBandwidths:
     altitude_separation: float = 30.0
     omega_speed: float = 2.0
     zeta: float = 0.707
+    pid_course_separation: float = 7.0
 
 
 def lateral_augmentation(a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, kd_roll: float,
@@ -55,6 +58,36 @@ def lateral_augmentation(a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, k
     if cost(res.x) - gain_penalty * float(res.x @ res.x) >= 0.0:
         raise ValueError("no sideslip/yaw-rate augmentation stabilises the roll loop")
     return float(res.x[0]), float(res.x[1])
+
+
+def course_pid_gains(a_cl: np.ndarray, b_cl: np.ndarray, airspeed_mps: float, separation: float,
+                     zeta: float) -> tuple[float, float]:
+    """Course PI gains (kp rad/rad, ki 1/s) placed on the closed roll loop (B&M's rule, exactly).
+
+    a_cl (4x4), b_cl (4,): the continuous lateral model (v, p, r, phi) with the roll loop closed, input
+    the roll reference (rad). Closing phi_c = kp e + ki integral(e), e = chi_c - chi, with level-flight
+    small-angle kinematics psi' = r, chi = psi + v / V, puts a complex pole pair at natural frequency
+    omega_chi = omega_phi / separation (rad/s), omega_phi the slowest closed roll pole's magnitude,
+    and damping zeta. The closed loop's characteristic polynomial is affine in (kp, ki), so the pair is
+    placed by one 2x2 linear solve. Unlike kp = 2 zeta omega_chi V / g, ki = omega_chi^2 V / g, this
+    accounts for the roll loop's own lag (with those the mh850's PID course loop rings at zeta 0.27).
+    """
+    omega_chi = float(np.min(np.abs(np.linalg.eigvals(a_cl)))) / separation
+    m = np.zeros((6, 6))  # states v, p, r, phi, psi, integral(e)
+    m[:4, :4] = a_cl
+    m[4, 2] = 1.0
+    course = np.array([1.0 / airspeed_mps, 0.0, 0.0, 0.0, 1.0, 0.0])
+    m[5] = -course
+    b = np.concatenate([b_cl, np.zeros(2)])
+    s = complex(-zeta * omega_chi, omega_chi * math.sqrt(1.0 - zeta ** 2))
+    # det(sI - m - b k^T) = det(sI - m) (1 - k^T (sI - m)^-1 b) with k = -kp course + ki e_5
+    g = np.linalg.solve(s * np.eye(6) - m, b)
+    row = np.array([-course @ g, g[5]])
+    kp, ki = np.linalg.solve(np.array([row.real, row.imag]), np.array([1.0, 0.0]))
+    if not (kp > 0.0 and ki > 0.0):
+        raise ValueError(f"no positive course PI places omega {omega_chi:.3g} rad/s, zeta {zeta}: "
+                         f"raise pid_course_separation ({separation})")
+    return float(kp), float(ki)
 
 
 def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np.ndarray, airspeed_mps: float,
@@ -82,8 +115,15 @@ def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np
     kv_slip, kr_yaw = lateral_augmentation(a_lat, b_lat, kp_roll, kd_roll)
     ss = np.linalg.solve(np.block([[a_lat, b_lat], [np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])]]),
                          np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+    # the roll loop as pid.py closes it, sin(phi_c) ~ phi_c: phi_c enters through kp_roll and the
+    # steady-turn feed-forward
+    gain = np.array([[kv_slip, -kd_roll, kr_yaw, -kp_roll]])
+    roll_input = (ss[4] + kp_roll - kv_slip * ss[0] - kr_yaw * ss[2]) * b_lat[:, 0]
+    kp_course_pid, ki_course_pid = course_pid_gains(a_lat + b_lat @ gain, roll_input, airspeed_mps,
+                                                    bw.pid_course_separation, z)
     return PidGains(kv_slip=kv_slip, kr_yaw=kr_yaw, v_per_roll=float(ss[0]), r_per_roll=float(ss[2]),
                     aileron_per_roll=float(ss[4]), kp_course=float(kp_course), ki_course=float(ki_course),
+                    kp_course_pid=kp_course_pid, ki_course_pid=ki_course_pid,
                     kp_roll=float(kp_roll),
                     kd_roll=float(kd_roll), kp_pitch=float(kp_pitch), kd_pitch=float(kd_pitch),
                     kp_alt=float(kp_alt), ki_alt=float(ki_alt), kp_speed=float(kp_speed),
