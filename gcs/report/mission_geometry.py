@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcs.planning.items import MissionItem
 from gcs.report.geometry import to_en
-from gcs.report.telemetry import WireItem
 
 MAV_CMD_NAV_WAYPOINT = 16
 NAV_POSITIONAL = {16, 17, 18, 19, 21, 22, 31, 82}
@@ -41,14 +41,15 @@ class Leg:
         return float(np.hypot(self.b[0] - self.a[0], self.b[1] - self.a[1]))
 
 
-def item_altitude(item: WireItem, home_alt_amsl: float) -> float:
+def item_altitude(item: MissionItem, home_alt_amsl: float) -> float:
     """Item altitude above home (m) from its frame (absolute frames are converted)."""
     if item.frame in (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT):
         return item.z - home_alt_amsl
     return item.z
 
 
-def legs(items: list[WireItem], home: tuple[float, float, float], skip_home_item: bool = False) -> list[Leg]:
+def legs(items: list[MissionItem], home: tuple[float, float, float],
+         skip_home_item: bool = False) -> list[Leg]:
     """The mission's legs in flight order (``skip_home_item``: seq 0 is ArduPilot's home line)."""
     out: list[Leg] = []
     previous = None

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcs.planning.items import MissionItem
+
 MAV_TYPE_GCS = 6
 MAV_AUTOPILOT_INVALID = 8
 MISSION_STATE_ACTIVE = 3
@@ -51,22 +53,6 @@ class Series:
 
 
 @dataclass
-class WireItem:
-    """One mission item as it travelled (MISSION_ITEM_INT fields; x/y degE7, z metres)."""
-
-    seq: int
-    frame: int
-    command: int
-    param1: float
-    param2: float
-    param3: float
-    param4: float
-    x: int
-    y: int
-    z: float
-
-
-@dataclass
 class Trigger:
     """A camera shot: time (s), position (deg, m above home) and attitude (rad)."""
 
@@ -92,7 +78,7 @@ class Flight:
     mission_current: dict[str, np.ndarray]  # t, seq, state
     actuators: dict[str, np.ndarray]  # t, right, left (rad), throttle (0..1)
     triggers: list[Trigger]
-    mission: list[WireItem]
+    mission: list[MissionItem]
     start_t: float | None
     end_t: float | None
 
@@ -106,8 +92,8 @@ class _MissionTraffic:
 
     def __init__(self):
         self.count: int | None = None
-        self.pending: dict[int, WireItem] = {}
-        self.complete: list[WireItem] = []
+        self.pending: dict[int, MissionItem] = {}
+        self.complete: list[MissionItem] = []
 
     def feed(self, msg, kind: str) -> None:
         if getattr(msg, "mission_type", 0) != 0:
@@ -115,8 +101,9 @@ class _MissionTraffic:
         if kind == "MISSION_COUNT":
             self.count, self.pending = msg.count, {}
         elif kind == "MISSION_ITEM_INT" and self.count is not None:
-            self.pending[msg.seq] = WireItem(msg.seq, msg.frame, msg.command, msg.param1, msg.param2,
-                                             msg.param3, msg.param4, msg.x, msg.y, msg.z)
+            self.pending[msg.seq] = MissionItem(
+                msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
+                msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
         elif kind == "MISSION_ACK" and msg.type == 0 and self.count is not None:
             if len(self.pending) == self.count:
                 self.complete = [self.pending[i] for i in range(self.count)]
