@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gcs.planning import items as it
-from gcs.planning.errors import PlanningError
+from gcs.planning.errors import PlanningError, read_input
 
 WPL_HEADER = "QGC WPL 110"
 PLAN_VERSION = 1
@@ -105,10 +105,7 @@ def _e7(text: str, what: str, line_no: int, path) -> int:
 def read_waypoints(path: str | Path) -> MissionFile:
     """Read a QGC WPL 110 file; a frame-0 waypoint at seq 0 is taken as home."""
     path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        raise PlanningError(f"mission file {str(path)!r} does not exist") from None
+    lines = read_input(path, "mission file").splitlines()
     if not lines or lines[0].strip() != WPL_HEADER:
         first = lines[0].strip() if lines else ""
         raise PlanningError(f"{path}: first line {first!r} is not {WPL_HEADER!r}")
@@ -244,9 +241,7 @@ def read_plan(path: str | Path) -> MissionFile:
     """Read a QGC .plan: SimpleItems and the stored Items of complex items, in order."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PlanningError(f"mission file {str(path)!r} does not exist") from None
+        data = json.loads(read_input(path, "mission file"))
     except json.JSONDecodeError as exc:
         raise PlanningError(f"{path} is not valid JSON: {exc}") from None
     if not isinstance(data, dict) or data.get("fileType") != "Plan":

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gcs.planning.camera import Camera, FootprintSensor
-from gcs.planning.errors import PlanningError
+from gcs.planning.errors import PlanningError, read_input
 
 ENTRIES = ("auto", "sw", "se", "nw", "ne")
 ENDS = ("rtl", "loiter")
@@ -202,9 +202,7 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file (see the module docstring for its tables)."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PlanningError(f"scenario file {str(path)!r} does not exist") from None
+        data = tomllib.loads(read_input(path, "scenario file"))
     except tomllib.TOMLDecodeError as exc:
         raise PlanningError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
     return scenario_from_dict(data, path.parent)
