@@ -203,15 +203,9 @@ def _plots(out: Path, runs: list[HilRun], an, sil, delay_s: float) -> list[str]:
     for run in runs:
         colour, ls = STYLE[run.key]
         ax.plot(run.d.t, run.d.distance, lw=0.9, color=colour, label=f"|SIL - {run.label}|")
-    ax.set_xlabel("sim time [s]")
-    ax.set_ylabel("horizontal distance, same tick [m]")
-    ax.set_title(f"SIL vs HIL discrepancy, board delay {delay_s:g} s")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    gap = out / "compare_discrepancy.png"
-    fig.savefig(gap, dpi=120)
-    plt.close(fig)
+    gap = _save_time_plot(fig, ax, "horizontal distance, same tick [m]",
+                          f"SIL vs HIL discrepancy, board delay {delay_s:g} s", "upper left",
+                          out / "compare_discrepancy.png")
 
     # the mechanism: the delayed roll loop rings on the lanes, the retune damps it
     fig, ax = plt.subplots(figsize=(10, 4))
@@ -220,16 +214,25 @@ def _plots(out: Path, runs: list[HilRun], an, sil, delay_s: float) -> list[str]:
     for run in runs:
         colour, ls = STYLE[run.key]
         ax.plot(run.t_s, np.degrees(run.roll_rad), color=colour, lw=0.8, ls=ls, label=run.label)
-    ax.set_xlabel("sim time [s]")
-    ax.set_ylabel("roll angle, ground truth [deg]")
-    ax.set_title(f"Roll angle, SIL vs HIL, board delay {delay_s:g} s")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    roll = out / "compare_roll.png"
-    fig.savefig(roll, dpi=120)
-    plt.close(fig)
+    roll = _save_time_plot(fig, ax, "roll angle, ground truth [deg]",
+                           f"Roll angle, SIL vs HIL, board delay {delay_s:g} s", "upper right",
+                           out / "compare_roll.png")
     return [str(traj), str(gap), str(roll)]
+
+
+def _save_time_plot(fig, ax, ylabel: str, title: str, legend_loc: str, path: Path) -> Path:
+    """Label a plot over sim time, write it to ``path`` and close it."""
+    import matplotlib.pyplot as plt
+
+    ax.set_xlabel("sim time [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc=legend_loc, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def retune_factor(text: str) -> float | None:
