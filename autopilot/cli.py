@@ -37,28 +37,50 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="cropwing autopilot",
         description="Run the autopilot: a MAVLink vehicle (ArduPilot Plane identity by default) flying the "
-                    "plant over the HIL lockstep link. Prints a ready line on stderr.")
+        "plant over the HIL lockstep link. Prints a ready line on stderr.",
+    )
     p.add_argument("--sim", default="tcp:127.0.0.1:4560", help="plant link: tcp:HOST:PORT or serial:DEV:BAUD")
     p.add_argument("--gcs", default="udpout:127.0.0.1:14550", help="GCS link URL, or 'none'")
     p.add_argument("--api", default="udpout:127.0.0.1:14540", help="API (MAVSDK) link URL, or 'none'")
-    p.add_argument("--link", action="append", default=[], metavar="URL",
-                   help="another link: udpout:/udpin:/tcpin:HOST:PORT or serial:DEV:BAUD (repeatable)")
+    p.add_argument(
+        "--link",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="another link: udpout:/udpin:/tcpin:HOST:PORT or serial:DEV:BAUD (repeatable)",
+    )
     p.add_argument("--identity", choices=[i.value for i in Identity], default="ardupilot")
     p.add_argument("--controller", choices=CONTROLLERS, help="controller (sets CTRL_TYPE for this run)")
-    p.add_argument("--artifact", type=Path, metavar="FILE",
-                   help="fly this design artifact (e.g. from `cropwing design --q-lat-phi F --out FILE`) "
-                        "instead of the shipped one CTRL_WEIGHTS picks")
-    p.add_argument("--state-dir", type=Path, help="where the parameter and mission files live "
-                   f"(default {_default_state_dir()})")
+    p.add_argument(
+        "--artifact",
+        type=Path,
+        metavar="FILE",
+        help="fly this design artifact (e.g. from `cropwing design --q-lat-phi F --out FILE`) "
+        "instead of the shipped one CTRL_WEIGHTS picks",
+    )
+    p.add_argument(
+        "--state-dir",
+        type=Path,
+        help=f"where the parameter and mission files live (default {_default_state_dir()})",
+    )
     p.add_argument("--params", type=Path, help="parameter file (default STATE_DIR/params.parm)")
     p.add_argument("--mission-file", type=Path, help="persisted mission (default STATE_DIR/mission.json)")
     p.add_argument("--tlog", type=Path, help="record the GCS links (and full-rate telemetry) to this .tlog")
     p.add_argument("--tlog-plant", type=Path, help="record the plant link to this .tlog")
-    p.add_argument("--signing-key", type=Path, metavar="FILE",
-                   help="sign the GCS links with this MAVLink 2 key (64 hex digits or a passphrase)")
+    p.add_argument(
+        "--signing-key",
+        type=Path,
+        metavar="FILE",
+        help="sign the GCS links with this MAVLink 2 key (64 hex digits or a passphrase)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the estimator's noise generator")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="set a parameter for this run (repeatable)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a parameter for this run (repeatable)",
+    )
     return p
 
 
@@ -72,9 +94,15 @@ def controller_factory(airframe: str = "mh850", artifact=None):
     def make(params: Params):
         gains = {attr: params[name] for name, attr in PID_GAIN_PARAMS.items()}
         return make_controller(
-            CONTROLLERS[int(params["CTRL_TYPE"])], variant=VARIANTS[int(params["CTRL_VARIANT"])],
-            backend=BACKENDS[int(params["CTRL_BACKEND"])], weights=WEIGHTS[int(params["CTRL_WEIGHTS"])],
-            artifact=artifact, gains=gains, airframe=airframe)
+            CONTROLLERS[int(params["CTRL_TYPE"])],
+            variant=VARIANTS[int(params["CTRL_VARIANT"])],
+            backend=BACKENDS[int(params["CTRL_BACKEND"])],
+            weights=WEIGHTS[int(params["CTRL_WEIGHTS"])],
+            artifact=artifact,
+            gains=gains,
+            airframe=airframe,
+        )
+
     return make
 
 
@@ -83,12 +111,14 @@ def pid_defaults(artifact=None) -> dict[str, float]:
     from dataclasses import asdict
 
     from autopilot.control.artifact import load
+
     return asdict((artifact or load(None, airframe="mh850", weights="default")).pid)
 
 
 def load_artifact(path: Path):
     """The design artifact at ``path``; ValueError with a one-line reason naming it."""
     from autopilot.control.artifact import load
+
     art = load(path)
     if art.lon is None or art.lat is None:
         raise ValueError(f"design artifact {str(path)!r} has no MPC/LQR design")
@@ -99,8 +129,11 @@ def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     try:
         sim_url = parse_url(args.sim, ("tcp", "serial"))
-        urls = [parse_url(u, ("udpout", "udpin", "tcpin", "serial"))
-                for u in [args.gcs, args.api, *args.link] if u != "none"]
+        urls = [
+            parse_url(u, ("udpout", "udpin", "tcpin", "serial"))
+            for u in [args.gcs, args.api, *args.link]
+            if u != "none"
+        ]
     except ValueError as exc:
         print(f"cropwing autopilot: {exc}", file=sys.stderr)
         return 2
@@ -166,10 +199,16 @@ def main(argv: list[str]) -> int:
     tlog = TlogFile(args.tlog) if args.tlog else None
     plant_tlog = TlogFile(args.tlog_plant) if args.tlog_plant else None
     links = list(range(len(conns))) + ([RECORD_LINK] if tlog else [])
-    estimator = TruthEstimator(args.seed, params["EST_NOISE_POS"], params["EST_NOISE_VEL"],
-                               math.radians(params["EST_NOISE_ATT"]), params["EST_WIND_TAU"])
-    vehicle = Vehicle(params, store, Identity(args.identity), make, estimator, links, save_params,
-                      time.time())
+    estimator = TruthEstimator(
+        args.seed,
+        params["EST_NOISE_POS"],
+        params["EST_NOISE_VEL"],
+        math.radians(params["EST_NOISE_ATT"]),
+        params["EST_WIND_TAU"],
+    )
+    vehicle = Vehicle(
+        params, store, Identity(args.identity), make, estimator, links, save_params, time.time()
+    )
     loop = Loop(vehicle, conns, PlantLink(sim_url, plant_tlog), tlog)
 
     def stop(signum, frame):
@@ -181,10 +220,14 @@ def main(argv: list[str]) -> int:
     for u, conn in zip(urls, conns, strict=True):
         port = getattr(conn.transport, "port", u.port)
         described.append(f"{u.kind}:{u.host}:{port}")
-    print(f"cropwing autopilot: ready identity={args.identity} "
-          f"controller={CONTROLLERS[int(params['CTRL_TYPE'])]} "
-          f"artifact={args.artifact or 'shipped'} sim={sim_url} links={','.join(described)} "
-          f"mission={len(store.items)} items signing={'on' if key else 'off'}", file=sys.stderr, flush=True)
+    print(
+        f"cropwing autopilot: ready identity={args.identity} "
+        f"controller={CONTROLLERS[int(params['CTRL_TYPE'])]} "
+        f"artifact={args.artifact or 'shipped'} sim={sim_url} links={','.join(described)} "
+        f"mission={len(store.items)} items signing={'on' if key else 'off'}",
+        file=sys.stderr,
+        flush=True,
+    )
     try:
         loop.run()
     finally:

@@ -63,11 +63,18 @@ def quat_to_euler(q: tuple[float, float, float, float]) -> tuple[float, float, f
     return roll, pitch, yaw
 
 
-def ned_to_body(roll: float, pitch: float, yaw: float,
-                v: tuple[float, float, float]) -> tuple[float, float, float]:
+def ned_to_body(
+    roll: float, pitch: float, yaw: float, v: tuple[float, float, float]
+) -> tuple[float, float, float]:
     """Rotate an NED vector into body FRD by the 3-2-1 Euler angles (rad)."""
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), \
-        math.cos(yaw), math.sin(yaw)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
     n, e, d = v
     u = cp * cy * n + cp * sy * e - sp * d
     vb = (sr * sp * cy - cr * sy) * n + (sr * sp * sy + cr * cy) * e + sr * cp * d
@@ -79,8 +86,14 @@ class TruthEstimator:
     """Ground truth plus zero-mean Gaussian noise (standard deviations in SI units; 0 = none),
     drawn from a numpy Generator seeded with ``seed``."""
 
-    def __init__(self, seed: int = 0, pos_sigma_m: float = 0.0, vel_sigma_mps: float = 0.0,
-                 att_sigma_rad: float = 0.0, wind_tau_s: float = 5.0) -> None:
+    def __init__(
+        self,
+        seed: int = 0,
+        pos_sigma_m: float = 0.0,
+        vel_sigma_mps: float = 0.0,
+        att_sigma_rad: float = 0.0,
+        wind_tau_s: float = 5.0,
+    ) -> None:
         self._rng = np.random.default_rng(seed)
         self.pos_sigma_m = pos_sigma_m
         self.vel_sigma_mps = vel_sigma_mps
@@ -125,11 +138,28 @@ class TruthEstimator:
         alpha = math.atan2(w, u) if abs(u) > 1e-6 else 0.0
         beta = math.asin(max(-1.0, min(1.0, v / tas))) if tas > 1e-6 else 0.0
         state = VehicleState(
-            time_s=sample.time_s, north_m=north, east_m=east, altitude_m=-down,
-            velocity_ned_mps=(vn, ve, vd), roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw,
-            p_radps=sample.p, q_radps=sample.q_rate, r_radps=sample.r, airspeed_mps=tas,
-            u_mps=u, v_mps=v, w_mps=w, alpha_rad=alpha, beta_rad=beta,
-            course_rad=math.atan2(ve, vn) if math.hypot(vn, ve) > 0.1 else yaw)
-        lat, lon, alt = frame.to_geodetic(north, east, down) if self.pos_sigma_m > 0.0 else \
-            (sample.lat_deg, sample.lon_deg, sample.alt_amsl_m)
+            time_s=sample.time_s,
+            north_m=north,
+            east_m=east,
+            altitude_m=-down,
+            velocity_ned_mps=(vn, ve, vd),
+            roll_rad=roll,
+            pitch_rad=pitch,
+            yaw_rad=yaw,
+            p_radps=sample.p,
+            q_radps=sample.q_rate,
+            r_radps=sample.r,
+            airspeed_mps=tas,
+            u_mps=u,
+            v_mps=v,
+            w_mps=w,
+            alpha_rad=alpha,
+            beta_rad=beta,
+            course_rad=math.atan2(ve, vn) if math.hypot(vn, ve) > 0.1 else yaw,
+        )
+        lat, lon, alt = (
+            frame.to_geodetic(north, east, down)
+            if self.pos_sigma_m > 0.0
+            else (sample.lat_deg, sample.lon_deg, sample.alt_amsl_m)
+        )
         return Estimate(state, lat, lon, alt, (self._wind[0], self._wind[1], 0.0))

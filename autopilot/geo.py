@@ -36,8 +36,11 @@ class LocalFrame:
 
     def __post_init__(self) -> None:
         lat, lon = math.radians(self.lat_deg), math.radians(self.lon_deg)
-        object.__setattr__(self, "_origin", (_ecef(lat, lon, self.alt_m), math.sin(lat), math.cos(lat),
-                                             math.sin(lon), math.cos(lon)))
+        object.__setattr__(
+            self,
+            "_origin",
+            (_ecef(lat, lon, self.alt_m), math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)),
+        )
 
     def to_ned(self, lat_deg: float, lon_deg: float, alt_m: float) -> tuple[float, float, float]:
         (x0, y0, z0), slat, clat, slon, clon = self._origin

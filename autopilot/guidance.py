@@ -67,8 +67,9 @@ def wrap_pi(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def cross_track(a: tuple[float, float], b: tuple[float, float],
-                p: tuple[float, float]) -> tuple[float, float]:
+def cross_track(
+    a: tuple[float, float], b: tuple[float, float], p: tuple[float, float]
+) -> tuple[float, float]:
     """Signed cross-track error (m, + right of a->b) and along-track distance from a (m).
 
     The cross-product form of the paper's eq. (cte): it is defined for legs in any direction,
@@ -121,8 +122,13 @@ def path_profile(points: tuple[tuple[float, float], ...], s: float) -> tuple[flo
     return courses[-1], 0.0
 
 
-def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains, speed_mps: float = 0.0,
-                course_rad: float | None = None) -> GuidanceOutput:
+def follow_line(
+    line: Line,
+    p: tuple[float, float],
+    gains: GuidanceGains,
+    speed_mps: float = 0.0,
+    course_rad: float | None = None,
+) -> GuidanceOutput:
     """Course reference and roll feed-forward for the leg ``line.a`` -> ``line.b`` at position ``p``.
 
     The cross-track error is taken on the current leg; the path course is read where the aircraft
@@ -156,8 +162,13 @@ def follow_line(line: Line, p: tuple[float, float], gains: GuidanceGains, speed_
     return GuidanceOutput(course, roll_ff, xtrack, dist, bearing)
 
 
-def follow_orbit(orbit: Orbit, p: tuple[float, float], speed_mps: float, gains: GuidanceGains,
-                 course_rad: float | None = None) -> GuidanceOutput:
+def follow_orbit(
+    orbit: Orbit,
+    p: tuple[float, float],
+    speed_mps: float,
+    gains: GuidanceGains,
+    course_rad: float | None = None,
+) -> GuidanceOutput:
     """Course reference and roll feed-forward for ``orbit`` at position ``p`` (ground speed m/s).
 
     Without the aircraft's course, the feed-forward is the circle's own bank near the circle; with

@@ -31,9 +31,17 @@ def truth_from_fields(f: tuple) -> TruthSample:
     """HIL_STATE_QUATERNION fields (wire order: time_usec, q[4], p, q, r, lat, lon, alt, vx, vy, vz,
     ind_airspeed, true_airspeed, acc[3]) -> SI units."""
     return TruthSample(
-        time_s=f[0] * 1e-6, q=(f[1], f[2], f[3], f[4]), p=f[5], q_rate=f[6], r=f[7], lat_deg=f[8] * 1e-7,
-        lon_deg=f[9] * 1e-7, alt_amsl_m=f[10] * 1e-3, vel_ned=(f[11] * 0.01, f[12] * 0.01, f[13] * 0.01),
-        true_airspeed=f[15] * 0.01)
+        time_s=f[0] * 1e-6,
+        q=(f[1], f[2], f[3], f[4]),
+        p=f[5],
+        q_rate=f[6],
+        r=f[7],
+        lat_deg=f[8] * 1e-7,
+        lon_deg=f[9] * 1e-7,
+        alt_amsl_m=f[10] * 1e-3,
+        vel_ned=(f[11] * 0.01, f[12] * 0.01, f[13] * 0.01),
+        true_airspeed=f[15] * 0.01,
+    )
 
 
 def actuator_msg(cmd: ActuatorCommand, time_usec: int, base_mode: int):

@@ -25,8 +25,15 @@ PLANT_HEARTBEAT_S = 1.0
 class Loop:
     """Runs ``vehicle`` over ``links`` (MavConn per GCS link, index = link id) and ``plant``."""
 
-    def __init__(self, vehicle: Vehicle, links: list[MavConn], plant: PlantLink,
-                 tlog: TlogFile | None = None, clock=time.monotonic, unix_clock=time.time) -> None:
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        links: list[MavConn],
+        plant: PlantLink,
+        tlog: TlogFile | None = None,
+        clock=time.monotonic,
+        unix_clock=time.time,
+    ) -> None:
         self.vehicle = vehicle
         self.links = links
         self.plant = plant
@@ -45,6 +52,7 @@ class Loop:
         self._rx_s = 0.0
         if tlog is not None:
             from autopilot.link.mavconn import new_codec
+
             self._tlog_codec = new_codec()
 
     def wall(self) -> float:
@@ -181,8 +189,12 @@ class Loop:
             self.plant.close()  # connected, but no tick ever came: not a plant; try again later
             return
         # silence counts only while the sim owes us a tick (we answered and wait for the next)
-        if self.plant.pending_usec is None and self.plant.ticks > 0 and self.vehicle.plant_ok \
-                and wall - self.plant.last_rx_wall > timeout:
+        if (
+            self.plant.pending_usec is None
+            and self.plant.ticks > 0
+            and self.vehicle.plant_ok
+            and wall - self.plant.last_rx_wall > timeout
+        ):
             self.dispatch(self.vehicle.set_plant(False), wall)
 
     def run(self) -> None:
@@ -192,13 +204,16 @@ class Loop:
     def timing_summary(self) -> str:
         """One line: ticks and the median / p99 wall time per tick of link, guidance and control (us)."""
         import numpy as np
+
         if not self.tick_times:
             return "timing ticks=0"
         t = np.array(self.tick_times) * 1e6
         parts = [f"timing ticks={len(t)}"]
         for index, name in enumerate(("link", "guidance", "control")):
-            parts.append(f"{name}_us_median={np.median(t[:, index]):.1f} {name}_us_p99="
-                         f"{np.percentile(t[:, index], 99):.1f}")
+            parts.append(
+                f"{name}_us_median={np.median(t[:, index]):.1f} {name}_us_p99="
+                f"{np.percentile(t[:, index], 99):.1f}"
+            )
         return " ".join(parts)
 
     def close(self) -> None:

@@ -108,8 +108,16 @@ class Navigator:
         self._course_hold = None
 
     # -- the step -----------------------------------------------------------------------------
-    def step(self, north: float, east: float, alt: float, course_rad: float, time_s: float,
-             default_radius_m: float, loiter_radius_m: float) -> tuple[NavTarget | None, NavEvents]:
+    def step(
+        self,
+        north: float,
+        east: float,
+        alt: float,
+        course_rad: float,
+        time_s: float,
+        default_radius_m: float,
+        loiter_radius_m: float,
+    ) -> tuple[NavTarget | None, NavEvents]:
         """Advance the mission one guidance step; returns (target or None if nothing to fly, events)."""
         events = NavEvents()
         if not self.active or self.complete or not self.items:
@@ -124,8 +132,11 @@ class Navigator:
             self._leg_start = self._prev_point if self._prev_point is not None else p
         target_point = (nav.north_m, nav.east_m)
         if cmd in (mi.NAV_WAYPOINT, mi.NAV_LAND):
-            radius = nav.item.param2 if math.isfinite(nav.item.param2) and nav.item.param2 > 0 \
+            radius = (
+                nav.item.param2
+                if math.isfinite(nav.item.param2) and nav.item.param2 > 0
                 else default_radius_m
+            )
             line = Line(self._leg_start, target_point, self._ahead())
             if _passed(line, p) or math.dist(p, target_point) <= radius * _turn_fraction(line):
                 self._advance(events, target_point, p, alt, land=cmd == mi.NAV_LAND)
@@ -166,7 +177,7 @@ class Navigator:
         """Positions of the waypoints that follow the current one (DO items skipped, stopping at
         any other NAV item), so guidance can see the turns coming."""
         out = []
-        for nav in self.items[self.seq + 1:]:
+        for nav in self.items[self.seq + 1 :]:
             cmd = nav.item.command
             if cmd == mi.NAV_WAYPOINT:
                 out.append((nav.north_m, nav.east_m))

@@ -43,8 +43,14 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("WP_LOITER_RAD", 60.0, 20.0, 500.0, "loiter radius for LOITER, RTL and loiter items (m)"),
     _f("RTL_ALT", 100.0, 10.0, 1000.0, "altitude above home for RTL (m)"),
     _f("TKOFF_ALT", 100.0, 10.0, 1000.0, "altitude above home that completes a take-off (m)"),
-    _f("HOME_AGL", 100.0, 0.0, 1000.0, "height above ground of the aircraft at its first fix (m); "
-       "home altitude = first fix altitude - HOME_AGL"),
+    _f(
+        "HOME_AGL",
+        100.0,
+        0.0,
+        1000.0,
+        "height above ground of the aircraft at its first fix (m); "
+        "home altitude = first fix altitude - HOME_AGL",
+    ),
     _f("GUID_PERIOD", 0.05, 0.05, 1.0, "guidance period (s), a multiple of the 0.05 s board tick"),
     # the field's convergence rate (about V chi_inf 2/pi k_path, or V k_orbit / R) must stay below
     # the course loop's bandwidth (about 1 rad/s for the mh850 design), else it limit-cycles
@@ -73,10 +79,18 @@ SPECS: tuple[ParamSpec, ...] = (
 #: PID gain parameters -> PidGains field (autopilot.control.artifact); defaults come from the design
 #: artifact at start-up, so they are built by :func:`pid_specs`.
 PID_GAIN_PARAMS = {
-    "PID_KP_CRS": "kp_course", "PID_KI_CRS": "ki_course", "PID_KP_CRS_PID": "kp_course_pid",
-    "PID_KI_CRS_PID": "ki_course_pid", "PID_KP_ROLL": "kp_roll",
-    "PID_KD_ROLL": "kd_roll", "PID_KP_PITCH": "kp_pitch", "PID_KD_PITCH": "kd_pitch",
-    "PID_KP_ALT": "kp_alt", "PID_KI_ALT": "ki_alt", "PID_KP_SPD": "kp_speed", "PID_KI_SPD": "ki_speed",
+    "PID_KP_CRS": "kp_course",
+    "PID_KI_CRS": "ki_course",
+    "PID_KP_CRS_PID": "kp_course_pid",
+    "PID_KI_CRS_PID": "ki_course_pid",
+    "PID_KP_ROLL": "kp_roll",
+    "PID_KD_ROLL": "kd_roll",
+    "PID_KP_PITCH": "kp_pitch",
+    "PID_KD_PITCH": "kd_pitch",
+    "PID_KP_ALT": "kp_alt",
+    "PID_KI_ALT": "ki_alt",
+    "PID_KP_SPD": "kp_speed",
+    "PID_KI_SPD": "ki_speed",
 }
 CONTROL_PARAMS = frozenset({"CTRL_TYPE", "CTRL_VARIANT", "CTRL_BACKEND", "CTRL_WEIGHTS", *PID_GAIN_PARAMS})
 

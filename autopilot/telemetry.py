@@ -24,22 +24,32 @@ HOME_POSITION, EXTENDED_SYS_STATE = 242, 245
 
 #: default stream intervals (s)
 DEFAULT_INTERVALS = {
-    HEARTBEAT: 1.0, SYS_STATUS: 1.0, SYSTEM_TIME: 1.0, GPS_RAW_INT: 0.2, GLOBAL_POSITION_INT: 0.1,
-    ATTITUDE: 0.1, VFR_HUD: 0.2, NAV_CONTROLLER_OUTPUT: 0.1, SERVO_OUTPUT_RAW: 0.1,
-    MISSION_CURRENT: 1.0, HOME_POSITION: 5.0, EXTENDED_SYS_STATE: 1.0, BATTERY_STATUS: 1.0,
+    HEARTBEAT: 1.0,
+    SYS_STATUS: 1.0,
+    SYSTEM_TIME: 1.0,
+    GPS_RAW_INT: 0.2,
+    GLOBAL_POSITION_INT: 0.1,
+    ATTITUDE: 0.1,
+    VFR_HUD: 0.2,
+    NAV_CONTROLLER_OUTPUT: 0.1,
+    SERVO_OUTPUT_RAW: 0.1,
+    MISSION_CURRENT: 1.0,
+    HOME_POSITION: 5.0,
+    EXTENDED_SYS_STATE: 1.0,
+    BATTERY_STATUS: 1.0,
     LOCAL_POSITION_NED: 0.2,
 }
 #: messages that may be streamed or requested
 BUILDABLE = frozenset(DEFAULT_INTERVALS) | {AUTOPILOT_VERSION}
 #: REQUEST_DATA_STREAM stream id -> messages (MAV_DATA_STREAM, as ArduPilot groups them)
 DATA_STREAMS = {
-    1: (SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT),   # EXTENDED_STATUS
+    1: (SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT),  # EXTENDED_STATUS
     2: (SYS_STATUS, GPS_RAW_INT, NAV_CONTROLLER_OUTPUT, MISSION_CURRENT),
-    3: (SERVO_OUTPUT_RAW,),                            # RC_CHANNELS
-    6: (GLOBAL_POSITION_INT, LOCAL_POSITION_NED),      # POSITION
-    10: (ATTITUDE,),                                   # EXTRA1
-    11: (VFR_HUD,),                                    # EXTRA2
-    12: (BATTERY_STATUS, EXTENDED_SYS_STATE),          # EXTRA3
+    3: (SERVO_OUTPUT_RAW,),  # RC_CHANNELS
+    6: (GLOBAL_POSITION_INT, LOCAL_POSITION_NED),  # POSITION
+    10: (ATTITUDE,),  # EXTRA1
+    11: (VFR_HUD,),  # EXTRA2
+    12: (BATTERY_STATUS, EXTENDED_SYS_STATE),  # EXTRA3
 }
 
 # MAV_SYS_STATUS_SENSOR bits
@@ -74,11 +84,15 @@ class StreamSet:
         return True
 
     def set_data_stream(self, stream_id: int, rate_hz: float, start: bool) -> None:
-        ids = sorted({m for group in DATA_STREAMS.values() for m in group}) if stream_id == 0 \
+        ids = (
+            sorted({m for group in DATA_STREAMS.values() for m in group})
+            if stream_id == 0
             else DATA_STREAMS.get(stream_id, ())
+        )
         for msg_id in ids:
-            self.intervals[msg_id] = (1.0 / rate_hz if rate_hz > 0 else DEFAULT_INTERVALS[msg_id]) \
-                if start else 0.0
+            self.intervals[msg_id] = (
+                (1.0 / rate_hz if rate_hz > 0 else DEFAULT_INTERVALS[msg_id]) if start else 0.0
+            )
 
     def due(self, sim_s: float, wall_s: float, wall_cap_hz: float) -> list[int]:
         """Messages due now; marks them sent."""
@@ -168,37 +182,67 @@ def build(msg_id: int, snap: Snapshot):
     est = snap.estimate
     if msg_id == HEARTBEAT:
         return mav.MAVLink_heartbeat_message(
-            1, AUTOPILOT_ID[snap.identity], base_mode(snap), custom_mode(snap.mode, snap.identity),
-            4 if snap.armed else 3, 3)
+            1,
+            AUTOPILOT_ID[snap.identity],
+            base_mode(snap),
+            custom_mode(snap.mode, snap.identity),
+            4 if snap.armed else 3,
+            3,
+        )
     if msg_id == SYS_STATUS:
         health = (_SENSORS | _AHRS | _MOTORS) if snap.plant_ok and est is not None else 0
         health |= _GEOFENCE | _BATTERY | (_PREARM if snap.prearm_ok else 0)
         volts = int(11100 + 1500 * snap.battery_remaining)
         return mav.MAVLink_sys_status_message(
-            SENSORS_PRESENT, SENSORS_PRESENT, health, 200, volts, 300, int(100 * snap.battery_remaining),
-            0, 0, 0, 0, 0, 0)
+            SENSORS_PRESENT,
+            SENSORS_PRESENT,
+            health,
+            200,
+            volts,
+            300,
+            int(100 * snap.battery_remaining),
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+        )
     if msg_id == SYSTEM_TIME:
         return mav.MAVLink_system_time_message(int(snap.wall_unix_s * 1e6), boot_ms)
     if msg_id == AUTOPILOT_VERSION:
         return mav.MAVLink_autopilot_version_message(
-            CAPABILITIES[snap.identity], FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1)
+            CAPABILITIES[snap.identity], FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1
+        )
     if msg_id == HOME_POSITION:
         if snap.home is None:
             return None
         lat, lon, alt = snap.home
         return mav.MAVLink_home_position_message(
-            int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)), 0.0, 0.0, 0.0,
-            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(snap.time_s * 1e6))
+            int(round(lat * 1e7)),
+            int(round(lon * 1e7)),
+            int(round(alt * 1000)),
+            0.0,
+            0.0,
+            0.0,
+            [1.0, 0.0, 0.0, 0.0],
+            0.0,
+            0.0,
+            0.0,
+            int(snap.time_s * 1e6),
+        )
     if msg_id == EXTENDED_SYS_STATE:
         return mav.MAVLink_extended_sys_state_message(0, 2 if est is not None else 0)
     if msg_id == MISSION_CURRENT:
         total = snap.mission_total if snap.mission_total > 0 else 0xFFFF
-        return mav.MAVLink_mission_current_message(snap.mission_seq, total, snap.mission_state,
-                                                   snap.mission_mode)
+        return mav.MAVLink_mission_current_message(
+            snap.mission_seq, total, snap.mission_state, snap.mission_mode
+        )
     if msg_id == BATTERY_STATUS:
         volts = int(11100 + 1500 * snap.battery_remaining)
         return mav.MAVLink_battery_status_message(
-            0, 1, 3, 2500, [volts] + [0xFFFF] * 9, 300, -1, -1, int(100 * snap.battery_remaining))
+            0, 1, 3, 2500, [volts] + [0xFFFF] * 9, 300, -1, -1, int(100 * snap.battery_remaining)
+        )
     if est is None:
         return None
     s = est.state
@@ -209,33 +253,66 @@ def build(msg_id: int, snap: Snapshot):
         fix, eph, epv, sats = snap.gps
         cog = int(round(math.degrees(s.course_rad) * 100)) % 36000
         return mav.MAVLink_gps_raw_int_message(
-            int(s.time_s * 1e6), fix, int(round(est.lat_deg * 1e7)), int(round(est.lon_deg * 1e7)),
-            int(round(est.alt_amsl_m * 1000)), eph, epv, int(round(math.hypot(vn, ve) * 100)), cog, sats)
+            int(s.time_s * 1e6),
+            fix,
+            int(round(est.lat_deg * 1e7)),
+            int(round(est.lon_deg * 1e7)),
+            int(round(est.alt_amsl_m * 1000)),
+            eph,
+            epv,
+            int(round(math.hypot(vn, ve) * 100)),
+            cog,
+            sats,
+        )
     if msg_id == GLOBAL_POSITION_INT:
         return mav.MAVLink_global_position_int_message(
-            boot_ms, int(round(est.lat_deg * 1e7)), int(round(est.lon_deg * 1e7)),
-            int(round(est.alt_amsl_m * 1000)), int(round((est.alt_amsl_m - home_alt) * 1000)),
-            int(round(vn * 100)), int(round(ve * 100)), int(round(vd * 100)), hdg_cdeg)
+            boot_ms,
+            int(round(est.lat_deg * 1e7)),
+            int(round(est.lon_deg * 1e7)),
+            int(round(est.alt_amsl_m * 1000)),
+            int(round((est.alt_amsl_m - home_alt) * 1000)),
+            int(round(vn * 100)),
+            int(round(ve * 100)),
+            int(round(vd * 100)),
+            hdg_cdeg,
+        )
     if msg_id == LOCAL_POSITION_NED:
         return mav.MAVLink_local_position_ned_message(boot_ms, s.north_m, s.east_m, -s.altitude_m, vn, ve, vd)
     if msg_id == ATTITUDE:
-        return mav.MAVLink_attitude_message(boot_ms, s.roll_rad, s.pitch_rad, s.yaw_rad, s.p_radps,
-                                            s.q_radps, s.r_radps)
+        return mav.MAVLink_attitude_message(
+            boot_ms, s.roll_rad, s.pitch_rad, s.yaw_rad, s.p_radps, s.q_radps, s.r_radps
+        )
     if msg_id == VFR_HUD:
         throttle = int(round(100 * snap.actuators.throttle)) if snap.actuators else 0
-        return mav.MAVLink_vfr_hud_message(s.airspeed_mps, math.hypot(vn, ve), hdg_cdeg // 100, throttle,
-                                           est.alt_amsl_m, -vd)
+        return mav.MAVLink_vfr_hud_message(
+            s.airspeed_mps, math.hypot(vn, ve), hdg_cdeg // 100, throttle, est.alt_amsl_m, -vd
+        )
     if msg_id == NAV_CONTROLLER_OUTPUT:
         n = snap.nav
         return mav.MAVLink_nav_controller_output_message(
-            math.degrees(n.nav_roll_rad), math.degrees(n.nav_pitch_rad),
-            int(round(math.degrees(n.nav_bearing_rad))), int(round(math.degrees(n.target_bearing_rad))),
-            min(int(n.wp_dist_m), 65535), n.alt_error_m, n.aspd_error_mps, n.xtrack_m)
+            math.degrees(n.nav_roll_rad),
+            math.degrees(n.nav_pitch_rad),
+            int(round(math.degrees(n.nav_bearing_rad))),
+            int(round(math.degrees(n.target_bearing_rad))),
+            min(int(n.wp_dist_m), 65535),
+            n.alt_error_m,
+            n.aspd_error_mps,
+            n.xtrack_m,
+        )
     if msg_id == SERVO_OUTPUT_RAW:
         a = snap.actuators or ActuatorCommand(0.0, 0.0, 0.0)
         return mav.MAVLink_servo_output_raw_message(
-            int(s.time_s * 1e6) & 0xFFFFFFFF, 0, surface_pwm(a.elevon_right_rad),
-            surface_pwm(a.elevon_left_rad), 1500, int(round(1000 + 1000 * a.throttle)), 0, 0, 0, 0)
+            int(s.time_s * 1e6) & 0xFFFFFFFF,
+            0,
+            surface_pwm(a.elevon_right_rad),
+            surface_pwm(a.elevon_left_rad),
+            1500,
+            int(round(1000 + 1000 * a.throttle)),
+            0,
+            0,
+            0,
+            0,
+        )
     return None
 
 

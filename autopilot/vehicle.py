@@ -48,9 +48,17 @@ class Vehicle:
     """One MAVLink vehicle. ``make_controller(params) -> Controller`` rebuilds the controller when a
     control parameter changes; ``save_params()`` persists after a successful PARAM_SET."""
 
-    def __init__(self, params: Params, store: MissionStore, identity: Identity, make_controller,
-                 estimator: Estimator, links: list[int], save_params=lambda: None,
-                 wall_unix_start_s: float = 0.0) -> None:
+    def __init__(
+        self,
+        params: Params,
+        store: MissionStore,
+        identity: Identity,
+        make_controller,
+        estimator: Estimator,
+        links: list[int],
+        save_params=lambda: None,
+        wall_unix_start_s: float = 0.0,
+    ) -> None:
         self.params = params
         self.store = store
         self.identity = identity
@@ -121,12 +129,14 @@ class Vehicle:
                 self._outbox.append(Out(dest[0], dest[1], reply))
         elif kind == "REQUEST_DATA_STREAM":
             if link in self.streams:
-                self.streams[link].set_data_stream(msg.req_stream_id, msg.req_message_rate,
-                                                   bool(msg.start_stop))
+                self.streams[link].set_data_stream(
+                    msg.req_stream_id, msg.req_message_rate, bool(msg.start_stop)
+                )
         elif kind == "TIMESYNC":
             if msg.tc1 == 0:
-                self._outbox.append(Out(link, addr, mav.MAVLink_timesync_message(
-                    int(self.time_s * 1e9), msg.ts1)))
+                self._outbox.append(
+                    Out(link, addr, mav.MAVLink_timesync_message(int(self.time_s * 1e9), msg.ts1))
+                )
         return self._drain()
 
     def _drain(self) -> list[Out]:
@@ -134,13 +144,21 @@ class Vehicle:
         return out
 
     def _statustext(self, text: str, severity: int = MAV_SEVERITY_NOTICE) -> None:
-        self._outbox.append(Out(None, None, mav.MAVLink_statustext_message(
-            severity, text.encode("ascii", "replace")[:50])))
+        self._outbox.append(
+            Out(None, None, mav.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50]))
+        )
 
     # ================================================================ commands
     def _ack(self, link, addr, msg, command: int, result: int) -> None:
-        self._outbox.append(Out(link, addr, mav.MAVLink_command_ack_message(
-            command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())))
+        self._outbox.append(
+            Out(
+                link,
+                addr,
+                mav.MAVLink_command_ack_message(
+                    command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+                ),
+            )
+        )
 
     def _command(self, link, addr, msg, is_int: bool) -> None:
         c = msg.command
@@ -155,10 +173,20 @@ class Vehicle:
             return
         result = handler(self, link, addr, msg, p, lat, lon, z, is_int)
         self._ack(link, addr, msg, c, result)
-        if c in (mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
-                 mav.MAV_CMD_GET_HOME_POSITION) and result == cmdr.ACCEPTED:
-            msg_id = tm.AUTOPILOT_VERSION if c == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES else (
-                tm.HOME_POSITION if c == mav.MAV_CMD_GET_HOME_POSITION else int(p[0]))
+        if (
+            c
+            in (
+                mav.MAV_CMD_REQUEST_MESSAGE,
+                mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
+                mav.MAV_CMD_GET_HOME_POSITION,
+            )
+            and result == cmdr.ACCEPTED
+        ):
+            msg_id = (
+                tm.AUTOPILOT_VERSION
+                if c == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
+                else (tm.HOME_POSITION if c == mav.MAV_CMD_GET_HOME_POSITION else int(p[0]))
+            )
             built = tm.build(msg_id, self.snapshot())
             if built is not None:
                 self._outbox.append(Out(link, addr, built))
@@ -289,8 +317,13 @@ class Vehicle:
                 return cmdr.TEMPORARILY_REJECTED
             lat, lon = self.estimate.lat_deg, self.estimate.lon_deg
             z = self.estimate.alt_amsl_m - self.estimate.state.altitude_m if self.frame else z
-        elif not (math.isfinite(lat) and math.isfinite(lon) and math.isfinite(z)
-                  and -90 <= lat <= 90 and -180 <= lon <= 180):
+        elif not (
+            math.isfinite(lat)
+            and math.isfinite(lon)
+            and math.isfinite(z)
+            and -90 <= lat <= 90
+            and -180 <= lon <= 180
+        ):
             self._statustext(f"DO_SET_HOME: position {lat!r},{lon!r},{z!r} invalid")
             return cmdr.DENIED
         self.frame = LocalFrame(lat, lon, z)
@@ -345,8 +378,10 @@ class Vehicle:
             n, e, a = self._guided_target or (here[0], here[1], alt)
             self._path, self._alt_ref = Orbit((n, e), radius), a
         else:  # MANUAL, FBWA, TAKEOFF: hold the course flown at entry
-            ahead = (here[0] + HOLD_DISTANCE_M * math.cos(course),
-                     here[1] + HOLD_DISTANCE_M * math.sin(course))
+            ahead = (
+                here[0] + HOLD_DISTANCE_M * math.cos(course),
+                here[1] + HOLD_DISTANCE_M * math.sin(course),
+            )
             self._path = Line(here, ahead)
             self._alt_ref = self.params["TKOFF_ALT"] if mode is Mode.TAKEOFF else alt
         if changed:
@@ -356,8 +391,13 @@ class Vehicle:
 
     def _first_seq(self) -> int:
         items = self.store.items
-        if (self.identity is Identity.ARDUPILOT and self.params["MIS_SKIP_HOME"] == 1 and len(items) > 1
-                and items[0].command == mi.NAV_WAYPOINT and items[0].frame == 0):
+        if (
+            self.identity is Identity.ARDUPILOT
+            and self.params["MIS_SKIP_HOME"] == 1
+            and len(items) > 1
+            and items[0].command == mi.NAV_WAYPOINT
+            and items[0].frame == 0
+        ):
             return 1
         return 0
 
@@ -494,9 +534,11 @@ class Vehicle:
         status = self.controller.status
         if status.qp_fallbacks > self._qp_fallbacks_reported:
             if status.qp_fallbacks - self._qp_fallbacks_reported >= 1 and (
-                    self._qp_fallbacks_reported == 0 or status.qp_fallbacks % 100 == 0):
-                self._statustext(f"QP fallback: {status.qp_fallbacks} of {status.qp_solves} solves",
-                                 MAV_SEVERITY_WARNING)
+                self._qp_fallbacks_reported == 0 or status.qp_fallbacks % 100 == 0
+            ):
+                self._statustext(
+                    f"QP fallback: {status.qp_fallbacks} of {status.qp_solves} solves", MAV_SEVERITY_WARNING
+                )
             self._qp_fallbacks_reported = status.qp_fallbacks
         return command, self._drain()
 
@@ -505,8 +547,14 @@ class Vehicle:
         p = (s.north_m, s.east_m)
         if self.commander.mode is Mode.AUTO:
             target, events = self.navigator.step(
-                s.north_m, s.east_m, s.altitude_m, s.course_rad, s.time_s,
-                self.params["WP_RADIUS"], self.params["WP_LOITER_RAD"])
+                s.north_m,
+                s.east_m,
+                s.altitude_m,
+                s.course_rad,
+                s.time_s,
+                self.params["WP_RADIUS"],
+                self.params["WP_LOITER_RAD"],
+            )
             self._nav_events(events)
             if target is not None:
                 self._path, self._alt_ref = target.path, target.alt_m
@@ -515,9 +563,14 @@ class Vehicle:
             self._enter_mode(Mode.LOITER)
         if self._path is None:
             self._enter_mode(Mode.LOITER)
-        gains = GuidanceGains(math.radians(self.params["GUID_CHI_INF"]), self.params["GUID_K_PATH"],
-                              self.params["GUID_K_ORBIT"], self.params["GUID_FF_GAIN"],
-                              self.params["GUID_LEAD"], self.params["GUID_RATE_FF"])
+        gains = GuidanceGains(
+            math.radians(self.params["GUID_CHI_INF"]),
+            self.params["GUID_K_PATH"],
+            self.params["GUID_K_ORBIT"],
+            self.params["GUID_FF_GAIN"],
+            self.params["GUID_LEAD"],
+            self.params["GUID_RATE_FF"],
+        )
         airspeed = self._speed_override or self.params["AIRSPEED_CRUISE"]
         speed = math.hypot(s.velocity_ned_mps[0], s.velocity_ned_mps[1])
         if isinstance(self._path, Orbit):
@@ -525,8 +578,16 @@ class Vehicle:
         else:
             g = follow_line(self._path, p, gains, speed, s.course_rad)
         self._setpoint = Setpoint(airspeed, self._alt_ref, g.course_rad, g.roll_ff_rad)
-        self.nav = tm.NavStatus(g.roll_ff_rad, 0.0, g.course_rad, g.target_bearing_rad, g.dist_to_target_m,
-                                self._alt_ref - s.altitude_m, airspeed - s.airspeed_mps, g.xtrack_m)
+        self.nav = tm.NavStatus(
+            g.roll_ff_rad,
+            0.0,
+            g.course_rad,
+            g.target_bearing_rad,
+            g.dist_to_target_m,
+            self._alt_ref - s.altitude_m,
+            airspeed - s.airspeed_mps,
+            g.xtrack_m,
+        )
 
     def _shot(self) -> None:
         est, index = self.estimate, self.camera.shots - 1
@@ -538,11 +599,34 @@ class Vehicle:
         for msg in (
             mav.MAVLink_camera_trigger_message(t_us, index),
             mav.MAVLink_camera_feedback_message(
-                t_us, 0, 0, index, lat, lon, est.alt_amsl_m, rel, math.degrees(s.roll_rad),
-                math.degrees(s.pitch_rad), math.degrees(s.yaw_rad) % 360.0, 0.0, 0, index + 1),
+                t_us,
+                0,
+                0,
+                index,
+                lat,
+                lon,
+                est.alt_amsl_m,
+                rel,
+                math.degrees(s.roll_rad),
+                math.degrees(s.pitch_rad),
+                math.degrees(s.yaw_rad) % 360.0,
+                0.0,
+                0,
+                index + 1,
+            ),
             mav.MAVLink_camera_image_captured_message(
-                int(s.time_s * 1000), 0, 0, lat, lon, int(round(est.alt_amsl_m * 1000)),
-                int(round(rel * 1000)), q, index, 1, b""),
+                int(s.time_s * 1000),
+                0,
+                0,
+                lat,
+                lon,
+                int(round(est.alt_amsl_m * 1000)),
+                int(round(rel * 1000)),
+                q,
+                index,
+                1,
+                b"",
+            ),
         ):
             self._outbox.append(Out(None, None, msg))
 
@@ -551,8 +635,12 @@ class Vehicle:
         """Failsafes, mission re-requests and due telemetry, at the shell's wall time ``wall_s``."""
         for reply in self.mission.poll(wall_s):
             self._outbox.append(Out(reply.partner[0], reply.partner[1], reply.msg))
-        action = self.commander.check_gcs(wall_s, self.params["FS_GCS_ENABL"] == 1,
-                                          self.params["FS_GCS_TIMEOUT"], int(self.params["FS_GCS_ACTION"]))
+        action = self.commander.check_gcs(
+            wall_s,
+            self.params["FS_GCS_ENABL"] == 1,
+            self.params["FS_GCS_TIMEOUT"],
+            int(self.params["FS_GCS_ACTION"]),
+        )
         if action is not None:
             self._statustext(f"failsafe: GCS heartbeat lost, {action.name}", MAV_SEVERITY_WARNING)
             self._enter_mode(action)
@@ -597,11 +685,24 @@ class Vehicle:
         state, mode = self.mission_state()
         remaining = max(0.0, 1.0 - self._armed_time_s / self.params["BATT_ENDURANCE"])
         return tm.Snapshot(
-            time_s=self.time_s, identity=self.identity, mode=self.commander.mode,
-            armed=self.commander.armed, estimate=self.estimate, home=home, gps=self.gps,
-            plant_ok=self.plant_ok, prearm_ok=not self._prearm(), actuators=self.actuators, nav=self.nav,
-            mission_seq=self.navigator.seq, mission_total=len(self.store.items), mission_state=state,
-            mission_mode=mode, battery_remaining=remaining, wall_unix_s=self._wall_unix_start + wall_s)
+            time_s=self.time_s,
+            identity=self.identity,
+            mode=self.commander.mode,
+            armed=self.commander.armed,
+            estimate=self.estimate,
+            home=home,
+            gps=self.gps,
+            plant_ok=self.plant_ok,
+            prearm_ok=not self._prearm(),
+            actuators=self.actuators,
+            nav=self.nav,
+            mission_seq=self.navigator.seq,
+            mission_total=len(self.store.items),
+            mission_state=state,
+            mission_mode=mode,
+            battery_remaining=remaining,
+            wall_unix_s=self._wall_unix_start + wall_s,
+        )
 
     def _prearm(self) -> list[str]:
         return cmdr.prearm_failures(self.health())
@@ -611,8 +712,12 @@ def _euler_to_quat(roll: float, pitch: float, yaw: float) -> list[float]:
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy]
+    return [
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ]
 
 
 _COMMANDS = {

@@ -37,10 +37,13 @@ def numpy_derivative(x, de, da, dt, af, alt_ref):
     """B&M 6-DOF derivative with numpy arrays (first-edition propeller model only, still air)."""
     lo, la = af.longitudinal, af.lateral
     e0, e1, e2, e3 = x[6:10]
-    rot = np.array([
-        [e1**2 + e0**2 - e2**2 - e3**2, 2 * (e1 * e2 - e3 * e0), 2 * (e1 * e3 + e2 * e0)],
-        [2 * (e1 * e2 + e3 * e0), e2**2 + e0**2 - e1**2 - e3**2, 2 * (e2 * e3 - e1 * e0)],
-        [2 * (e1 * e3 - e2 * e0), 2 * (e2 * e3 + e1 * e0), e3**2 + e0**2 - e1**2 - e2**2]])
+    rot = np.array(
+        [
+            [e1**2 + e0**2 - e2**2 - e3**2, 2 * (e1 * e2 - e3 * e0), 2 * (e1 * e3 + e2 * e0)],
+            [2 * (e1 * e2 + e3 * e0), e2**2 + e0**2 - e1**2 - e3**2, 2 * (e2 * e3 - e1 * e0)],
+            [2 * (e1 * e3 - e2 * e0), 2 * (e2 * e3 + e1 * e0), e3**2 + e0**2 - e1**2 - e2**2],
+        ]
+    )
     vel, omega = x[3:6], x[10:13]
     va = np.linalg.norm(vel)
     alpha, beta = np.arctan2(vel[2], vel[0]), np.arcsin(vel[1] / va)
@@ -55,24 +58,60 @@ def numpy_derivative(x, de, da, dt, af, alt_ref):
     cd = lo["c_d_p"] + cl_lin**2 / (np.pi * af.oswald * af.aspect_ratio)
     lift = qbar * s * (cl + lo["c_l_q"] * c * q / (2 * va) + lo["c_l_de"] * de)
     drag = qbar * s * (cd + lo["c_d_q"] * c * q / (2 * va) + lo["c_d_de"] * abs(de))
-    side = qbar * s * (la["c_y0"] + la["c_y_beta"] * beta + la["c_y_p"] * b * p / (2 * va)
-                       + la["c_y_r"] * b * r / (2 * va) + la["c_y_da"] * da)
+    side = (
+        qbar
+        * s
+        * (
+            la["c_y0"]
+            + la["c_y_beta"] * beta
+            + la["c_y_p"] * b * p / (2 * va)
+            + la["c_y_r"] * b * r / (2 * va)
+            + la["c_y_da"] * da
+        )
+    )
     pr = af.propulsion
     thrust = 0.5 * rho * pr["s_prop_m2"] * pr["c_prop"] * ((pr["k_motor_mps"] * dt) ** 2 - va**2)
     gravity = rot.T @ np.array([0.0, 0.0, dyn.GRAVITY * af.mass_kg])
     ca, sa = np.cos(alpha), np.sin(alpha)
     force = gravity + np.array([-ca * drag + sa * lift + thrust, side, -sa * drag - ca * lift])
-    moment = np.array([
-        qbar * s * b * (la["c_l0"] + la["c_l_beta"] * beta + la["c_l_p"] * b * p / (2 * va)
-                        + la["c_l_r"] * b * r / (2 * va) + la["c_l_da"] * da),
-        qbar * s * c * (lo["c_m0"] + lo["c_m_alpha"] * alpha + lo["c_m_q"] * c * q / (2 * va)
-                        + lo["c_m_de"] * de),
-        qbar * s * b * (la["c_n0"] + la["c_n_beta"] * beta + la["c_n_p"] * b * p / (2 * va)
-                        + la["c_n_r"] * b * r / (2 * va) + la["c_n_da"] * da)])
+    moment = np.array(
+        [
+            qbar
+            * s
+            * b
+            * (
+                la["c_l0"]
+                + la["c_l_beta"] * beta
+                + la["c_l_p"] * b * p / (2 * va)
+                + la["c_l_r"] * b * r / (2 * va)
+                + la["c_l_da"] * da
+            ),
+            qbar
+            * s
+            * c
+            * (lo["c_m0"] + lo["c_m_alpha"] * alpha + lo["c_m_q"] * c * q / (2 * va) + lo["c_m_de"] * de),
+            qbar
+            * s
+            * b
+            * (
+                la["c_n0"]
+                + la["c_n_beta"] * beta
+                + la["c_n_p"] * b * p / (2 * va)
+                + la["c_n_r"] * b * r / (2 * va)
+                + la["c_n_da"] * da
+            ),
+        ]
+    )
     inertia = np.array([[af.jx_kgm2, 0, -af.jxz_kgm2], [0, af.jy_kgm2, 0], [-af.jxz_kgm2, 0, af.jz_kgm2]])
     qmat = 0.5 * np.array([[0, -p, -q, -r], [p, 0, r, -q], [q, -r, 0, p], [r, q, -p, 0]])
-    return np.concatenate([rot @ vel, np.cross(vel, omega) + force / af.mass_kg, qmat @ x[6:10],
-                           np.linalg.solve(inertia, moment - np.cross(omega, inertia @ omega))])
+    return np.concatenate(
+        [
+            rot @ vel,
+            np.cross(vel, omega) + force / af.mass_kg,
+            qmat @ x[6:10],
+            np.linalg.solve(inertia, moment - np.cross(omega, inertia @ omega)),
+        ]
+    )
 
 
 def numpy_rk4(x, de, da, dt, af, alt_ref):
@@ -121,8 +160,21 @@ def bench_numpy(af, steps: int) -> tuple[dict, float]:
         xn = numpy_rk4(xn, de, da, tr.throttle, af, 0.0)
     xk = x0.copy()
     surf = np.array([de + da, de - da, tr.throttle])
-    dyn.integrate(xk, surf, surf.copy(), af.vector(), 0.0, np.zeros(3), 0.0, np.zeros(dyn.N_GUST_STATE),
-                  np.zeros(3), np.zeros((1, 3)), 100, DT, np.zeros(dyn.N_AUX))
+    dyn.integrate(
+        xk,
+        surf,
+        surf.copy(),
+        af.vector(),
+        0.0,
+        np.zeros(3),
+        0.0,
+        np.zeros(dyn.N_GUST_STATE),
+        np.zeros(3),
+        np.zeros((1, 3)),
+        100,
+        DT,
+        np.zeros(dyn.N_AUX),
+    )
     diff = float(np.max(np.abs(xn - xk)))
     samples = []
     x = x0.copy()
@@ -146,8 +198,11 @@ def bench_board_tick(af, ticks: int) -> dict:
 
 def bench_hil(ticks: int) -> dict:
     """`cropwing sim --speed max` as a child process; this process answers every HIL_SENSOR at once."""
-    proc = subprocess.Popen([sys.executable, "-m", "gcs.cli", "sim", "--listen", "tcp:127.0.0.1:0", "--speed",
-                             "max"], stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gcs.cli", "sim", "--listen", "tcp:127.0.0.1:0", "--speed", "max"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         port = None
         for line in proc.stderr:
@@ -177,8 +232,11 @@ def bench_hil(ticks: int) -> dict:
                 else:
                     first_usec, start = usec, now
                 last = now
-                sock.sendall(enc.frame(mf.MSG_HIL_ACTUATOR_CONTROLS,
-                                       mf.HIL_ACTUATOR_CONTROLS.pack(usec, 1, *controls, 129)))
+                sock.sendall(
+                    enc.frame(
+                        mf.MSG_HIL_ACTUATOR_CONTROLS, mf.HIL_ACTUATOR_CONTROLS.pack(usec, 1, *controls, 129)
+                    )
+                )
         overall = (usec - first_usec) / 1e6 / (last - start)
         sock.close()
     finally:
@@ -202,27 +260,37 @@ def main() -> int:
     tick = bench_board_tick(af, args.ticks)
     hil = bench_hil(args.ticks)
     result = {
-        "bare_plant_step": kernel, "numpy_baseline_step": baseline,
+        "bare_plant_step": kernel,
+        "numpy_baseline_step": baseline,
         "kernel_vs_numpy_speedup": baseline["median_us"] / kernel["median_us"],
         "kernel_numpy_max_state_difference_after_100_steps": diff,
-        "board_tick_in_process": tick, "hil_loop_tcp": hil,
+        "board_tick_in_process": tick,
+        "hil_loop_tcp": hil,
         "hil_vs_in_process_ratio": hil["realtime_factor"] / tick["realtime_factor"],
         "targets": {"bare_plant_realtime_factor": 1000, "hil_realtime_factor": 300},
     }
     if args.json:
         print(json.dumps(result))
         return 0
-    rows = (("bare plant step (compiled scalar RK4, 0.01 s)", kernel),
-            ("baseline: plain numpy RK4, same equations", baseline),
-            ("board tick in-process (Plant.step 0.05 s + truth + sensors)", tick),
-            ("HIL lockstep loop over loopback TCP, minimal responder", hil))
+    rows = (
+        ("bare plant step (compiled scalar RK4, 0.01 s)", kernel),
+        ("baseline: plain numpy RK4, same equations", baseline),
+        ("board tick in-process (Plant.step 0.05 s + truth + sensors)", tick),
+        ("HIL lockstep loop over loopback TCP, minimal responder", hil),
+    )
     for name, r in rows:
-        print(f"{name}\n    median {r['median_us']:9.2f} us   p99 {r['p99_us']:9.2f} us   "
-              f"real-time factor {r['realtime_factor']:9.1f}x")
-    print(f"compiled kernel vs numpy baseline: {result['kernel_vs_numpy_speedup']:.1f}x faster "
-          f"(states agree to {diff:.1e} after 100 steps)")
-    print(f"HIL overall real-time factor {hil['overall_realtime_factor']:.1f}x; "
-          f"HIL / in-process tick ratio {result['hil_vs_in_process_ratio']:.2f}")
+        print(
+            f"{name}\n    median {r['median_us']:9.2f} us   p99 {r['p99_us']:9.2f} us   "
+            f"real-time factor {r['realtime_factor']:9.1f}x"
+        )
+    print(
+        f"compiled kernel vs numpy baseline: {result['kernel_vs_numpy_speedup']:.1f}x faster "
+        f"(states agree to {diff:.1e} after 100 steps)"
+    )
+    print(
+        f"HIL overall real-time factor {hil['overall_realtime_factor']:.1f}x; "
+        f"HIL / in-process tick ratio {result['hil_vs_in_process_ratio']:.2f}"
+    )
     print("targets: bare plant >= 1000x, HIL loop >= 300x")
     return 0
 

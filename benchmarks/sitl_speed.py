@@ -37,8 +37,12 @@ def _free_port(kind=socket.SOCK_DGRAM) -> int:
 
 class _Child:
     def __init__(self, args: list[str], ready: str):
-        self.p = subprocess.Popen([sys.executable, "-m", "gcs.cli", *args], stdout=subprocess.DEVNULL,
-                                  stderr=subprocess.PIPE, text=True)
+        self.p = subprocess.Popen(
+            [sys.executable, "-m", "gcs.cli", *args],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         self.lines: list[str] = []
         self.ready = threading.Event()
         self.match = None
@@ -69,16 +73,44 @@ class _Child:
 
 
 def fly_sitl(controller: str, items, state_dir: str) -> dict:
-    sim = _Child(["sim", "--listen", "tcp:127.0.0.1:0", "--speed", "max", "--disturbance", "paper",
-                  "--spread", "0.1", "--seed", "1"], r"127\.0\.0\.1:(\d+)")
+    sim = _Child(
+        [
+            "sim",
+            "--listen",
+            "tcp:127.0.0.1:0",
+            "--speed",
+            "max",
+            "--disturbance",
+            "paper",
+            "--spread",
+            "0.1",
+            "--seed",
+            "1",
+        ],
+        r"127\.0\.0\.1:(\d+)",
+    )
     gcs_port = _free_port()
     ap = None
     try:
-        ap = _Child(["autopilot", "--sim", f"tcp:127.0.0.1:{sim.match.group(1)}", "--gcs",
-                     f"udpout:127.0.0.1:{gcs_port}", "--api", "none", "--controller", controller,
-                     "--state-dir", state_dir], "ready")
-        conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255,
-                                          source_component=190, dialect="ardupilotmega")
+        ap = _Child(
+            [
+                "autopilot",
+                "--sim",
+                f"tcp:127.0.0.1:{sim.match.group(1)}",
+                "--gcs",
+                f"udpout:127.0.0.1:{gcs_port}",
+                "--api",
+                "none",
+                "--controller",
+                controller,
+                "--state-dir",
+                state_dir,
+            ],
+            "ready",
+        )
+        conn = mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190, dialect="ardupilotmega"
+        )
         if conn.wait_heartbeat(timeout=15) is None:
             raise RuntimeError("no heartbeat from the autopilot")
         conn.mav.mission_count_send(1, 1, len(items), 0)
@@ -89,16 +121,32 @@ def fly_sitl(controller: str, items, state_dir: str) -> dict:
             if m.get_type() == "MISSION_ACK":
                 break
             it = items[m.seq]
-            conn.mav.mission_item_int_send(1, 1, it.seq, it.frame, it.command, it.current, it.autocontinue,
-                                           it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, 0)
+            conn.mav.mission_item_int_send(
+                1,
+                1,
+                it.seq,
+                it.frame,
+                it.command,
+                it.current,
+                it.autocontinue,
+                it.param1,
+                it.param2,
+                it.param3,
+                it.param4,
+                it.x,
+                it.y,
+                it.z,
+                0,
+            )
         conn.set_mode("AUTO")
         conn.arducopter_arm()
         armed_at = None
         start_ms = end_ms = None
         deadline = time.monotonic() + 600
         while time.monotonic() < deadline:
-            m = conn.recv_match(type=["HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT"], blocking=True,
-                                timeout=1)
+            m = conn.recv_match(
+                type=["HEARTBEAT", "MISSION_CURRENT", "GLOBAL_POSITION_INT"], blocking=True, timeout=1
+            )
             if m is None:
                 continue
             kind = m.get_type()
@@ -135,8 +183,25 @@ def fly_in_process(controller: str, items) -> dict:
     params = Params(pid_specs(pid_defaults()))
     params.set("CTRL_TYPE", CONTROLLERS.index(controller))
     store = MissionStore(None)
-    store.replace([MissionItem(it.seq, it.frame, it.command, it.current, it.autocontinue, it.param1,
-                               it.param2, it.param3, it.param4, it.x, it.y, it.z) for it in items])
+    store.replace(
+        [
+            MissionItem(
+                it.seq,
+                it.frame,
+                it.command,
+                it.current,
+                it.autocontinue,
+                it.param1,
+                it.param2,
+                it.param3,
+                it.param4,
+                it.x,
+                it.y,
+                it.z,
+            )
+            for it in items
+        ]
+    )
     vehicle = Vehicle(params, store, Identity.ARDUPILOT, controller_factory(), TruthEstimator(1), [])
     vehicle.set_plant(True)
     plant = Plant(load_airframe("mh850"), PlantConfig(seed=1, disturbance="paper", spread=0.1))
@@ -146,8 +211,21 @@ def fly_in_process(controller: str, items) -> dict:
     t0 = time.perf_counter()
     while t.time_s < 3600:
         a = time.perf_counter()
-        vehicle.observe(TruthSample(t.time_s, t.quaternion, t.p_radps, t.q_radps, t.r_radps, t.lat_deg,
-                                    t.lon_deg, t.alt_amsl_m, t.velocity_ned_mps, t.airspeed_mps), None)
+        vehicle.observe(
+            TruthSample(
+                t.time_s,
+                t.quaternion,
+                t.p_radps,
+                t.q_radps,
+                t.r_radps,
+                t.lat_deg,
+                t.lon_deg,
+                t.alt_amsl_m,
+                t.velocity_ned_mps,
+                t.airspeed_mps,
+            ),
+            None,
+        )
         if not started:
             vehicle.commander.armed = True
             vehicle.handle(0, None, _mode_auto(), 0.0)
@@ -158,13 +236,18 @@ def fly_in_process(controller: str, items) -> dict:
             break
         t = plant.step(command.elevon_right_rad, command.elevon_left_rad, command.throttle)
     wall = time.perf_counter() - t0
-    return {"sim_s": t.time_s, "wall_s": wall, "rtf": t.time_s / wall,
-            "core_us_median": float(np.median(per_tick) * 1e6),
-            "core_us_p99": float(np.percentile(per_tick, 99) * 1e6)}
+    return {
+        "sim_s": t.time_s,
+        "wall_s": wall,
+        "rtf": t.time_s / wall,
+        "core_us_median": float(np.median(per_tick) * 1e6),
+        "core_us_p99": float(np.percentile(per_tick, 99) * 1e6),
+    }
 
 
 def _mode_auto():
     from pymavlink.dialects.v20 import ardupilotmega as mav
+
     msg = mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, 10, 0, 0, 0, 0, 0)
     msg._header = mav.MAVLink_header(msg.id, srcSystem=255, srcComponent=190)
     return msg
@@ -178,23 +261,34 @@ def main() -> int:
     import tempfile
 
     import gcs.planning as planning
+
     items = planning.plan_survey(planning.default_scenario()).items
     with tempfile.TemporaryDirectory() as state_dir:
         sitl = fly_sitl(args.controller, items, state_dir)
     base = fly_in_process(args.controller, items)
-    out = {"controller": args.controller, "sitl": sitl, "in_process_baseline": base,
-           "rtf_ratio_sitl_over_baseline": sitl["rtf"] / base["rtf"] if base["rtf"] > 0 else math.nan,
-           "target_rtf": 100.0}
+    out = {
+        "controller": args.controller,
+        "sitl": sitl,
+        "in_process_baseline": base,
+        "rtf_ratio_sitl_over_baseline": sitl["rtf"] / base["rtf"] if base["rtf"] > 0 else math.nan,
+        "target_rtf": 100.0,
+    }
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"SITL ({args.controller}): {sitl['sim_s']:.1f} s simulated in {sitl['wall_s']:.2f} s wall = "
-          f"{sitl['rtf']:.1f}x real time (target >= 100x)")
+    print(
+        f"SITL ({args.controller}): {sitl['sim_s']:.1f} s simulated in {sitl['wall_s']:.2f} s wall = "
+        f"{sitl['rtf']:.1f}x real time (target >= 100x)"
+    )
     for name in ("link", "guidance", "control"):
-        print(f"  per board tick, {name:<9}: median {sitl.get(name + '_us_median', math.nan):8.1f} us, "
-              f"p99 {sitl.get(name + '_us_p99', math.nan):8.1f} us")
-    print(f"baseline, one process, no MAVLink: {base['rtf']:.1f}x real time; core per tick median "
-          f"{base['core_us_median']:.1f} us, p99 {base['core_us_p99']:.1f} us")
+        print(
+            f"  per board tick, {name:<9}: median {sitl.get(name + '_us_median', math.nan):8.1f} us, "
+            f"p99 {sitl.get(name + '_us_p99', math.nan):8.1f} us"
+        )
+    print(
+        f"baseline, one process, no MAVLink: {base['rtf']:.1f}x real time; core per tick median "
+        f"{base['core_us_median']:.1f} us, p99 {base['core_us_p99']:.1f} us"
+    )
     print(f"ratio SITL / baseline real-time factor: {out['rtf_ratio_sitl_over_baseline']:.2f}")
     return 0
 

@@ -58,8 +58,13 @@ def _fixed_order_length(plan, pieces: list[int]) -> float:
     """Mission length (transit in + survey + way home) of the planner's lanes flown in a given piece
     order (best directions), with the planner's own Dubins turns and start/end costs."""
     band = plan.scenario.band_m
-    lanes = lanes_at(plan.field.polygon, plan.angle_deg, plan.lane_spacing_m, plan.footprint_m[0],
-                     band + plan.turn_radius_m)
+    lanes = lanes_at(
+        plan.field.polygon,
+        plan.angle_deg,
+        plan.lane_spacing_m,
+        plan.footprint_m[0],
+        band + plan.turn_radius_m,
+    )
     entries, exits = _states(lanes, band)
     cost = dubins.lengths(exits[:, None, :], entries[None, :, :], plan.turn_radius_m)
     idx = np.arange(len(entries))
@@ -91,13 +96,21 @@ def bench(name: str, geometry, runs: int, target_ms: float) -> dict:
     alternate = _fixed_order_length(plan, list(range(0, n, 2)) + list(range(n - 1 - (n % 2 == 1), 0, -2)))
     s_full, s_base = _stats(full), _stats(base)
     return {
-        "field": name, "lanes": n, "runs": runs, "target_ms": target_ms,
-        "plan": s_full, "baseline_boustrophedon_only": s_base,
+        "field": name,
+        "lanes": n,
+        "runs": runs,
+        "target_ms": target_ms,
+        "plan": s_full,
+        "baseline_boustrophedon_only": s_base,
         "time_ratio_vs_baseline": s_full["median_ms"] / s_base["median_ms"],
         "time_ratio_vs_target": s_full["median_ms"] / target_ms,
-        "mission_path_m": {"planned": total, "boustrophedon": round(bous, 1),
-                           "alternate": round(alternate, 1)},
-        "path_ratio_vs_boustrophedon": total / bous, "path_ratio_vs_alternate": total / alternate,
+        "mission_path_m": {
+            "planned": total,
+            "boustrophedon": round(bous, 1),
+            "alternate": round(alternate, 1),
+        },
+        "path_ratio_vs_boustrophedon": total / bous,
+        "path_ratio_vs_alternate": total / alternate,
     }
 
 
@@ -106,24 +119,32 @@ def main(argv: list[str]) -> int:
     p.add_argument("--runs", type=int, default=30)
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    results = [bench("olcenengo 200x150 m", None, args.runs, 50.0),
-               bench("2000x1500 m", rectangle(2000.0, 1500.0), max(3, args.runs // 5), 1000.0)]
+    results = [
+        bench("olcenengo 200x150 m", None, args.runs, 50.0),
+        bench("2000x1500 m", rectangle(2000.0, 1500.0), max(3, args.runs // 5), 1000.0),
+    ]
     if args.json:
         print(json.dumps({"results": results}))
         return 0
     for r in results:
         print(f"{r['field']}: {r['lanes']} lanes, {r['runs']} runs")
-        print(f"  plan_survey     median {r['plan']['median_ms']:8.1f} ms   "
-              f"p99 {r['plan']['p99_ms']:8.1f} ms   target {r['target_ms']:.0f} ms "
-              f"(ratio {r['time_ratio_vs_target']:.2f})")
-        print(f"  baseline        median {r['baseline_boustrophedon_only']['median_ms']:8.1f} ms   p99 "
-              f"{r['baseline_boustrophedon_only']['p99_ms']:8.1f} ms   (plan/baseline "
-              f"{r['time_ratio_vs_baseline']:.1f}x)")
+        print(
+            f"  plan_survey     median {r['plan']['median_ms']:8.1f} ms   "
+            f"p99 {r['plan']['p99_ms']:8.1f} ms   target {r['target_ms']:.0f} ms "
+            f"(ratio {r['time_ratio_vs_target']:.2f})"
+        )
+        print(
+            f"  baseline        median {r['baseline_boustrophedon_only']['median_ms']:8.1f} ms   p99 "
+            f"{r['baseline_boustrophedon_only']['p99_ms']:8.1f} ms   (plan/baseline "
+            f"{r['time_ratio_vs_baseline']:.1f}x)"
+        )
         pm = r["mission_path_m"]
-        print(f"  mission path    planned {pm['planned']:.0f} m   "
-              f"boustrophedon {pm['boustrophedon']:.0f} m "
-              f"(ratio {r['path_ratio_vs_boustrophedon']:.3f})   alternate {pm['alternate']:.0f} m "
-              f"(ratio {r['path_ratio_vs_alternate']:.3f})")
+        print(
+            f"  mission path    planned {pm['planned']:.0f} m   "
+            f"boustrophedon {pm['boustrophedon']:.0f} m "
+            f"(ratio {r['path_ratio_vs_boustrophedon']:.3f})   alternate {pm['alternate']:.0f} m "
+            f"(ratio {r['path_ratio_vs_alternate']:.3f})"
+        )
     return 0 if all(math.isfinite(r["plan"]["median_ms"]) for r in results) else 1
 
 

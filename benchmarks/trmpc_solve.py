@@ -32,9 +32,26 @@ BACKENDS = ("daqp", "osqp", "clarabel")
 
 
 def _state(t) -> VehicleState:
-    return VehicleState(t.time_s, t.north_m, t.east_m, t.altitude_m, t.velocity_ned_mps, t.roll_rad,
-                        t.pitch_rad, t.yaw_rad, t.p_radps, t.q_radps, t.r_radps, t.airspeed_mps, t.u_mps,
-                        t.v_mps, t.w_mps, t.alpha_rad, t.beta_rad, t.course_rad)
+    return VehicleState(
+        t.time_s,
+        t.north_m,
+        t.east_m,
+        t.altitude_m,
+        t.velocity_ned_mps,
+        t.roll_rad,
+        t.pitch_rad,
+        t.yaw_rad,
+        t.p_radps,
+        t.q_radps,
+        t.r_radps,
+        t.airspeed_mps,
+        t.u_mps,
+        t.v_mps,
+        t.w_mps,
+        t.alpha_rad,
+        t.beta_rad,
+        t.course_rad,
+    )
 
 
 def record(weights: str, n_qp: int, seed: int = 11):
@@ -51,6 +68,7 @@ def record(weights: str, n_qp: int, seed: int = 11):
         def spy(data, _solve=solve, _axis=axis):
             seq[_axis].append(data)
             return _solve(data)
+
         mpc.backend.solve = spy
     ref = (13.5, 100.0, 0.0)
     k = 0
@@ -92,8 +110,11 @@ def time_backends(ctrl, seq, repeats: int) -> dict:
             first[name] = moves
             res[name] = {**_stats(best), "fails": int(fails)}
         for name in BACKENDS:
-            errs = [np.max(np.abs(a - b) * mpc.du) for a, b in zip(first[name], first["daqp"], strict=True)
-                    if a is not None and b is not None]
+            errs = [
+                np.max(np.abs(a - b) * mpc.du)
+                for a, b in zip(first[name], first["daqp"], strict=True)
+                if a is not None and b is not None
+            ]
             res[name]["max_dv0_vs_daqp"] = float(max(errs)) if errs else None
             res[name]["ratio_to_osqp_median"] = res[name]["median_us"] / res["osqp"]["median_us"]
         out[axis] = res
@@ -126,14 +147,18 @@ def main(argv: list[str]) -> int:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     args = p.parse_args(argv)
     if args.states < 10 or args.repeats < 1:
-        print(f"trmpc_solve: --states must be >= 10 and --repeats >= 1 (got {args.states}, {args.repeats})",
-              file=sys.stderr)
+        print(
+            f"trmpc_solve: --states must be >= 10 and --repeats >= 1 (got {args.states}, {args.repeats})",
+            file=sys.stderr,
+        )
         return 2
     report = {"states": args.states, "repeats": args.repeats, "horizon": 15}
     for weights in ("default", "paper"):
         ctrl, seq, states, refs = record(weights, args.states)
-        report[weights] = {"qp": time_backends(ctrl, seq, args.repeats),
-                           "tick": time_tick(weights, states, refs, args.repeats)}
+        report[weights] = {
+            "qp": time_backends(ctrl, seq, args.repeats),
+            "tick": time_tick(weights, states, refs, args.repeats),
+        }
         t0 = time.perf_counter()
         design("mh850", weights)
         report[weights]["design_seconds"] = time.perf_counter() - t0
@@ -147,13 +172,17 @@ def main(argv: list[str]) -> int:
             for name in BACKENDS:
                 b = r["qp"][axis][name]
                 err = "-" if b["max_dv0_vs_daqp"] is None else f"{b['max_dv0_vs_daqp']:.1e}"
-                print(f"  {axis} {name:8s} median {b['median_us']:8.1f} us  p99 {b['p99_us']:8.1f} us  "
-                      f"fails {b['fails']:4d}  max|dv0-daqp| {err}  "
-                      f"ratio to OSQP {b['ratio_to_osqp_median']:.3f}")
+                print(
+                    f"  {axis} {name:8s} median {b['median_us']:8.1f} us  p99 {b['p99_us']:8.1f} us  "
+                    f"fails {b['fails']:4d}  max|dv0-daqp| {err}  "
+                    f"ratio to OSQP {b['ratio_to_osqp_median']:.3f}"
+                )
         t = r["tick"]
-        print(f"  full tick: TRMPC median {t['trmpc']['median_us']:.1f} us "
-              f"p99 {t['trmpc']['p99_us']:.1f} us; PID median {t['pid']['median_us']:.1f} us; "
-              f"ratio {t['ratio_trmpc_to_pid']:.1f}")
+        print(
+            f"  full tick: TRMPC median {t['trmpc']['median_us']:.1f} us "
+            f"p99 {t['trmpc']['p99_us']:.1f} us; PID median {t['pid']['median_us']:.1f} us; "
+            f"ratio {t['ratio_trmpc_to_pid']:.1f}"
+        )
         print(f"  offline design (models + both axes): {r['design_seconds']:.2f} s")
     return 0
 

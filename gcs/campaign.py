@@ -110,8 +110,11 @@ def main(argv: list[str]) -> int:
     p.description = __doc__.split("\n\n")[0].replace("\n", " ")
     p.add_argument("--runs", required=True, metavar="N", help="number of flights (seeds SEED .. SEED+N-1)")
     p.add_argument("--jobs", default="1", metavar="J", help="local worker processes (default 1)")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="run on this dask.distributed scheduler instead of local processes")
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run on this dask.distributed scheduler instead of local processes",
+    )
     args = p.parse_args(argv)
     console = Console(stderr=True)
     try:

@@ -34,8 +34,11 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
 
 def _usage() -> str:
     width = max(len(name) for name in SUBCOMMANDS)
-    lines = ["usage: cropwing SUBCOMMAND [options]   (cropwing SUBCOMMAND --help for its options)", "",
-             "subcommands:"]
+    lines = [
+        "usage: cropwing SUBCOMMAND [options]   (cropwing SUBCOMMAND --help for its options)",
+        "",
+        "subcommands:",
+    ]
     lines += [f"  {name:<{width}}  {summary}" for name, (_, _, summary) in SUBCOMMANDS.items()]
     return "\n".join(lines)
 

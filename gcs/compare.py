@@ -203,9 +203,14 @@ def _plots(out: Path, runs: list[HilRun], an, sil, delay_s: float) -> list[str]:
     for run in runs:
         colour, ls = STYLE[run.key]
         ax.plot(run.d.t, run.d.distance, lw=0.9, color=colour, label=f"|SIL - {run.label}|")
-    gap = _save_time_plot(fig, ax, "horizontal distance, same tick [m]",
-                          f"SIL vs HIL discrepancy, board delay {delay_s:g} s", "upper left",
-                          out / "compare_discrepancy.png")
+    gap = _save_time_plot(
+        fig,
+        ax,
+        "horizontal distance, same tick [m]",
+        f"SIL vs HIL discrepancy, board delay {delay_s:g} s",
+        "upper left",
+        out / "compare_discrepancy.png",
+    )
 
     # the mechanism: the delayed roll loop rings on the lanes, the retune damps it
     fig, ax = plt.subplots(figsize=(10, 4))
@@ -214,9 +219,14 @@ def _plots(out: Path, runs: list[HilRun], an, sil, delay_s: float) -> list[str]:
     for run in runs:
         colour, ls = STYLE[run.key]
         ax.plot(run.t_s, np.degrees(run.roll_rad), color=colour, lw=0.8, ls=ls, label=run.label)
-    roll = _save_time_plot(fig, ax, "roll angle, ground truth [deg]",
-                           f"Roll angle, SIL vs HIL, board delay {delay_s:g} s", "upper right",
-                           out / "compare_roll.png")
+    roll = _save_time_plot(
+        fig,
+        ax,
+        "roll angle, ground truth [deg]",
+        f"Roll angle, SIL vs HIL, board delay {delay_s:g} s",
+        "upper right",
+        out / "compare_roll.png",
+    )
     return [str(traj), str(gap), str(roll)]
 
 

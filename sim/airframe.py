@@ -45,36 +45,129 @@ _SCHEMA: dict[str, dict[str, tuple]] = {
     "mass": {"mass_kg": _POS, "jx_kgm2": _POS, "jy_kgm2": _POS, "jz_kgm2": _POS, "jxz_kgm2": _ANY},
     "geometry": {"wing_area_m2": _POS, "span_m": _POS, "chord_m": _POS, "oswald": (0.1, 1.0)},
     "longitudinal": {
-        "c_l0": _ANY, "c_l_alpha": _ANY, "c_l_q": _ANY, "c_l_de": _ANY,
-        "c_d0": _NONNEG, "c_d_alpha": _ANY, "c_d_q": _ANY, "c_d_de": _NONNEG, "c_d_p": _NONNEG,
-        "c_m0": _ANY, "c_m_alpha": _ANY, "c_m_q": _ANY, "c_m_de": _ANY,
+        "c_l0": _ANY,
+        "c_l_alpha": _ANY,
+        "c_l_q": _ANY,
+        "c_l_de": _ANY,
+        "c_d0": _NONNEG,
+        "c_d_alpha": _ANY,
+        "c_d_q": _ANY,
+        "c_d_de": _NONNEG,
+        "c_d_p": _NONNEG,
+        "c_m0": _ANY,
+        "c_m_alpha": _ANY,
+        "c_m_q": _ANY,
+        "c_m_de": _ANY,
         "drag_model": ("polar", "linear"),
     },
     "stall": {"blend_rate_per_rad": _POS, "alpha0_rad": (0.05, 1.5)},
     "lateral": {
-        "c_y0": _ANY, "c_y_beta": _ANY, "c_y_p": _ANY, "c_y_r": _ANY, "c_y_da": _ANY,
-        "c_l0": _ANY, "c_l_beta": _ANY, "c_l_p": _ANY, "c_l_r": _ANY, "c_l_da": _ANY,
-        "c_n0": _ANY, "c_n_beta": _ANY, "c_n_p": _ANY, "c_n_r": _ANY, "c_n_da": _ANY,
+        "c_y0": _ANY,
+        "c_y_beta": _ANY,
+        "c_y_p": _ANY,
+        "c_y_r": _ANY,
+        "c_y_da": _ANY,
+        "c_l0": _ANY,
+        "c_l_beta": _ANY,
+        "c_l_p": _ANY,
+        "c_l_r": _ANY,
+        "c_l_da": _ANY,
+        "c_n0": _ANY,
+        "c_n_beta": _ANY,
+        "c_n_p": _ANY,
+        "c_n_r": _ANY,
+        "c_n_da": _ANY,
     },
     "actuators": {"surface_limit_deg": (1.0, 60.0), "surface_rate_dps": (1.0, 5000.0)},
 }
 _PROPULSION: dict[str, dict[str, tuple]] = {
-    "kmotor": {"s_prop_m2": _POS, "c_prop": _POS, "k_motor_mps": _POS, "k_tp_nm": _NONNEG,
-               "k_omega_radps": _NONNEG},
-    "motor_prop": {"prop_diameter_m": _POS, "kv_vs_per_rad": _POS, "kq_nm_per_a": _POS,
-                   "resistance_ohm": _POS, "i0_a": _NONNEG, "v_max_v": _POS,
-                   "c_q2": _ANY, "c_q1": _ANY, "c_q0": _POS, "c_t2": _ANY, "c_t1": _ANY, "c_t0": _ANY},
+    "kmotor": {
+        "s_prop_m2": _POS,
+        "c_prop": _POS,
+        "k_motor_mps": _POS,
+        "k_tp_nm": _NONNEG,
+        "k_omega_radps": _NONNEG,
+    },
+    "motor_prop": {
+        "prop_diameter_m": _POS,
+        "kv_vs_per_rad": _POS,
+        "kq_nm_per_a": _POS,
+        "resistance_ohm": _POS,
+        "i0_a": _NONNEG,
+        "v_max_v": _POS,
+        "c_q2": _ANY,
+        "c_q1": _ANY,
+        "c_q0": _POS,
+        "c_t2": _ANY,
+        "c_t1": _ANY,
+        "c_t0": _ANY,
+    },
 }
 
 # Indices into Airframe.vector() (the kernels' parameter layout).
-(P_MASS, P_JX, P_JY, P_JZ, P_JXZ, P_S, P_B, P_C, P_E,
- P_CL0, P_CLA, P_CLQ, P_CLDE, P_CD0, P_CDA, P_CDQ, P_CDDE, P_CDP, P_CM0, P_CMA, P_CMQ, P_CMDE, P_DRAG,
- P_M_BLEND, P_ALPHA0,
- P_CY0, P_CYB, P_CYP, P_CYR, P_CYDA, P_CLL0, P_CLLB, P_CLLP, P_CLLR, P_CLLDA,
- P_CN0, P_CNB, P_CNP, P_CNR, P_CNDA,
- P_PROP, P_SPROP, P_CPROP, P_KMOTOR, P_KTP, P_KOMEGA,
- P_DPROP, P_KV, P_KQ, P_RMOT, P_I0, P_VMAX, P_CQ2, P_CQ1, P_CQ0, P_CT2, P_CT1, P_CT0,
- P_SURF_LIM, P_SURF_RATE, P_SIZE) = range(61)
+(
+    P_MASS,
+    P_JX,
+    P_JY,
+    P_JZ,
+    P_JXZ,
+    P_S,
+    P_B,
+    P_C,
+    P_E,
+    P_CL0,
+    P_CLA,
+    P_CLQ,
+    P_CLDE,
+    P_CD0,
+    P_CDA,
+    P_CDQ,
+    P_CDDE,
+    P_CDP,
+    P_CM0,
+    P_CMA,
+    P_CMQ,
+    P_CMDE,
+    P_DRAG,
+    P_M_BLEND,
+    P_ALPHA0,
+    P_CY0,
+    P_CYB,
+    P_CYP,
+    P_CYR,
+    P_CYDA,
+    P_CLL0,
+    P_CLLB,
+    P_CLLP,
+    P_CLLR,
+    P_CLLDA,
+    P_CN0,
+    P_CNB,
+    P_CNP,
+    P_CNR,
+    P_CNDA,
+    P_PROP,
+    P_SPROP,
+    P_CPROP,
+    P_KMOTOR,
+    P_KTP,
+    P_KOMEGA,
+    P_DPROP,
+    P_KV,
+    P_KQ,
+    P_RMOT,
+    P_I0,
+    P_VMAX,
+    P_CQ2,
+    P_CQ1,
+    P_CQ0,
+    P_CT2,
+    P_CT1,
+    P_CT0,
+    P_SURF_LIM,
+    P_SURF_RATE,
+    P_SIZE,
+) = range(61)
 
 
 @dataclass(frozen=True)
@@ -111,27 +204,61 @@ class Airframe:
         if not (mass > 0 and inertia > 0 and math.isfinite(mass) and math.isfinite(inertia)):
             raise ValueError(f"scale factors must be positive and finite, got mass={mass} inertia={inertia}")
         return dataclasses.replace(
-            self, mass_kg=self.mass_kg * mass, jx_kgm2=self.jx_kgm2 * inertia, jy_kgm2=self.jy_kgm2 * inertia,
-            jz_kgm2=self.jz_kgm2 * inertia, jxz_kgm2=self.jxz_kgm2 * inertia)
+            self,
+            mass_kg=self.mass_kg * mass,
+            jx_kgm2=self.jx_kgm2 * inertia,
+            jy_kgm2=self.jy_kgm2 * inertia,
+            jz_kgm2=self.jz_kgm2 * inertia,
+            jxz_kgm2=self.jxz_kgm2 * inertia,
+        )
 
     def vector(self) -> np.ndarray:
         """The flat float64 parameter vector the physics kernels read (indices ``P_*``)."""
         v = np.zeros(P_SIZE)
         lo, la, pr = self.longitudinal, self.lateral, self.propulsion
-        v[P_MASS], v[P_JX], v[P_JY], v[P_JZ], v[P_JXZ] = (self.mass_kg, self.jx_kgm2, self.jy_kgm2,
-                                                          self.jz_kgm2, self.jxz_kgm2)
+        v[P_MASS], v[P_JX], v[P_JY], v[P_JZ], v[P_JXZ] = (
+            self.mass_kg,
+            self.jx_kgm2,
+            self.jy_kgm2,
+            self.jz_kgm2,
+            self.jxz_kgm2,
+        )
         v[P_S], v[P_B], v[P_C], v[P_E] = self.wing_area_m2, self.span_m, self.chord_m, self.oswald
-        for idx, key in ((P_CL0, "c_l0"), (P_CLA, "c_l_alpha"), (P_CLQ, "c_l_q"), (P_CLDE, "c_l_de"),
-                         (P_CD0, "c_d0"), (P_CDA, "c_d_alpha"), (P_CDQ, "c_d_q"), (P_CDDE, "c_d_de"),
-                         (P_CDP, "c_d_p"), (P_CM0, "c_m0"), (P_CMA, "c_m_alpha"), (P_CMQ, "c_m_q"),
-                         (P_CMDE, "c_m_de")):
+        for idx, key in (
+            (P_CL0, "c_l0"),
+            (P_CLA, "c_l_alpha"),
+            (P_CLQ, "c_l_q"),
+            (P_CLDE, "c_l_de"),
+            (P_CD0, "c_d0"),
+            (P_CDA, "c_d_alpha"),
+            (P_CDQ, "c_d_q"),
+            (P_CDDE, "c_d_de"),
+            (P_CDP, "c_d_p"),
+            (P_CM0, "c_m0"),
+            (P_CMA, "c_m_alpha"),
+            (P_CMQ, "c_m_q"),
+            (P_CMDE, "c_m_de"),
+        ):
             v[idx] = lo[key]
         v[P_DRAG] = DRAG_POLAR if lo["drag_model"] == "polar" else DRAG_LINEAR
         v[P_M_BLEND], v[P_ALPHA0] = self.blend_rate_per_rad, self.alpha0_rad
-        for idx, key in ((P_CY0, "c_y0"), (P_CYB, "c_y_beta"), (P_CYP, "c_y_p"), (P_CYR, "c_y_r"),
-                         (P_CYDA, "c_y_da"), (P_CLL0, "c_l0"), (P_CLLB, "c_l_beta"), (P_CLLP, "c_l_p"),
-                         (P_CLLR, "c_l_r"), (P_CLLDA, "c_l_da"), (P_CN0, "c_n0"), (P_CNB, "c_n_beta"),
-                         (P_CNP, "c_n_p"), (P_CNR, "c_n_r"), (P_CNDA, "c_n_da")):
+        for idx, key in (
+            (P_CY0, "c_y0"),
+            (P_CYB, "c_y_beta"),
+            (P_CYP, "c_y_p"),
+            (P_CYR, "c_y_r"),
+            (P_CYDA, "c_y_da"),
+            (P_CLL0, "c_l0"),
+            (P_CLLB, "c_l_beta"),
+            (P_CLLP, "c_l_p"),
+            (P_CLLR, "c_l_r"),
+            (P_CLLDA, "c_l_da"),
+            (P_CN0, "c_n0"),
+            (P_CNB, "c_n_beta"),
+            (P_CNP, "c_n_p"),
+            (P_CNR, "c_n_r"),
+            (P_CNDA, "c_n_da"),
+        ):
             v[idx] = la[key]
         if self.propulsion_model == "kmotor":
             v[P_PROP] = PROP_KMOTOR
@@ -139,10 +266,20 @@ class Airframe:
             v[P_KTP], v[P_KOMEGA] = pr["k_tp_nm"], pr["k_omega_radps"]
         else:
             v[P_PROP] = PROP_MOTOR
-            for idx, key in ((P_DPROP, "prop_diameter_m"), (P_KV, "kv_vs_per_rad"), (P_KQ, "kq_nm_per_a"),
-                             (P_RMOT, "resistance_ohm"), (P_I0, "i0_a"), (P_VMAX, "v_max_v"),
-                             (P_CQ2, "c_q2"), (P_CQ1, "c_q1"), (P_CQ0, "c_q0"), (P_CT2, "c_t2"),
-                             (P_CT1, "c_t1"), (P_CT0, "c_t0")):
+            for idx, key in (
+                (P_DPROP, "prop_diameter_m"),
+                (P_KV, "kv_vs_per_rad"),
+                (P_KQ, "kq_nm_per_a"),
+                (P_RMOT, "resistance_ohm"),
+                (P_I0, "i0_a"),
+                (P_VMAX, "v_max_v"),
+                (P_CQ2, "c_q2"),
+                (P_CQ1, "c_q1"),
+                (P_CQ0, "c_q0"),
+                (P_CT2, "c_t2"),
+                (P_CT1, "c_t1"),
+                (P_CT0, "c_t0"),
+            ):
                 v[idx] = pr[key]
         v[P_SURF_LIM], v[P_SURF_RATE] = self.surface_limit_rad, self.surface_rate_radps
         return v
@@ -159,8 +296,9 @@ def _check_section(data: dict, section: str, schema: dict[str, tuple], where: st
         raise AirframeError(f"{where}: missing section [{section}]")
     for key in table:
         if key not in schema:
-            raise AirframeError(f"{where}: unknown field {section}.{key} "
-                                f"(expected one of {', '.join(schema)})")
+            raise AirframeError(
+                f"{where}: unknown field {section}.{key} (expected one of {', '.join(schema)})"
+            )
     out = {}
     for key, rule in schema.items():
         name = f"{section}.{key}"
@@ -200,24 +338,43 @@ def parse_airframe(text: str, where: str) -> Airframe:
         raise AirframeError(f"{where}: missing section [propulsion]")
     model = prop.get("model")
     if model not in _PROPULSION:
-        raise AirframeError(f"{where}: field propulsion.model = {model!r} "
-                            f"is not one of {', '.join(_PROPULSION)}")
-    prop_fields = _check_section({"propulsion": {k: v for k, v in prop.items() if k != "model"}},
-                                 "propulsion", _PROPULSION[model], where)
+        raise AirframeError(
+            f"{where}: field propulsion.model = {model!r} is not one of {', '.join(_PROPULSION)}"
+        )
+    prop_fields = _check_section(
+        {"propulsion": {k: v for k, v in prop.items() if k != "model"}},
+        "propulsion",
+        _PROPULSION[model],
+        where,
+    )
     m = s["mass"]
     if m["jx_kgm2"] * m["jz_kgm2"] <= m["jxz_kgm2"] ** 2:
-        raise AirframeError(f"{where}: field mass.jxz_kgm2 = {m['jxz_kgm2']!r} "
-                            "makes the inertia tensor singular")
+        raise AirframeError(
+            f"{where}: field mass.jxz_kgm2 = {m['jxz_kgm2']!r} makes the inertia tensor singular"
+        )
     g = s["geometry"]
     return Airframe(
-        name=s["airframe"]["name"], description=s["airframe"]["description"], source=where,
-        mass_kg=m["mass_kg"], jx_kgm2=m["jx_kgm2"], jy_kgm2=m["jy_kgm2"], jz_kgm2=m["jz_kgm2"],
-        jxz_kgm2=m["jxz_kgm2"], wing_area_m2=g["wing_area_m2"], span_m=g["span_m"], chord_m=g["chord_m"],
-        oswald=g["oswald"], longitudinal=s["longitudinal"], lateral=s["lateral"],
-        blend_rate_per_rad=s["stall"]["blend_rate_per_rad"], alpha0_rad=s["stall"]["alpha0_rad"],
-        propulsion_model=model, propulsion=prop_fields,
+        name=s["airframe"]["name"],
+        description=s["airframe"]["description"],
+        source=where,
+        mass_kg=m["mass_kg"],
+        jx_kgm2=m["jx_kgm2"],
+        jy_kgm2=m["jy_kgm2"],
+        jz_kgm2=m["jz_kgm2"],
+        jxz_kgm2=m["jxz_kgm2"],
+        wing_area_m2=g["wing_area_m2"],
+        span_m=g["span_m"],
+        chord_m=g["chord_m"],
+        oswald=g["oswald"],
+        longitudinal=s["longitudinal"],
+        lateral=s["lateral"],
+        blend_rate_per_rad=s["stall"]["blend_rate_per_rad"],
+        alpha0_rad=s["stall"]["alpha0_rad"],
+        propulsion_model=model,
+        propulsion=prop_fields,
         surface_limit_rad=math.radians(s["actuators"]["surface_limit_deg"]),
-        surface_rate_radps=math.radians(s["actuators"]["surface_rate_dps"]))
+        surface_rate_radps=math.radians(s["actuators"]["surface_rate_dps"]),
+    )
 
 
 def load_airframe(name_or_path: str | Path) -> Airframe:
@@ -231,8 +388,10 @@ def load_airframe(name_or_path: str | Path) -> Airframe:
     if not text_name.endswith(".toml") and (AIRFRAME_DIR / f"{text_name}.toml").is_file():
         path = AIRFRAME_DIR / f"{text_name}.toml"
     elif not path.is_file():
-        raise AirframeError(f"unknown airframe {text_name!r} (bundled: {', '.join(available_airframes())}; "
-                            "or give a path to a .toml file)")
+        raise AirframeError(
+            f"unknown airframe {text_name!r} (bundled: {', '.join(available_airframes())}; "
+            "or give a path to a .toml file)"
+        )
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:

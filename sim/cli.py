@@ -81,9 +81,13 @@ def _airframe(name: str):
 
 
 def _server_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="cropwing sim", description=(
-        "Run the 6-DOF plant as a MAVLink 2 HIL lockstep server (docs/hil-link.md). Subcommands: "
-        "`cropwing sim trim`, `cropwing sim linearize` (see their --help)."))
+    p = _Parser(
+        prog="cropwing sim",
+        description=(
+            "Run the 6-DOF plant as a MAVLink 2 HIL lockstep server (docs/hil-link.md). Subcommands: "
+            "`cropwing sim trim`, `cropwing sim linearize` (see their --help)."
+        ),
+    )
     p.add_argument("--airframe", default="mh850", help="mh850, zagi, aerosonde or a .toml path")
     p.add_argument("--listen", default=DEFAULT_LISTEN, help="tcp:HOST:PORT to serve on (port 0 = any free)")
     p.add_argument("--serial", help="DEVICE:BAUD: serve the same link on a serial port (a real board)")
@@ -121,11 +125,21 @@ def _trim_parser(prog: str, linearize: bool) -> argparse.ArgumentParser:
 
 def _trim_dict(af, tr) -> dict:
     return {
-        "airframe": af.name, "airspeed_mps": tr.airspeed, "altitude_m": tr.altitude, "gamma_rad": tr.gamma,
+        "airframe": af.name,
+        "airspeed_mps": tr.airspeed,
+        "altitude_m": tr.altitude,
+        "gamma_rad": tr.gamma,
         "turn_radius_m": None if math.isinf(tr.turn_radius) else tr.turn_radius,
-        "alpha_rad": tr.alpha, "beta_rad": tr.beta, "phi_rad": tr.phi, "theta_rad": tr.theta,
-        "elevator_rad": tr.elevator, "aileron_rad": tr.aileron, "throttle": tr.throttle,
-        "elevon_right_rad": tr.elevon_right, "elevon_left_rad": tr.elevon_left, "thrust_n": tr.thrust,
+        "alpha_rad": tr.alpha,
+        "beta_rad": tr.beta,
+        "phi_rad": tr.phi,
+        "theta_rad": tr.theta,
+        "elevator_rad": tr.elevator,
+        "aileron_rad": tr.aileron,
+        "throttle": tr.throttle,
+        "elevon_right_rad": tr.elevon_right,
+        "elevon_left_rad": tr.elevon_left,
+        "thrust_n": tr.thrust,
         "residual": tr.residual,
     }
 
@@ -148,8 +162,9 @@ def _trim_main(argv: list[str], linearize: bool) -> int:
             ts = math.nan
         if not (math.isfinite(ts) and ts > 0):
             raise BadInput(f"--ts must be a positive period in seconds or none, got {args.ts!r}")
-    cond = dict(airspeed=args.speed, altitude=args.alt, gamma=math.radians(args.gamma),
-                turn_radius=args.radius)
+    cond = dict(
+        airspeed=args.speed, altitude=args.alt, gamma=math.radians(args.gamma), turn_radius=args.radius
+    )
     try:
         if linearize:
             lm = do_linearize(af, ts=ts, include_psi=args.psi, **cond)
@@ -161,17 +176,26 @@ def _trim_main(argv: list[str], linearize: bool) -> int:
     out = {"trim": _trim_dict(af, tr)} if linearize else _trim_dict(af, tr)
     if linearize:
         for key, model in (("lon", lm.lon), ("lat", lm.lat)):
-            out[key] = {"states": list(model.states), "inputs": list(model.inputs), "A": model.A.tolist(),
-                        "B": model.B.tolist(), "Ad": None if model.Ad is None else model.Ad.tolist(),
-                        "Bd": None if model.Bd is None else model.Bd.tolist(), "ts": model.ts,
-                        "x_trim": model.x_trim.tolist(), "u_trim": model.u_trim.tolist()}
+            out[key] = {
+                "states": list(model.states),
+                "inputs": list(model.inputs),
+                "A": model.A.tolist(),
+                "B": model.B.tolist(),
+                "Ad": None if model.Ad is None else model.Ad.tolist(),
+                "Bd": None if model.Bd is None else model.Bd.tolist(),
+                "ts": model.ts,
+                "x_trim": model.x_trim.tolist(),
+                "u_trim": model.u_trim.tolist(),
+            }
         out["modes"] = lm.modes
     if args.json:
         print(json.dumps(out))
         return 0
     t = out["trim"] if linearize else out
-    print(f"{af.name} ({af.description}) at {t['airspeed_mps']} m/s, {t['altitude_m']} m AMSL, "
-          f"gamma {args.gamma} deg, radius {'inf' if t['turn_radius_m'] is None else t['turn_radius_m']} m")
+    print(
+        f"{af.name} ({af.description}) at {t['airspeed_mps']} m/s, {t['altitude_m']} m AMSL, "
+        f"gamma {args.gamma} deg, radius {'inf' if t['turn_radius_m'] is None else t['turn_radius_m']} m"
+    )
     for key in ("alpha", "beta", "phi", "theta", "elevator", "aileron", "elevon_right", "elevon_left"):
         print(f"  {key:<13} {math.degrees(t[key + '_rad']):9.4f} deg  ({t[key + '_rad']:.6f} rad)")
     print(f"  {'throttle':<13} {t['throttle']:9.4f}\n  {'thrust':<13} {t['thrust_n']:9.4f} N")
@@ -185,8 +209,10 @@ def _trim_main(argv: list[str], linearize: bool) -> int:
                 if model.Ad is not None:
                     print(f"Ad (Ts = {model.ts} s) =\n{model.Ad}\nBd =\n{model.Bd}")
         for name, mode in lm.modes.items():
-            print(f"  mode {name:<13} eig {mode['eigenvalue'][0]:+.4f} +- {mode['eigenvalue'][1]:.4f}j  "
-                  f"wn {mode['wn_radps']:.4f} rad/s  zeta {mode['zeta']:.4f}")
+            print(
+                f"  mode {name:<13} eig {mode['eigenvalue'][0]:+.4f} +- {mode['eigenvalue'][1]:.4f}j  "
+                f"wn {mode['wn_radps']:.4f} rad/s  zeta {mode['zeta']:.4f}"
+            )
     return 0
 
 
@@ -208,20 +234,40 @@ def _server_main(argv: list[str]) -> int:
         raise BadInput(f"--resend must be a positive number of seconds, got {args.resend!r}")
     link = _serial(args.serial) if args.serial else _listen(args.listen)
     home = _floats(args.home, 3, "--home") if args.home else DEFAULT_HOME
-    cfg = PlantConfig(seed=args.seed, wind_ned=_floats(args.wind, 3, "--wind"), turbulence=args.turbulence,
-                      disturbance=args.disturbance, spread=args.spread, home=home,
-                      heading_rad=math.radians(args.heading), airspeed=args.airspeed, altitude=args.altitude)
+    cfg = PlantConfig(
+        seed=args.seed,
+        wind_ned=_floats(args.wind, 3, "--wind"),
+        turbulence=args.turbulence,
+        disturbance=args.disturbance,
+        spread=args.spread,
+        home=home,
+        heading_rad=math.radians(args.heading),
+        airspeed=args.airspeed,
+        altitude=args.altitude,
+    )
     try:
         cfg.validate()
         plant = Plant(af, cfg)
     except (ValueError, TrimError) as exc:
         raise BadInput(str(exc)) from None
     spread = plant.spread
-    meta = {"airframe": af.name, "airframe_source": af.source, "seed": cfg.seed, "wind_ned_mps": cfg.wind_ned,
-            "turbulence": cfg.turbulence, "disturbance": cfg.disturbance, "spread": cfg.spread,
-            "spread_factors": {"airspeed": spread.airspeed_factor, "mass": spread.mass_factor,
-                               "inertia": spread.inertia_factor},
-            "home": list(home), "heading_deg": args.heading, "board_period_s": args.board_period}
+    meta = {
+        "airframe": af.name,
+        "airframe_source": af.source,
+        "seed": cfg.seed,
+        "wind_ned_mps": cfg.wind_ned,
+        "turbulence": cfg.turbulence,
+        "disturbance": cfg.disturbance,
+        "spread": cfg.spread,
+        "spread_factors": {
+            "airspeed": spread.airspeed_factor,
+            "mass": spread.mass_factor,
+            "inertia": spread.inertia_factor,
+        },
+        "home": list(home),
+        "heading_deg": args.heading,
+        "board_period_s": args.board_period,
+    }
     try:
         log = TruthLog(args.log, meta) if args.log else None
     except (OSError, ValueError) as exc:
@@ -233,8 +279,12 @@ def _server_main(argv: list[str]) -> int:
             log.close()
         print(f"cropwing sim: cannot open the link {args.serial or args.listen}: {exc}", file=sys.stderr)
         return 1
-    print(f"sim: {af.name}, seed {cfg.seed}, spread factors V0 {spread.airspeed_factor:.4f} "
-          f"m {spread.mass_factor:.4f} J {spread.inertia_factor:.4f}", file=sys.stderr, flush=True)
+    print(
+        f"sim: {af.name}, seed {cfg.seed}, spread factors V0 {spread.airspeed_factor:.4f} "
+        f"m {spread.mass_factor:.4f} J {spread.inertia_factor:.4f}",
+        file=sys.stderr,
+        flush=True,
+    )
     stopping = []
 
     def on_signal(signum, frame):
@@ -244,16 +294,27 @@ def _server_main(argv: list[str]) -> int:
     signal.signal(signal.SIGINT, on_signal)
     print(f"sim: listening on {endpoint.describe()}", file=sys.stderr, flush=True)
     try:
-        stats = serve(plant, endpoint, board_period=args.board_period, speed=speed, log=log,
-                      duration_s=args.duration, resend_s=args.resend, stop=lambda: bool(stopping))
+        stats = serve(
+            plant,
+            endpoint,
+            board_period=args.board_period,
+            speed=speed,
+            log=log,
+            duration_s=args.duration,
+            resend_s=args.resend,
+            stop=lambda: bool(stopping),
+        )
     finally:
         endpoint.close()
     if log is not None:
         log.close({"link": vars(stats)})
-    print(f"sim: stopped at t={plant.truth.time_s:.2f} s; ticks {stats.ticks}, answers {stats.answers}, "
-          f"bad frames {stats.bad_frames}, unexpected {stats.unexpected}, stale {stats.stale}, "
-          f"bad controls {stats.bad_controls}, re-sent {stats.resent}, connections {stats.connections}",
-          file=sys.stderr, flush=True)
+    print(
+        f"sim: stopped at t={plant.truth.time_s:.2f} s; ticks {stats.ticks}, answers {stats.answers}, "
+        f"bad frames {stats.bad_frames}, unexpected {stats.unexpected}, stale {stats.stale}, "
+        f"bad controls {stats.bad_controls}, re-sent {stats.resent}, connections {stats.connections}",
+        file=sys.stderr,
+        flush=True,
+    )
     return 0
 
 

@@ -145,8 +145,17 @@ def forces(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, out, aux):
     drag = qbar * s * (cd + prm[P_CDQ] * c * q / (2.0 * vd) + prm[P_CDDE] * abs(de))
     fax = -ca * drag + sa * lift
     faz = -sa * drag - ca * lift
-    fay = qbar * s * (prm[P_CY0] + prm[P_CYB] * beta + prm[P_CYP] * b * p / (2.0 * vd)
-                      + prm[P_CYR] * b * r / (2.0 * vd) + prm[P_CYDA] * da)
+    fay = (
+        qbar
+        * s
+        * (
+            prm[P_CY0]
+            + prm[P_CYB] * beta
+            + prm[P_CYP] * b * p / (2.0 * vd)
+            + prm[P_CYR] * b * r / (2.0 * vd)
+            + prm[P_CYDA] * da
+        )
+    )
 
     if prm[P_PROP] == PROP_KMOTOR:
         km = prm[P_KMOTOR] * dt
@@ -181,12 +190,34 @@ def forces(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, out, aux):
     out[0] = mass * gx + fax + thrust
     out[1] = mass * gy + fay
     out[2] = mass * gz + faz
-    out[3] = qbar * s * b * (prm[P_CLL0] + prm[P_CLLB] * beta + prm[P_CLLP] * b * p / (2.0 * vd)
-                             + prm[P_CLLR] * b * r / (2.0 * vd) + prm[P_CLLDA] * da) + torque
-    out[4] = qbar * s * c * (prm[P_CM0] + prm[P_CMA] * alpha + prm[P_CMQ] * c * q / (2.0 * vd)
-                             + prm[P_CMDE] * de)
-    out[5] = qbar * s * b * (prm[P_CN0] + prm[P_CNB] * beta + prm[P_CNP] * b * p / (2.0 * vd)
-                             + prm[P_CNR] * b * r / (2.0 * vd) + prm[P_CNDA] * da)
+    out[3] = (
+        qbar
+        * s
+        * b
+        * (
+            prm[P_CLL0]
+            + prm[P_CLLB] * beta
+            + prm[P_CLLP] * b * p / (2.0 * vd)
+            + prm[P_CLLR] * b * r / (2.0 * vd)
+            + prm[P_CLLDA] * da
+        )
+        + torque
+    )
+    out[4] = (
+        qbar * s * c * (prm[P_CM0] + prm[P_CMA] * alpha + prm[P_CMQ] * c * q / (2.0 * vd) + prm[P_CMDE] * de)
+    )
+    out[5] = (
+        qbar
+        * s
+        * b
+        * (
+            prm[P_CN0]
+            + prm[P_CNB] * beta
+            + prm[P_CNP] * b * p / (2.0 * vd)
+            + prm[P_CNR] * b * r / (2.0 * vd)
+            + prm[P_CNDA] * da
+        )
+    )
     aux[0] = va
     aux[1] = alpha
     aux[2] = beta
@@ -215,12 +246,21 @@ def derivatives(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, xdot, fm, a
     g6 = jxz / jy
     g7 = ((jx - jy) * jx + jxz * jxz) / gam
     g8 = jx / gam
-    xdot[0] = ((e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * u + 2.0 * (e1 * e2 - e3 * e0) * v
-               + 2.0 * (e1 * e3 + e2 * e0) * w)
-    xdot[1] = (2.0 * (e1 * e2 + e3 * e0) * u + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * v
-               + 2.0 * (e2 * e3 - e1 * e0) * w)
-    xdot[2] = (2.0 * (e1 * e3 - e2 * e0) * u + 2.0 * (e2 * e3 + e1 * e0) * v
-               + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * w)
+    xdot[0] = (
+        (e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * u
+        + 2.0 * (e1 * e2 - e3 * e0) * v
+        + 2.0 * (e1 * e3 + e2 * e0) * w
+    )
+    xdot[1] = (
+        2.0 * (e1 * e2 + e3 * e0) * u
+        + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * v
+        + 2.0 * (e2 * e3 - e1 * e0) * w
+    )
+    xdot[2] = (
+        2.0 * (e1 * e3 - e2 * e0) * u
+        + 2.0 * (e2 * e3 + e1 * e0) * v
+        + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * w
+    )
     xdot[3] = r * v - q * w + fm[0] / mass
     xdot[4] = p * w - r * u + fm[1] / mass
     xdot[5] = q * u - p * v + fm[2] / mass
@@ -347,8 +387,28 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
             forces(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], 0.0, 0.0, 0.0, fm, aux)
             v_mean = aux[0]
             dryden_output(gust_state, v_mean, -x[2], w20_mps, gust)
-        rk4_step(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], gust[0], gust[1], gust[2], h,
-                 k1, k2, k3, k4, tmp, fm, aux)
+        rk4_step(
+            x,
+            de,
+            da,
+            surf[2],
+            prm,
+            alt_ref,
+            wind[0],
+            wind[1],
+            wind[2],
+            gust[0],
+            gust[1],
+            gust[2],
+            h,
+            k1,
+            k2,
+            k3,
+            k4,
+            tmp,
+            fm,
+            aux,
+        )
         finite = True
         for i in range(N_STATE):
             if not math.isfinite(x[i]):
@@ -389,27 +449,54 @@ def quat_to_euler(e0, e1, e2, e3):
     return phi, theta, psi
 
 
-def state_derivative(prm: np.ndarray, x: np.ndarray, elevator: float, aileron: float, throttle: float,
-                     alt_ref: float, wind_ned=(0.0, 0.0, 0.0), gust_body=(0.0, 0.0, 0.0)):
+def state_derivative(
+    prm: np.ndarray,
+    x: np.ndarray,
+    elevator: float,
+    aileron: float,
+    throttle: float,
+    alt_ref: float,
+    wind_ned=(0.0, 0.0, 0.0),
+    gust_body=(0.0, 0.0, 0.0),
+):
     """Convenience wrapper for offline use (trim, linearisation): returns (xdot (13,), aux (8,))."""
     xdot = np.empty(N_STATE)
     fm = np.empty(6)
     aux = np.empty(N_AUX)
-    derivatives(np.asarray(x, dtype=float), elevator, aileron, throttle, prm, alt_ref,
-                float(wind_ned[0]), float(wind_ned[1]), float(wind_ned[2]),
-                float(gust_body[0]), float(gust_body[1]), float(gust_body[2]), xdot, fm, aux)
+    derivatives(
+        np.asarray(x, dtype=float),
+        elevator,
+        aileron,
+        throttle,
+        prm,
+        alt_ref,
+        float(wind_ned[0]),
+        float(wind_ned[1]),
+        float(wind_ned[2]),
+        float(gust_body[0]),
+        float(gust_body[1]),
+        float(gust_body[2]),
+        xdot,
+        fm,
+        aux,
+    )
     return xdot, aux
 
 
 @njit(cache=True)
 def body_to_ned(e0, e1, e2, e3, x, y, z):
     """Rotate a body-FRD vector into NED with the unit quaternion (e0..e3)."""
-    return ((e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * x + 2.0 * (e1 * e2 - e3 * e0) * y
-            + 2.0 * (e1 * e3 + e2 * e0) * z,
-            2.0 * (e1 * e2 + e3 * e0) * x + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * y
-            + 2.0 * (e2 * e3 - e1 * e0) * z,
-            2.0 * (e1 * e3 - e2 * e0) * x + 2.0 * (e2 * e3 + e1 * e0) * y
-            + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * z)
+    return (
+        (e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3) * x
+        + 2.0 * (e1 * e2 - e3 * e0) * y
+        + 2.0 * (e1 * e3 + e2 * e0) * z,
+        2.0 * (e1 * e2 + e3 * e0) * x
+        + (e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3) * y
+        + 2.0 * (e2 * e3 - e1 * e0) * z,
+        2.0 * (e1 * e3 - e2 * e0) * x
+        + 2.0 * (e2 * e3 + e1 * e0) * y
+        + (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2) * z,
+    )
 
 
 @njit(cache=True)

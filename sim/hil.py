@@ -93,23 +93,73 @@ class Lockstep:
             g = s.gps
             vn, ve, vd = g.velocity_ned_mps
             cog = int(round(math.degrees(g.course_rad) * 100)) % 36000
-            out.append(enc.frame(mf.MSG_HIL_GPS, mf.HIL_GPS.pack(
-                usec, round(g.lat_deg * 1e7), round(g.lon_deg * 1e7), round(g.alt_amsl_m * 1000),
-                _u16(g.eph_m * 100), _u16(g.epv_m * 100), _u16(g.ground_speed_mps * 100),
-                _i16(vn * 100), _i16(ve * 100), _i16(vd * 100), cog, 3, g.satellites, 0, 0)))
+            out.append(
+                enc.frame(
+                    mf.MSG_HIL_GPS,
+                    mf.HIL_GPS.pack(
+                        usec,
+                        round(g.lat_deg * 1e7),
+                        round(g.lon_deg * 1e7),
+                        round(g.alt_amsl_m * 1000),
+                        _u16(g.eph_m * 100),
+                        _u16(g.epv_m * 100),
+                        _u16(g.ground_speed_mps * 100),
+                        _i16(vn * 100),
+                        _i16(ve * 100),
+                        _i16(vd * 100),
+                        cog,
+                        3,
+                        g.satellites,
+                        0,
+                        0,
+                    ),
+                )
+            )
         # indicated airspeed from the true one and the local density (EAS: no compressibility at these speeds)
         ias = t.airspeed_mps * math.sqrt(isa_density(t.alt_amsl_m) / RHO0)
         sf = t.specific_force_mps2
         vn, ve, vd = t.velocity_ned_mps
         mg = 1000.0 / 9.80665
-        out.append(enc.frame(mf.MSG_HIL_STATE_QUATERNION, mf.HIL_STATE_QUATERNION.pack(
-            usec, *t.quaternion, t.p_radps, t.q_radps, t.r_radps, round(t.lat_deg * 1e7),
-            round(t.lon_deg * 1e7), round(t.alt_amsl_m * 1000), _i16(vn * 100), _i16(ve * 100),
-            _i16(vd * 100), _u16(ias * 100), _u16(t.airspeed_mps * 100), _i16(sf[0] * mg), _i16(sf[1] * mg),
-            _i16(sf[2] * mg))))
-        out.append(enc.frame(mf.MSG_HIL_SENSOR, mf.HIL_SENSOR.pack(
-            usec, *s.accel_mps2, *s.gyro_radps, *s.mag_gauss, s.abs_pressure_hpa, s.diff_pressure_hpa,
-            s.pressure_alt_m, s.temperature_c, 0x1FFF, 0)))
+        out.append(
+            enc.frame(
+                mf.MSG_HIL_STATE_QUATERNION,
+                mf.HIL_STATE_QUATERNION.pack(
+                    usec,
+                    *t.quaternion,
+                    t.p_radps,
+                    t.q_radps,
+                    t.r_radps,
+                    round(t.lat_deg * 1e7),
+                    round(t.lon_deg * 1e7),
+                    round(t.alt_amsl_m * 1000),
+                    _i16(vn * 100),
+                    _i16(ve * 100),
+                    _i16(vd * 100),
+                    _u16(ias * 100),
+                    _u16(t.airspeed_mps * 100),
+                    _i16(sf[0] * mg),
+                    _i16(sf[1] * mg),
+                    _i16(sf[2] * mg),
+                ),
+            )
+        )
+        out.append(
+            enc.frame(
+                mf.MSG_HIL_SENSOR,
+                mf.HIL_SENSOR.pack(
+                    usec,
+                    *s.accel_mps2,
+                    *s.gyro_radps,
+                    *s.mag_gauss,
+                    s.abs_pressure_hpa,
+                    s.diff_pressure_hpa,
+                    s.pressure_alt_m,
+                    s.temperature_c,
+                    0x1FFF,
+                    0,
+                ),
+            )
+        )
         self.tick_bytes = b"".join(out)
         self.tick_usec = usec
         self.stats.ticks += 1
@@ -151,8 +201,11 @@ class Lockstep:
     def _apply(self, controls: list[float]) -> None:
         right, left, thr = controls[0], controls[1], controls[3]
         if all(math.isfinite(v) for v in (right, left, thr)):
-            self._cmd = (max(-1.0, min(1.0, right)) * CONTROL_SCALE_RAD,
-                         max(-1.0, min(1.0, left)) * CONTROL_SCALE_RAD, max(0.0, min(1.0, thr)))
+            self._cmd = (
+                max(-1.0, min(1.0, right)) * CONTROL_SCALE_RAD,
+                max(-1.0, min(1.0, left)) * CONTROL_SCALE_RAD,
+                max(0.0, min(1.0, thr)),
+            )
         else:
             self.stats.bad_controls += 1  # hold the last good command
         self.plant.step(*self._cmd, duration=self.board_period)
@@ -275,9 +328,16 @@ class Pacer:
             time.sleep(min(delay, 0.2))
 
 
-def serve(plant: Plant, endpoint, board_period: float = 0.05, speed: float | None = None,
-          log: TruthLog | None = None, duration_s: float | None = None, resend_s: float = 1.0,
-          stop=lambda: False) -> LinkStats:
+def serve(
+    plant: Plant,
+    endpoint,
+    board_period: float = 0.05,
+    speed: float | None = None,
+    log: TruthLog | None = None,
+    duration_s: float | None = None,
+    resend_s: float = 1.0,
+    stop=lambda: False,
+) -> LinkStats:
     """Run the lockstep loop until ``stop()`` is true or ``duration_s`` of sim time has passed.
 
     ``endpoint``: a :class:`TcpEndpoint` or :class:`SerialEndpoint`; ``speed``: sim seconds per wall
@@ -302,8 +362,11 @@ def serve(plant: Plant, endpoint, board_period: float = 0.05, speed: float | Non
             break
         if outcome == "disconnected":
             endpoint.drop()
-            print(f"sim: client disconnected at t={plant.truth.time_s:.2f} s; waiting for another",
-                  file=sys.stderr, flush=True)
+            print(
+                f"sim: client disconnected at t={plant.truth.time_s:.2f} s; waiting for another",
+                file=sys.stderr,
+                flush=True,
+            )
     return core.stats
 
 

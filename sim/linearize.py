@@ -103,8 +103,11 @@ def _lat_full(tr: TrimResult, xl: np.ndarray) -> np.ndarray:
 def _modes(a_lon: np.ndarray, a_lat: np.ndarray) -> dict:
     def describe(lam: complex) -> dict:
         wn = abs(lam)
-        d = {"eigenvalue": [float(lam.real), float(abs(lam.imag))], "wn_radps": float(wn),
-             "zeta": float(-lam.real / wn) if wn > 0 else 0.0}
+        d = {
+            "eigenvalue": [float(lam.real), float(abs(lam.imag))],
+            "wn_radps": float(wn),
+            "zeta": float(-lam.real / wn) if wn > 0 else 0.0,
+        }
         if abs(lam.imag) < 1e-9 and lam.real != 0:
             d["time_constant_s"] = float(-1.0 / lam.real)
         return d
@@ -132,9 +135,15 @@ def _modes(a_lon: np.ndarray, a_lat: np.ndarray) -> dict:
     return modes
 
 
-def linearize(af: Airframe, airspeed: float = 13.5, altitude: float = 100.0, ts: float | None = 0.1,
-              gamma: float = 0.0, turn_radius: float = float("inf"),
-              include_psi: bool = False) -> LinearModels:
+def linearize(
+    af: Airframe,
+    airspeed: float = 13.5,
+    altitude: float = 100.0,
+    ts: float | None = 0.1,
+    gamma: float = 0.0,
+    turn_radius: float = float("inf"),
+    include_psi: bool = False,
+) -> LinearModels:
     """Trim ``af`` (see :func:`sim.trim.trim`) and return its decoupled linear models (module docstring)."""
     if ts is not None and not (math.isfinite(ts) and ts > 0):
         raise ValueError(f"ts must be a positive number of seconds or None, got {ts!r}")
@@ -187,10 +196,14 @@ def linearize(af: Airframe, airspeed: float = 13.5, altitude: float = 100.0, ts:
 
     def model(a, b, states, inputs, x_trim, u_trim):
         ad, bd = discretize(a, b, ts) if ts is not None else (None, None)
-        return LinearModel(A=a, B=b, Ad=ad, Bd=bd, states=states, inputs=inputs, x_trim=x_trim,
-                           u_trim=u_trim, ts=ts)
+        return LinearModel(
+            A=a, B=b, Ad=ad, Bd=bd, states=states, inputs=inputs, x_trim=x_trim, u_trim=u_trim, ts=ts
+        )
 
     lat_states = LAT_STATES + (("psi",) if include_psi else ())
-    return LinearModels(lon=model(a_lon, b_lon, LON_STATES, LON_INPUTS, x_lon, u_lon),
-                        lat=model(a_lat, b_lat, lat_states, LAT_INPUTS, x_lat, u_lat),
-                        trim=tr, modes=_modes(a_lon, a_lat[:4, :4]))
+    return LinearModels(
+        lon=model(a_lon, b_lon, LON_STATES, LON_INPUTS, x_lon, u_lon),
+        lat=model(a_lat, b_lat, lat_states, LAT_INPUTS, x_lat, u_lat),
+        trim=tr,
+        modes=_modes(a_lon, a_lat[:4, :4]),
+    )

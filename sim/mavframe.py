@@ -59,8 +59,18 @@ class Encoder:
 
     def frame(self, msgid: int, payload: bytes) -> bytes:
         body = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 drops trailing zeros, keeps one byte
-        head = struct.pack("<BBBBBBBHB", 0xFD, len(body), 0, 0, self.seq, self.sysid, self.compid,
-                           msgid & 0xFFFF, msgid >> 16)
+        head = struct.pack(
+            "<BBBBBBBHB",
+            0xFD,
+            len(body),
+            0,
+            0,
+            self.seq,
+            self.sysid,
+            self.compid,
+            msgid & 0xFFFF,
+            msgid >> 16,
+        )
         self.seq = (self.seq + 1) & 0xFF
         rest = head[1:] + body
         return head[:1] + rest + struct.pack("<H", crc16(rest, CRC_EXTRA[msgid]))
@@ -100,4 +110,4 @@ def check_frame(frame: bytes) -> Frame | None:
     crc = int(_crc(np.frombuffer(frame, dtype=np.uint8), 1, hdr + n, extra))
     if crc != frame[hdr + n] | frame[hdr + n + 1] << 8:
         return None
-    return Frame(msgid, sysid, compid, frame[hdr:hdr + n] + b"\0" * max(0, FULL_LENGTH[msgid] - n))
+    return Frame(msgid, sysid, compid, frame[hdr : hdr + n] + b"\0" * max(0, FULL_LENGTH[msgid] - n))

@@ -116,8 +116,9 @@ class PlantConfig:
         if len(self.wind_ned) != 3 or not all(math.isfinite(w) and abs(w) < 50 for w in self.wind_ned):
             raise ValueError(f"wind_ned must be three finite components below 50 m/s, got {self.wind_ned!r}")
         if self.turbulence not in TURBULENCE_W20:
-            raise ValueError(f"turbulence must be one of {', '.join(TURBULENCE_W20)}, "
-                             f"got {self.turbulence!r}")
+            raise ValueError(
+                f"turbulence must be one of {', '.join(TURBULENCE_W20)}, got {self.turbulence!r}"
+            )
         if self.disturbance not in ("none", "paper"):
             raise ValueError(f"disturbance must be none or paper, got {self.disturbance!r}")
         if not (0.0 <= self.spread <= 0.5):
@@ -132,8 +133,9 @@ class PlantConfig:
         if not (1.0 <= self.altitude <= 3000.0):
             raise ValueError(f"altitude must be within 1..3000 m above home, got {self.altitude!r}")
         if math.isnan(self.turn_radius) or abs(self.turn_radius) < 5.0:
-            raise ValueError(f"turn_radius must be at least 5 m in magnitude (inf = straight), "
-                             f"got {self.turn_radius!r}")
+            raise ValueError(
+                f"turn_radius must be at least 5 m in magnitude (inf = straight), got {self.turn_radius!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -212,8 +214,12 @@ class Plant:
         home_lat, home_lon, home_alt = cfg.home
         self._frame = LocalFrame(home_lat, home_lon, home_alt)
         self._alt_ref = float(home_alt)
-        self.trim = trim(self.nominal, airspeed=cfg.airspeed * self.spread.airspeed_factor,
-                         altitude=home_alt + cfg.altitude, turn_radius=cfg.turn_radius)
+        self.trim = trim(
+            self.nominal,
+            airspeed=cfg.airspeed * self.spread.airspeed_factor,
+            altitude=home_alt + cfg.altitude,
+            turn_radius=cfg.turn_radius,
+        )
         tr = self.trim
         x = tr.state.copy()
         dyn.euler_to_quat(tr.phi, tr.theta, cfg.heading_rad, x[6:10])
@@ -235,8 +241,9 @@ class Plant:
         self._sensor_model = SensorModel(self._rng.sensors)
         self._update_aux()
         self._truth = self._make_truth()
-        self._sensors = self._sensor_model.sample(self._x, self._aux, self._truth, self._alt_amsl(),
-                                                  gps_due=True)
+        self._sensors = self._sensor_model.sample(
+            self._x, self._aux, self._truth, self._alt_amsl(), gps_due=True
+        )
 
     # ---- public -------------------------------------------------------------------------------
     @property
@@ -257,8 +264,9 @@ class Plant:
         """Physics steps taken so far (time = steps x 0.01 s)."""
         return self._steps
 
-    def step(self, elevon_right_rad: float, elevon_left_rad: float, throttle: float,
-             duration: float = 0.05) -> Truth:
+    def step(
+        self, elevon_right_rad: float, elevon_left_rad: float, throttle: float, duration: float = 0.05
+    ) -> Truth:
         """Hold these commands for ``duration`` seconds (a whole number of 0.01 s steps) and advance.
 
         Commands are clipped (each surface to +-limit, throttle 0..1) and the surfaces slew at the rate
@@ -283,8 +291,9 @@ class Plant:
         else:
             self._integrate(n)
         self._truth = self._make_truth()
-        self._sensors = self._sensor_model.sample(self._x, self._aux, self._truth, self._alt_amsl(),
-                                                  gps_due=self._steps // 10 != gps_before)
+        self._sensors = self._sensor_model.sample(
+            self._x, self._aux, self._truth, self._alt_amsl(), gps_due=self._steps // 10 != gps_before
+        )
         return self._truth
 
     # ---- internals ----------------------------------------------------------------------------
@@ -296,8 +305,21 @@ class Plant:
             self._steps += n
             return
         noise = self._rng.turbulence.standard_normal((n, 3)) if self._w20 > 0 else self._no_noise
-        ok = dyn.integrate(self._x, self._surf, self._cmd, self._prm, self._alt_ref, self._wind, self._w20,
-                           self._gust_state, self._gust, noise, n, DT, self._aux)
+        ok = dyn.integrate(
+            self._x,
+            self._surf,
+            self._cmd,
+            self._prm,
+            self._alt_ref,
+            self._wind,
+            self._w20,
+            self._gust_state,
+            self._gust,
+            noise,
+            n,
+            DT,
+            self._aux,
+        )
         self._steps += n
         if not ok:
             # ground contact (or a numerically broken state): the aircraft stays where it came down
@@ -309,8 +331,22 @@ class Plant:
         de = 0.5 * (self._surf[0] + self._surf[1])
         da = 0.5 * (self._surf[0] - self._surf[1])
         w, g = self._wind, self._gust
-        dyn.forces(self._x, de, da, self._surf[2], self._prm, self._alt_ref, w[0], w[1], w[2],
-                   g[0], g[1], g[2], fm, self._aux)
+        dyn.forces(
+            self._x,
+            de,
+            da,
+            self._surf[2],
+            self._prm,
+            self._alt_ref,
+            w[0],
+            w[1],
+            w[2],
+            g[0],
+            g[1],
+            g[2],
+            fm,
+            self._aux,
+        )
 
     def _apply_disturbance(self) -> None:
         x = self._x
@@ -323,14 +359,33 @@ class Plant:
         o = self._obs.tolist()
         xs = x.tolist()
         return Truth(
-            time_s=self._steps / 100.0, time_usec=self._steps * STEP_USEC,
-            north_m=xs[0], east_m=xs[1], altitude_m=-xs[2], velocity_ned_mps=(o[T_VN], o[T_VE], o[T_VD]),
-            quaternion=(xs[6], xs[7], xs[8], xs[9]), roll_rad=o[T_PHI], pitch_rad=o[T_THETA],
+            time_s=self._steps / 100.0,
+            time_usec=self._steps * STEP_USEC,
+            north_m=xs[0],
+            east_m=xs[1],
+            altitude_m=-xs[2],
+            velocity_ned_mps=(o[T_VN], o[T_VE], o[T_VD]),
+            quaternion=(xs[6], xs[7], xs[8], xs[9]),
+            roll_rad=o[T_PHI],
+            pitch_rad=o[T_THETA],
             yaw_rad=o[T_PSI],
-            p_radps=xs[10], q_radps=xs[11], r_radps=xs[12], airspeed_mps=float(aux[0]),
-            u_mps=o[T_UR], v_mps=o[T_VR], w_mps=o[T_WR], alpha_rad=float(aux[1]), beta_rad=float(aux[2]),
-            course_rad=o[T_COURSE], lat_deg=o[T_LAT], lon_deg=o[T_LON], alt_amsl_m=o[T_ALT],
-            elevon_right_rad=float(self._surf[0]), elevon_left_rad=float(self._surf[1]),
-            throttle=float(self._surf[2]), specific_force_mps2=(float(aux[3]), float(aux[4]), float(aux[5])),
+            p_radps=xs[10],
+            q_radps=xs[11],
+            r_radps=xs[12],
+            airspeed_mps=float(aux[0]),
+            u_mps=o[T_UR],
+            v_mps=o[T_VR],
+            w_mps=o[T_WR],
+            alpha_rad=float(aux[1]),
+            beta_rad=float(aux[2]),
+            course_rad=o[T_COURSE],
+            lat_deg=o[T_LAT],
+            lon_deg=o[T_LON],
+            alt_amsl_m=o[T_ALT],
+            elevon_right_rad=float(self._surf[0]),
+            elevon_left_rad=float(self._surf[1]),
+            throttle=float(self._surf[2]),
+            specific_force_mps2=(float(aux[3]), float(aux[4]), float(aux[5])),
             gust_body_mps=(float(self._gust[0]), float(self._gust[1]), float(self._gust[2])),
-            crashed=self._crashed)
+            crashed=self._crashed,
+        )

@@ -80,8 +80,9 @@ class SensorModel:
 
     def __init__(self, rng: np.random.Generator):
         self._rng = rng
-        self._sigma = np.array([ACCEL_SIGMA] * 3 + [GYRO_SIGMA] * 3 + [MAG_SIGMA] * 3
-                               + [BARO_SIGMA_HPA, DIFF_SIGMA_HPA])
+        self._sigma = np.array(
+            [ACCEL_SIGMA] * 3 + [GYRO_SIGMA] * 3 + [MAG_SIGMA] * 3 + [BARO_SIGMA_HPA, DIFF_SIGMA_HPA]
+        )
         self._field = np.array(EARTH_FIELD_NED)
         self._out = np.zeros(S_SIZE)
 
@@ -89,10 +90,17 @@ class SensorModel:
         """``x``, ``aux``: the physics state and forces() read-out behind ``truth`` (a Truth)."""
         sensor_values(x, aux, alt_amsl_m, self._field, self._sigma, self._rng.standard_normal(11), self._out)
         v = self._out.tolist()
-        return Sensors(time_usec=truth.time_usec, accel_mps2=(v[S_AX], v[S_AY], v[S_AZ]),
-                       gyro_radps=(v[S_GX], v[S_GY], v[S_GZ]), mag_gauss=(v[S_MX], v[S_MY], v[S_MZ]),
-                       abs_pressure_hpa=v[S_PRESS], diff_pressure_hpa=v[S_DIFF], pressure_alt_m=v[S_PALT],
-                       temperature_c=v[S_TEMP], gps=self._gps(truth) if gps_due else None)
+        return Sensors(
+            time_usec=truth.time_usec,
+            accel_mps2=(v[S_AX], v[S_AY], v[S_AZ]),
+            gyro_radps=(v[S_GX], v[S_GY], v[S_GZ]),
+            mag_gauss=(v[S_MX], v[S_MY], v[S_MZ]),
+            abs_pressure_hpa=v[S_PRESS],
+            diff_pressure_hpa=v[S_DIFF],
+            pressure_alt_m=v[S_PALT],
+            temperature_c=v[S_TEMP],
+            gps=self._gps(truth) if gps_due else None,
+        )
 
     def _gps(self, truth) -> GpsFix:
         n = self._rng.standard_normal(6).tolist()
@@ -100,8 +108,15 @@ class SensorModel:
         dlat = GPS_HORIZONTAL_SIGMA * n[0] / 6371000.0
         dlon = GPS_HORIZONTAL_SIGMA * n[1] / (6371000.0 * math.cos(lat0))
         vn, ve, vd = (v + GPS_VELOCITY_SIGMA * k for v, k in zip(truth.velocity_ned_mps, n[3:6], strict=True))
-        return GpsFix(time_usec=truth.time_usec, lat_deg=truth.lat_deg + math.degrees(dlat),
-                      lon_deg=truth.lon_deg + math.degrees(dlon),
-                      alt_amsl_m=truth.alt_amsl_m + GPS_VERTICAL_SIGMA * n[2], velocity_ned_mps=(vn, ve, vd),
-                      ground_speed_mps=math.hypot(vn, ve), course_rad=math.atan2(ve, vn),
-                      eph_m=GPS_HORIZONTAL_SIGMA * 2.5, epv_m=GPS_VERTICAL_SIGMA * 2.5, satellites=12)
+        return GpsFix(
+            time_usec=truth.time_usec,
+            lat_deg=truth.lat_deg + math.degrees(dlat),
+            lon_deg=truth.lon_deg + math.degrees(dlon),
+            alt_amsl_m=truth.alt_amsl_m + GPS_VERTICAL_SIGMA * n[2],
+            velocity_ned_mps=(vn, ve, vd),
+            ground_speed_mps=math.hypot(vn, ve),
+            course_rad=math.atan2(ve, vn),
+            eph_m=GPS_HORIZONTAL_SIGMA * 2.5,
+            epv_m=GPS_VERTICAL_SIGMA * 2.5,
+            satellites=12,
+        )

@@ -47,8 +47,9 @@ class TrimResult:
     residual: float
 
 
-def trim_state(airspeed: float, alpha: float, beta: float, phi: float, theta: float, psi: float,
-               turn_rate: float) -> np.ndarray:
+def trim_state(
+    airspeed: float, alpha: float, beta: float, phi: float, theta: float, psi: float, turn_rate: float
+) -> np.ndarray:
     """The 13-element state flying at ``airspeed`` (still air) with these angles (rad) and a steady
     heading rate ``turn_rate`` (rad/s), at the origin."""
     x = np.zeros(13)
@@ -62,8 +63,13 @@ def trim_state(airspeed: float, alpha: float, beta: float, phi: float, theta: fl
     return x
 
 
-def trim(af: Airframe, airspeed: float = 13.5, altitude: float = 100.0, gamma: float = 0.0,
-         turn_radius: float = float("inf")) -> TrimResult:
+def trim(
+    af: Airframe,
+    airspeed: float = 13.5,
+    altitude: float = 100.0,
+    gamma: float = 0.0,
+    turn_radius: float = float("inf"),
+) -> TrimResult:
     """Trim ``af``; see the module docstring for units. Raises :class:`TrimError` if there is none."""
     for name, value in (("airspeed", airspeed), ("altitude", altitude), ("gamma", gamma)):
         if not math.isfinite(value):
@@ -79,8 +85,9 @@ def trim(af: Airframe, airspeed: float = 13.5, altitude: float = 100.0, gamma: f
         alpha, beta, phi, theta, de, da, dt = z
         x = trim_state(airspeed, alpha, beta, phi, theta, 0.0, omega)
         xdot, _ = state_derivative(prm, x, de, da, dt, altitude)
-        return np.array([xdot[3], xdot[4], xdot[5], xdot[10], xdot[11], xdot[12],
-                         -xdot[2] - airspeed * math.sin(gamma)])
+        return np.array(
+            [xdot[3], xdot[4], xdot[5], xdot[10], xdot[11], xdot[12], -xdot[2] - airspeed * math.sin(gamma)]
+        )
 
     bank_guess = math.atan(omega * airspeed / 9.80665)
     z0 = np.array([0.05, 0.0, bank_guess, 0.05 + gamma, -0.05, 0.0, 0.5])
@@ -94,11 +101,27 @@ def trim(af: Airframe, airspeed: float = 13.5, altitude: float = 100.0, gamma: f
         raise TrimError(f"no trim for {af.name} at {where}: throttle would be {dt:.3f} (outside 0..1)")
     right, left = de + da, de - da
     if max(abs(right), abs(left)) > af.surface_limit_rad:
-        raise TrimError(f"no trim for {af.name} at {where}: elevons would be {math.degrees(right):.1f}/"
-                        f"{math.degrees(left):.1f} deg (limit {math.degrees(af.surface_limit_rad):.0f})")
+        raise TrimError(
+            f"no trim for {af.name} at {where}: elevons would be {math.degrees(right):.1f}/"
+            f"{math.degrees(left):.1f} deg (limit {math.degrees(af.surface_limit_rad):.0f})"
+        )
     state = trim_state(airspeed, alpha, beta, phi, theta, 0.0, omega)
     _, aux = state_derivative(prm, state, de, da, dt, altitude)
-    return TrimResult(airspeed=float(airspeed), altitude=float(altitude), gamma=float(gamma),
-                      turn_radius=float(turn_radius), alpha=alpha, beta=beta, phi=phi, theta=theta,
-                      elevator=de, aileron=da, throttle=dt, elevon_right=right, elevon_left=left,
-                      thrust=float(aux[6]), state=state, residual=res)
+    return TrimResult(
+        airspeed=float(airspeed),
+        altitude=float(altitude),
+        gamma=float(gamma),
+        turn_radius=float(turn_radius),
+        alpha=alpha,
+        beta=beta,
+        phi=phi,
+        theta=theta,
+        elevator=de,
+        aileron=da,
+        throttle=dt,
+        elevon_right=right,
+        elevon_left=left,
+        thrust=float(aux[6]),
+        state=state,
+        residual=res,
+    )

@@ -12,17 +12,65 @@ from pathlib import Path
 
 import numpy as np
 
-COLUMNS = ("time_s", "north_m", "east_m", "altitude_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad",
-           "pitch_rad", "yaw_rad", "p_radps", "q_radps", "r_radps", "airspeed_mps", "u_mps", "v_mps", "w_mps",
-           "alpha_rad", "beta_rad", "course_rad", "lat_deg", "lon_deg", "alt_amsl_m", "elevon_right_rad",
-           "elevon_left_rad", "throttle", "crashed")
+COLUMNS = (
+    "time_s",
+    "north_m",
+    "east_m",
+    "altitude_m",
+    "vn_mps",
+    "ve_mps",
+    "vd_mps",
+    "roll_rad",
+    "pitch_rad",
+    "yaw_rad",
+    "p_radps",
+    "q_radps",
+    "r_radps",
+    "airspeed_mps",
+    "u_mps",
+    "v_mps",
+    "w_mps",
+    "alpha_rad",
+    "beta_rad",
+    "course_rad",
+    "lat_deg",
+    "lon_deg",
+    "alt_amsl_m",
+    "elevon_right_rad",
+    "elevon_left_rad",
+    "throttle",
+    "crashed",
+)
 
 
 def truth_row(t) -> tuple[float, ...]:
-    return (t.time_s, t.north_m, t.east_m, t.altitude_m, *t.velocity_ned_mps, t.roll_rad, t.pitch_rad,
-            t.yaw_rad, t.p_radps, t.q_radps, t.r_radps, t.airspeed_mps, t.u_mps, t.v_mps, t.w_mps,
-            t.alpha_rad, t.beta_rad, t.course_rad, t.lat_deg, t.lon_deg, t.alt_amsl_m, t.elevon_right_rad,
-            t.elevon_left_rad, t.throttle, float(t.crashed))
+    return (
+        t.time_s,
+        t.north_m,
+        t.east_m,
+        t.altitude_m,
+        *t.velocity_ned_mps,
+        t.roll_rad,
+        t.pitch_rad,
+        t.yaw_rad,
+        t.p_radps,
+        t.q_radps,
+        t.r_radps,
+        t.airspeed_mps,
+        t.u_mps,
+        t.v_mps,
+        t.w_mps,
+        t.alpha_rad,
+        t.beta_rad,
+        t.course_rad,
+        t.lat_deg,
+        t.lon_deg,
+        t.alt_amsl_m,
+        t.elevon_right_rad,
+        t.elevon_left_rad,
+        t.throttle,
+        float(t.crashed),
+    )
 
 
 class TruthLog:

@@ -162,8 +162,11 @@ def _axis_to_json(axis: AxisDesign) -> dict:
     out = {}
     for f in fields(axis):
         value = getattr(axis, f.name)
-        out[f.name] = value.tolist() if isinstance(value, np.ndarray) else (
-            list(value) if isinstance(value, tuple) else value)
+        out[f.name] = (
+            value.tolist()
+            if isinstance(value, np.ndarray)
+            else (list(value) if isinstance(value, tuple) else value)
+        )
     return out
 
 
@@ -210,8 +213,9 @@ def from_json(text: str, source: str = "<artifact>") -> Artifact:
     try:
         data = json.loads(text)
         if data.get("format") != FORMAT_VERSION:
-            raise ArtifactError(f"{source}: artifact format {data.get('format')!r}, "
-                                f"expected {FORMAT_VERSION}")
+            raise ArtifactError(
+                f"{source}: artifact format {data.get('format')!r}, expected {FORMAT_VERSION}"
+            )
         return Artifact(
             airframe=str(data["airframe"]),
             weights=str(data["weights"]),

@@ -40,8 +40,9 @@ class BaseController:
     def __init__(self, artifact: Artifact):
         self.artifact = artifact
         self.status = ControllerStatus()
-        self.course_pi = CoursePI(artifact.pid.kp_course, artifact.pid.ki_course,
-                                  artifact.limits.roll_limit_rad)
+        self.course_pi = CoursePI(
+            artifact.pid.kp_course, artifact.pid.ki_course, artifact.limits.roll_limit_rad
+        )
         #: board ticks whose mixed surface demand exceeded +-25 deg before clipping
         self.surface_clips = 0
         #: board ticks with a non-finite state or reference (the last good command was held)
@@ -74,20 +75,23 @@ class BaseController:
             self.bad_inputs += 1
             return self._last_cmd
         dt = self._dt(state.time_s)
-        roll_ref = self.course_pi.step(setpoint.course_rad, state.course_rad, dt,
-                                       setpoint.roll_feedforward_rad)
+        roll_ref = self.course_pi.step(
+            setpoint.course_rad, state.course_rad, dt, setpoint.roll_feedforward_rad
+        )
         return self._command(state, setpoint.airspeed_mps, setpoint.altitude_m, roll_ref, dt)
 
-    def step_attitude(self, state: VehicleState, airspeed_ref_mps: float, altitude_ref_m: float,
-                      roll_ref_rad: float) -> ActuatorCommand:
+    def step_attitude(
+        self, state: VehicleState, airspeed_ref_mps: float, altitude_ref_m: float, roll_ref_rad: float
+    ) -> ActuatorCommand:
         """One board tick of the inner loops only (roll reference given directly, rad)."""
         if not _finite(state, (airspeed_ref_mps, altitude_ref_m, roll_ref_rad)):
             self.bad_inputs += 1
             return self._last_cmd
         return self._command(state, airspeed_ref_mps, altitude_ref_m, roll_ref_rad, self._dt(state.time_s))
 
-    def _command(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
-                 dt: float) -> ActuatorCommand:
+    def _command(
+        self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
+    ) -> ActuatorCommand:
         out = self._inner(state, airspeed_ref, altitude_ref, roll_ref, dt)
         throttle, elevator, aileron = (float(v) for v in out)
         right_raw, left_raw = mix_unclipped(elevator, aileron)
@@ -97,8 +101,9 @@ class BaseController:
         self._last_cmd = ActuatorCommand(right, left, min(max(throttle, 0.0), 1.0))
         return self._last_cmd
 
-    def _inner(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
-               dt: float) -> tuple[float, float, float]:
+    def _inner(
+        self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
+    ) -> tuple[float, float, float]:
         raise NotImplementedError
 
     def _reset_inner(self) -> None:

@@ -12,20 +12,36 @@ from autopilot.control.artifact import ArtifactError, artifact_path, load, save,
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cropwing design", description=(
-        "Offline TRMPC design: linear models from the plant at 13.5 m/s, 100 m and the 2^3 vertices of "
-        "+-10 %% airspeed, mass and inertia; robust K (LMI), mRPI tube, tightened constraints, DARE "
-        "terminal cost and terminal set. Writes the design artifact the autopilot loads."))
-    p.add_argument("--airframe", default="mh850",
-                   help="airframe name (default mh850, the project's surrogate)")
-    p.add_argument("--weights", default="default", choices=("default", "paper"),
-                   help="MPC weights: 'default' (scaled, tuned for tracking) or 'paper' (Table I)")
-    p.add_argument("--q-lat-phi", default="1", metavar="FACTOR",
-                   help="multiply the weight set's roll weight Q_lat(4,4) by FACTOR (the paper's HIL "
-                        "retune; default 1); needs --out, the shipped artifacts keep the sets' own weights")
+    p = argparse.ArgumentParser(
+        prog="cropwing design",
+        description=(
+            "Offline TRMPC design: linear models from the plant at 13.5 m/s, 100 m and the 2^3 vertices of "
+            "+-10 %% airspeed, mass and inertia; robust K (LMI), mRPI tube, tightened constraints, DARE "
+            "terminal cost and terminal set. Writes the design artifact the autopilot loads."
+        ),
+    )
+    p.add_argument(
+        "--airframe", default="mh850", help="airframe name (default mh850, the project's surrogate)"
+    )
+    p.add_argument(
+        "--weights",
+        default="default",
+        choices=("default", "paper"),
+        help="MPC weights: 'default' (scaled, tuned for tracking) or 'paper' (Table I)",
+    )
+    p.add_argument(
+        "--q-lat-phi",
+        default="1",
+        metavar="FACTOR",
+        help="multiply the weight set's roll weight Q_lat(4,4) by FACTOR (the paper's HIL "
+        "retune; default 1); needs --out, the shipped artifacts keep the sets' own weights",
+    )
     p.add_argument("--out", help="write the artifact here instead of the shipped location")
-    p.add_argument("--check", action="store_true",
-                   help="do not write; verify the shipped artifact matches a fresh design (exit 1 if not)")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="do not write; verify the shipped artifact matches a fresh design (exit 1 if not)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON summary object on stdout")
     return p
 
@@ -61,25 +77,33 @@ def main(argv: list[str]) -> int:
         print(f"cropwing design: --q-lat-phi {args.q_lat_phi!r} must be a positive number", file=sys.stderr)
         return 2
     if q_lat_phi != 1.0 and not args.out:
-        print(f"cropwing design: --q-lat-phi {args.q_lat_phi} needs --out FILE (the shipped artifacts "
-              "hold the weight sets' own designs)", file=sys.stderr)
+        print(
+            f"cropwing design: --q-lat-phi {args.q_lat_phi} needs --out FILE (the shipped artifacts "
+            "hold the weight sets' own designs)",
+            file=sys.stderr,
+        )
         return 2
     from autopilot.control.design.build import design
     from autopilot.control.design.sets import DesignError
+
     try:
         art = design(args.airframe, args.weights, q_lat_phi)
     except (DesignError, ValueError) as exc:
         print(f"cropwing design: {exc}", file=sys.stderr)
         return 2
     target = args.out or artifact_path(art.airframe, args.weights)
-    result = {"airframe": art.airframe, "weights": args.weights, "q_lat_phi": q_lat_phi,
-              "Q_lat_diag": np.diag(art.lat.q).tolist(), "artifact": str(target),
-              "input_hash": art.input_hash,
-              "K": {"lon": art.lon.k_tube.tolist(), "lat": art.lat.k_tube.tolist()},
-              "K_lqr": {"lon": art.lon.k_lqr.tolist(), "lat": art.lat.k_lqr.tolist()},
-              **{axis: {k: v for k, v in art.summary[axis].items() if k != "K_tube"}
-                 for axis in ("lon", "lat")},
-              "seconds": art.summary["seconds"]}
+    result = {
+        "airframe": art.airframe,
+        "weights": args.weights,
+        "q_lat_phi": q_lat_phi,
+        "Q_lat_diag": np.diag(art.lat.q).tolist(),
+        "artifact": str(target),
+        "input_hash": art.input_hash,
+        "K": {"lon": art.lon.k_tube.tolist(), "lat": art.lat.k_tube.tolist()},
+        "K_lqr": {"lon": art.lon.k_lqr.tolist(), "lat": art.lat.k_lqr.tolist()},
+        **{axis: {k: v for k, v in art.summary[axis].items() if k != "K_tube"} for axis in ("lon", "lat")},
+        "seconds": art.summary["seconds"],
+    }
     status = 0
     if args.check:
         try:
@@ -100,10 +124,18 @@ def main(argv: list[str]) -> int:
     else:
         for axis in ("lon", "lat"):
             s = result[axis]
-            print(f"{axis}: max rho(A_j + B_j K) = {s['max_spectral_radius']:.4f}, mRPI s = {s['mrpi_s']}, "
-                  f"alpha = {s['mrpi_alpha']:.2e}, terminal rows = {s['terminal_rows']}", file=sys.stderr)
-            print(f"  tightening % of range: {s['tightening_state_pct']} {s['tightening_input_pct']}",
-                  file=sys.stderr)
-        print(f"{'checked' if args.check else 'wrote'} {target} ({result.get('check', 'written')}) in "
-              f"{result['seconds']:.2f} s", file=sys.stderr)
+            print(
+                f"{axis}: max rho(A_j + B_j K) = {s['max_spectral_radius']:.4f}, mRPI s = {s['mrpi_s']}, "
+                f"alpha = {s['mrpi_alpha']:.2e}, terminal rows = {s['terminal_rows']}",
+                file=sys.stderr,
+            )
+            print(
+                f"  tightening % of range: {s['tightening_state_pct']} {s['tightening_input_pct']}",
+                file=sys.stderr,
+            )
+        print(
+            f"{'checked' if args.check else 'wrote'} {target} ({result.get('check', 'written')}) in "
+            f"{result['seconds']:.2f} s",
+            file=sys.stderr,
+        )
     return status

@@ -28,9 +28,16 @@ def _gains(base: PidGains, gains: PidGains | dict | None) -> PidGains | None:
     return replace(base, **{k: float(v) for k, v in gains.items()})
 
 
-def make_controller(kind: str = "trmpc", *, variant: str = "mayne", backend: str = "daqp",
-                    weights: str = "default", artifact: Artifact | str | Path | None = None,
-                    gains: PidGains | dict | None = None, airframe: str = "mh850") -> Controller:
+def make_controller(
+    kind: str = "trmpc",
+    *,
+    variant: str = "mayne",
+    backend: str = "daqp",
+    weights: str = "default",
+    artifact: Artifact | str | Path | None = None,
+    gains: PidGains | dict | None = None,
+    airframe: str = "mh850",
+) -> Controller:
     """Build a controller core.
 
     kind: "trmpc", "pid" or "lqr". variant (TRMPC): "mayne", "chisci" or "paper". backend (TRMPC QP):
@@ -50,6 +57,7 @@ def make_controller(kind: str = "trmpc", *, variant: str = "mayne", backend: str
     pid_gains = _gains(art.pid, gains)
     if kind == "pid":
         from autopilot.control.pid import PidController
+
         return PidController(art, pid_gains)
     if art.lon is None or art.lat is None:
         raise ValueError(f"design artifact for {art.airframe!r} has no MPC/LQR design; run `cropwing design`")
@@ -57,6 +65,8 @@ def make_controller(kind: str = "trmpc", *, variant: str = "mayne", backend: str
         art = replace(art, pid=pid_gains)
     if kind == "lqr":
         from autopilot.control.lqr import LqrController
+
         return LqrController(art)
     from autopilot.control.trmpc import TrmpcController
+
     return TrmpcController(art, variant=variant, backend=backend)

@@ -36,8 +36,9 @@ class CoursePI:
     def reset(self) -> None:
         self.integral = 0.0
 
-    def step(self, course_ref_rad: float, course_rad: float, dt_s: float,
-             feedforward_rad: float = 0.0) -> float:
+    def step(
+        self, course_ref_rad: float, course_rad: float, dt_s: float, feedforward_rad: float = 0.0
+    ) -> float:
         """Roll reference (rad) for one tick of dt_s seconds; feedforward_rad is added before clipping."""
         err = wrap_pi(course_ref_rad - course_rad)
         unsat = feedforward_rad + self.kp * err + self.ki * self.integral

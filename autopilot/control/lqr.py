@@ -30,8 +30,9 @@ class LqrController(BaseController):
         self.gate.reset()
         self._held = (self.artifact.trim.throttle, self.artifact.trim.elevator_rad, 0.0)
 
-    def _inner(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
-               dt: float) -> tuple[float, float, float]:
+    def _inner(
+        self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
+    ) -> tuple[float, float, float]:
         lon, lat, trim = self.artifact.lon, self.artifact.lat, self.artifact.trim
         period = self.gate.due(state.time_s)
         if period is None:

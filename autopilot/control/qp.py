@@ -46,8 +46,16 @@ class QpData:
 class MpcProblem:
     """Condensed matrices of the nominal MPC for (A, B, Q, R, P, H_f) in scaled coordinates."""
 
-    def __init__(self, a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, p: np.ndarray,
-                 hf: np.ndarray, horizon: int):
+    def __init__(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        q: np.ndarray,
+        r: np.ndarray,
+        p: np.ndarray,
+        hf: np.ndarray,
+        horizon: int,
+    ):
         n, m = b.shape
         self.n, self.m, self.N = n, m, horizon
         self.a, self.b, self.q, self.r, self.p, self.hf = a, b, q, r, p, hf
@@ -56,9 +64,9 @@ class MpcProblem:
         power = np.eye(n)
         for i in range(horizon):
             power = a @ power
-            phi[i * n:(i + 1) * n] = power
+            phi[i * n : (i + 1) * n] = power
             for j in range(i + 1):
-                gamma[i * n:(i + 1) * n, j * m:(j + 1) * m] = np.linalg.matrix_power(a, i - j) @ b
+                gamma[i * n : (i + 1) * n, j * m : (j + 1) * m] = np.linalg.matrix_power(a, i - j) @ b
         qbar = np.kron(np.eye(horizon), q)
         qbar[-n:, -n:] = p
         rbar = np.kron(np.eye(horizon), r)
@@ -75,10 +83,12 @@ class MpcProblem:
         """Condensed data for one solve: (f, lower, upper); bounds are [simple (N m); general]."""
         f = self.f_of_x @ d.dz0
         free = self.phi @ d.dz0
-        lo = np.concatenate([(d.v_lo - d.us).ravel(), (d.z_lo - d.xs).ravel() - free,
-                             np.full(len(d.hf_rhs), -BIG)])
-        hi = np.concatenate([(d.v_hi - d.us).ravel(), (d.z_hi - d.xs).ravel() - free,
-                             d.hf_rhs - self.hf_phi @ d.dz0])
+        lo = np.concatenate(
+            [(d.v_lo - d.us).ravel(), (d.z_lo - d.xs).ravel() - free, np.full(len(d.hf_rhs), -BIG)]
+        )
+        hi = np.concatenate(
+            [(d.v_hi - d.us).ravel(), (d.z_hi - d.xs).ravel() - free, d.hf_rhs - self.hf_phi @ d.dz0]
+        )
         return f, lo, hi
 
 
@@ -89,6 +99,7 @@ class DaqpBackend:
 
     def __init__(self, prob: MpcProblem):
         import daqp
+
         self._daqp = daqp
         self.prob = prob
         self.model = None
@@ -114,7 +125,7 @@ class DaqpBackend:
             self.model = None  # a failed working set is not a good warm start
             return QpResult(None, solve_s)
         x = np.asarray(x)
-        return QpResult(x[:self.prob.m].copy(), solve_s, x)
+        return QpResult(x[: self.prob.m].copy(), solve_s, x)
 
 
 class ClarabelBackend:
@@ -124,11 +135,12 @@ class ClarabelBackend:
 
     def __init__(self, prob: MpcProblem):
         import clarabel
+
         self._cl = clarabel
         self.prob = prob
         n = prob.n_vars
         self.p = sp.csc_matrix(np.triu(prob.h))
-        two_sided = prob.a_general[:-prob.hf.shape[0]]
+        two_sided = prob.a_general[: -prob.hf.shape[0]]
         self.a = sp.csc_matrix(np.vstack([np.eye(n), -np.eye(n), prob.a_general, -two_sided]))
         self.settings = clarabel.DefaultSettings()
         self.settings.verbose = False
@@ -153,7 +165,7 @@ class ClarabelBackend:
         if str(sol.status) not in ("Solved", "SolverStatus.Solved"):
             return QpResult(None, float(sol.solve_time))
         x = np.asarray(sol.x)
-        return QpResult(x[:self.prob.m].copy(), float(sol.solve_time), x)
+        return QpResult(x[: self.prob.m].copy(), float(sol.solve_time), x)
 
 
 class OsqpBackend:
@@ -163,6 +175,7 @@ class OsqpBackend:
 
     def __init__(self, prob: MpcProblem):
         import osqp
+
         self.prob = prob
         n, m, N = prob.n, prob.m, prob.N
         nz = (N + 1) * n
@@ -175,23 +188,46 @@ class OsqpBackend:
         a_eq = sp.hstack([ax, bu])
         a_z = sp.hstack([sp.csc_matrix((N * n, n)), sp.eye(N * n), sp.csc_matrix((N * n, N * m))])
         a_v = sp.hstack([sp.csc_matrix((N * m, nz)), sp.eye(N * m)])
-        a_t = sp.hstack([sp.csc_matrix((prob.hf.shape[0], N * n)), sp.csc_matrix(prob.hf),
-                         sp.csc_matrix((prob.hf.shape[0], N * m))])
+        a_t = sp.hstack(
+            [
+                sp.csc_matrix((prob.hf.shape[0], N * n)),
+                sp.csc_matrix(prob.hf),
+                sp.csc_matrix((prob.hf.shape[0], N * m)),
+            ]
+        )
         self.amat = sp.vstack([a_eq, a_z, a_v, a_t], format="csc")
         self.n_eq = nz
         self.solver = osqp.OSQP()
         rows = self.amat.shape[0]
-        self.solver.setup(P=sp.triu(pmat, format="csc"), q=np.zeros(pmat.shape[0]), A=self.amat,
-                          l=-np.full(rows, np.inf), u=np.full(rows, np.inf), verbose=False,
-                          warm_starting=True, eps_abs=1e-6, eps_rel=1e-6, polishing=True, max_iter=20000,
-                          rho=1.0, scaling=30, adaptive_rho=True)
+        self.solver.setup(
+            P=sp.triu(pmat, format="csc"),
+            q=np.zeros(pmat.shape[0]),
+            A=self.amat,
+            l=-np.full(rows, np.inf),
+            u=np.full(rows, np.inf),
+            verbose=False,
+            warm_starting=True,
+            eps_abs=1e-6,
+            eps_rel=1e-6,
+            polishing=True,
+            max_iter=20000,
+            rho=1.0,
+            scaling=30,
+            adaptive_rho=True,
+        )
 
     def solve(self, data: QpData) -> QpResult:
         n = self.prob.n
         eq = np.zeros(self.n_eq)
         eq[:n] = -data.dz0
-        lo = np.concatenate([eq, (data.z_lo - data.xs).ravel(), (data.v_lo - data.us).ravel(),
-                             np.full(len(data.hf_rhs), -np.inf)])
+        lo = np.concatenate(
+            [
+                eq,
+                (data.z_lo - data.xs).ravel(),
+                (data.v_lo - data.us).ravel(),
+                np.full(len(data.hf_rhs), -np.inf),
+            ]
+        )
         hi = np.concatenate([eq, (data.z_hi - data.xs).ravel(), (data.v_hi - data.us).ravel(), data.hf_rhs])
         try:
             self.solver.update(l=lo, u=hi)
@@ -201,8 +237,8 @@ class OsqpBackend:
         status = str(res.info.status).lower()
         if "solved" not in status or "inaccurate" in status:
             return QpResult(None, float(res.info.solve_time))
-        dv = np.asarray(res.x[self.nz:])
-        return QpResult(dv[:self.prob.m].copy(), float(res.info.solve_time), dv)
+        dv = np.asarray(res.x[self.nz :])
+        return QpResult(dv[: self.prob.m].copy(), float(res.info.solve_time), dv)
 
 
 BACKENDS = {"daqp": DaqpBackend, "osqp": OsqpBackend, "clarabel": ClarabelBackend}

@@ -58,8 +58,9 @@ class Tracking:
     def __init__(self, artifact: Artifact):
         self.art = artifact
         lon, lat, trim = artifact.lon, artifact.lat, artifact.trim
-        c_v = np.array([[1.0 / math.cos(trim.alpha_rad), trim.airspeed_mps * math.tan(trim.alpha_rad),
-                         0, 0, 0]])
+        c_v = np.array(
+            [[1.0 / math.cos(trim.alpha_rad), trim.airspeed_mps * math.tan(trim.alpha_rad), 0, 0, 0]]
+        )
         c_h = np.array([[0, 0, 0, 0, 1.0]])
         self.c_lon = np.vstack([c_v, c_h])
         self.inv_lon = _target_matrix(lon, self.c_lon)
@@ -74,18 +75,21 @@ class Tracking:
         """(x_lon, x_lat, h_anchor): deviations, with h~ = altitude - h_anchor clipped to +-h_clip."""
         t = self.art.trim
         h_dev = min(max(s.altitude_m - altitude_ref, -self.h_clip), self.h_clip)
-        x_lon = np.array([s.u_mps - t.u_mps, s.alpha_rad - t.alpha_rad, s.pitch_rad - t.theta_rad, s.q_radps,
-                          h_dev])
+        x_lon = np.array(
+            [s.u_mps - t.u_mps, s.alpha_rad - t.alpha_rad, s.pitch_rad - t.theta_rad, s.q_radps, h_dev]
+        )
         x_lat = np.array([s.v_mps, s.p_radps, s.r_radps, s.roll_rad])
         return x_lon, x_lat, s.altitude_m - h_dev
 
-    def targets(self, s: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
-                dt: float) -> Targets:
+    def targets(
+        self, s: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
+    ) -> Targets:
         """One tick: integrate the reference offsets over dt (s), measure, and solve for the targets."""
         t, lim = self.art.trim, self.art.limits
         errs = (airspeed_ref - s.airspeed_mps, altitude_ref - s.altitude_m, roll_ref - s.roll_rad)
-        for i, (e, k, cap, zone) in enumerate(zip(errs, INTEGRATOR_RATES, INTEGRATOR_LIMITS, INTEGRATOR_ZONES,
-                                                  strict=True)):
+        for i, (e, k, cap, zone) in enumerate(
+            zip(errs, INTEGRATOR_RATES, INTEGRATOR_LIMITS, INTEGRATOR_ZONES, strict=True)
+        ):
             if abs(e) < zone:
                 self.d[i] = min(max(self.d[i] + k * e * dt, -cap), cap)
         h_ref = altitude_ref + self.d[1]
@@ -105,8 +109,11 @@ class Tracking:
         for _ in range(20):
             sol = self.inv_lon @ np.array([0, 0, 0, 0, 0, scale * dv, 0])
             xs, us = sol[:5], sol[5:]
-            if np.all(np.abs(xs) <= 0.9 * lon.z_max) and np.all(us <= 0.9 * lon.v_max) and np.all(
-                    us >= 0.9 * lon.v_min):
+            if (
+                np.all(np.abs(xs) <= 0.9 * lon.z_max)
+                and np.all(us <= 0.9 * lon.v_max)
+                and np.all(us >= 0.9 * lon.v_min)
+            ):
                 return xs, us
             scale *= 0.8
         return np.zeros(5), np.zeros(2)

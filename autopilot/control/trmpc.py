@@ -54,7 +54,7 @@ class AxisMpc:
         self.backend = make_backend(backend, self.prob)
         big_n = axis.horizon
         if variant == "chisci":
-            f_i, kf_i = axis.stage_f_support[1:big_n + 1], axis.stage_kf_support[:big_n]
+            f_i, kf_i = axis.stage_f_support[1 : big_n + 1], axis.stage_kf_support[:big_n]
             z_hi, z_lo = axis.x_max - f_i, -axis.x_max + f_i
             v_hi, v_lo = axis.u_max - kf_i, axis.u_min + kf_i
         else:
@@ -93,8 +93,16 @@ class AxisMpc:
         else:
             z0 = x
             self.stats.contained += 1
-        data = QpData(dz0=(z0 - xs) / self.dx, xs=xs / self.dx, us=us / self.du, z_lo=self.z_lo,
-                      z_hi=self.z_hi, v_lo=self.v_lo, v_hi=self.v_hi, hf_rhs=self._hf_rhs(xs, us))
+        data = QpData(
+            dz0=(z0 - xs) / self.dx,
+            xs=xs / self.dx,
+            us=us / self.du,
+            z_lo=self.z_lo,
+            z_hi=self.z_hi,
+            v_lo=self.v_lo,
+            v_hi=self.v_hi,
+            hf_rhs=self._hf_rhs(xs, us),
+        )
         res = self.backend.solve(data)
         if res.dv0 is None:
             self.z = None
@@ -140,8 +148,9 @@ class TrmpcController(BaseController):
         trim = self.artifact.trim
         self._held = (trim.throttle, trim.elevator_rad, trim.aileron_rad)
 
-    def _inner(self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float,
-               dt: float) -> tuple[float, float, float]:
+    def _inner(
+        self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
+    ) -> tuple[float, float, float]:
         period = self.gate.due(state.time_s)
         if period is None:
             return self._held

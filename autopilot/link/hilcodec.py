@@ -22,6 +22,7 @@ except ImportError:  # pragma: no cover - pure-Python fallback
         c.accumulate(data)
         return c.crc
 
+
 STX2 = 0xFD
 HEADER = 10
 SIGNATURE = 13
@@ -65,7 +66,7 @@ class FrameReader:
                 pos = start + 1
                 continue
             crc_end = start + HEADER + length
-            crc = _crc(bytes(buf[start + 1:crc_end]) + bytes((cls.crc_extra,)))
+            crc = _crc(bytes(buf[start + 1 : crc_end]) + bytes((cls.crc_extra,)))
             if crc != buf[crc_end] | (buf[crc_end + 1] << 8):
                 self.bad += 1
                 pos = start + 1
@@ -75,7 +76,7 @@ class FrameReader:
             if wanted is None:
                 self.skipped += 1
                 continue
-            payload = bytes(buf[start + HEADER:crc_end])
+            payload = bytes(buf[start + HEADER : crc_end])
             size = wanted.unpacker.size
             if len(payload) < size:  # MAVLink 2 trims trailing zero bytes
                 payload += bytes(size - len(payload))

@@ -149,8 +149,11 @@ class TcpIn:
         self.sock.close()
 
 
-_BAUDS = {b: getattr(termios, f"B{b}") for b in (9600, 19200, 38400, 57600, 115200, 230400, 460800,
-                                                 921600, 1500000, 3000000) if hasattr(termios, f"B{b}")}
+_BAUDS = {
+    b: getattr(termios, f"B{b}")
+    for b in (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600, 1500000, 3000000)
+    if hasattr(termios, f"B{b}")
+}
 
 
 class Serial:

@@ -40,8 +40,9 @@ DO_CHANGE_SPEED = 178
 DO_SET_CAM_TRIGG_DIST = 206
 
 #: NAV commands with a position
-POSITIONAL = frozenset({NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LAND,
-                        NAV_TAKEOFF})
+POSITIONAL = frozenset(
+    {NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF}
+)
 #: every NAV command the navigator knows; other commands below 80 are NAV commands it cannot fly
 NAV_KNOWN = POSITIONAL | {NAV_RETURN_TO_LAUNCH, NAV_DELAY}
 _NAV_RANGE_END = 80  # MAV_CMD numbers below this (and 93/94/95) are NAV commands
@@ -91,10 +92,17 @@ class MissionItem:
     @classmethod
     def from_dict(cls, d: dict) -> MissionItem:
         nan = float("nan")
-        return cls(int(d["seq"]), int(d["frame"]), int(d["command"]), int(d["current"]),
-                   int(d["autocontinue"]),
-                   *(nan if d[k] is None else float(d[k]) for k in ("param1", "param2", "param3", "param4")),
-                   int(d["x"]), int(d["y"]), nan if d["z"] is None else float(d["z"]))
+        return cls(
+            int(d["seq"]),
+            int(d["frame"]),
+            int(d["command"]),
+            int(d["current"]),
+            int(d["autocontinue"]),
+            *(nan if d[k] is None else float(d[k]) for k in ("param1", "param2", "param3", "param4")),
+            int(d["x"]),
+            int(d["y"]),
+            nan if d["z"] is None else float(d["z"]),
+        )
 
 
 def is_nav(command: int) -> bool:

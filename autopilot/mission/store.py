@@ -47,8 +47,7 @@ class MissionStore:
         if self.path is None:
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        text = json.dumps({"format": "cropwing-mission-1", "items": [i.to_dict() for i in items]},
-                          indent=1)
+        text = json.dumps({"format": "cropwing-mission-1", "items": [i.to_dict() for i in items]}, indent=1)
         fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=".mission-")
         with os.fdopen(fd, "w") as f:
             f.write(text)

@@ -104,8 +104,20 @@ class MissionProtocol:
             # a duplicate or an item out of order: ask again for the one we need
             up.last_s = wall_s
             return [self._request(key, expected, up.mission_type)]
-        item = MissionItem(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
-                           msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z)
+        item = MissionItem(
+            msg.seq,
+            msg.frame,
+            msg.command,
+            msg.current,
+            msg.autocontinue,
+            msg.param1,
+            msg.param2,
+            msg.param3,
+            msg.param4,
+            x,
+            y,
+            msg.z,
+        )
         result, reason = mi.check_item(item)
         if result != mi.ACCEPTED:
             del self._uploads[key]
@@ -144,12 +156,40 @@ class MissionProtocol:
         it = stored[msg.seq]
         if as_int:
             out = mav.MAVLink_mission_item_int_message(
-                key[1], key[2], it.seq, it.frame, it.command, it.current, it.autocontinue,
-                it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mtype)
+                key[1],
+                key[2],
+                it.seq,
+                it.frame,
+                it.command,
+                it.current,
+                it.autocontinue,
+                it.param1,
+                it.param2,
+                it.param3,
+                it.param4,
+                it.x,
+                it.y,
+                it.z,
+                mtype,
+            )
         else:
             out = mav.MAVLink_mission_item_message(
-                key[1], key[2], it.seq, it.frame, it.command, it.current, it.autocontinue,
-                it.param1, it.param2, it.param3, it.param4, it.x * 1e-7, it.y * 1e-7, it.z, mtype)
+                key[1],
+                key[2],
+                it.seq,
+                it.frame,
+                it.command,
+                it.current,
+                it.autocontinue,
+                it.param1,
+                it.param2,
+                it.param3,
+                it.param4,
+                it.x * 1e-7,
+                it.y * 1e-7,
+                it.z,
+                mtype,
+            )
         return [Reply(key[0], out)]
 
     def _on_mission_ack(self, msg, key, wall_s):

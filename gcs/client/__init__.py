@@ -5,5 +5,13 @@ from gcs.client.modes import UnknownMode
 from gcs.client.urls import BadUrl
 from gcs.client.vehicle import CommandRejected, MissionProgress, Vehicle, VehicleError, connect
 
-__all__ = ["BadUrl", "CommandRejected", "MissionProgress", "TransferFailed", "UnknownMode", "Vehicle",
-           "VehicleError", "connect"]
+__all__ = [
+    "BadUrl",
+    "CommandRejected",
+    "MissionProgress",
+    "TransferFailed",
+    "UnknownMode",
+    "Vehicle",
+    "VehicleError",
+    "connect",
+]

@@ -19,10 +19,22 @@ from gcs.mavlink import mavlink
 
 MAV_MISSION_ACCEPTED = 0
 MISSION_RESULT_NAMES = {
-    0: "ACCEPTED", 1: "ERROR", 2: "UNSUPPORTED_FRAME", 3: "UNSUPPORTED", 4: "NO_SPACE", 5: "INVALID",
-    6: "INVALID_PARAM1", 7: "INVALID_PARAM2", 8: "INVALID_PARAM3", 9: "INVALID_PARAM4",
-    10: "INVALID_PARAM5_X", 11: "INVALID_PARAM6_Y", 12: "INVALID_PARAM7", 13: "INVALID_SEQUENCE",
-    14: "DENIED", 15: "OPERATION_CANCELLED",
+    0: "ACCEPTED",
+    1: "ERROR",
+    2: "UNSUPPORTED_FRAME",
+    3: "UNSUPPORTED",
+    4: "NO_SPACE",
+    5: "INVALID",
+    6: "INVALID_PARAM1",
+    7: "INVALID_PARAM2",
+    8: "INVALID_PARAM3",
+    9: "INVALID_PARAM4",
+    10: "INVALID_PARAM5_X",
+    11: "INVALID_PARAM6_Y",
+    12: "INVALID_PARAM7",
+    13: "INVALID_SEQUENCE",
+    14: "DENIED",
+    15: "OPERATION_CANCELLED",
 }
 
 
@@ -43,9 +55,22 @@ class TransferFailed(RuntimeError):
 def item_message(item, seq: int, target: Target, mission_type: int):
     """A MISSION_ITEM_INT for ``item`` (any object with the MISSION_ITEM_INT field names) at ``seq``."""
     return mavlink.MAVLink_mission_item_int_message(
-        target.system, target.component, seq, int(item.frame), int(item.command), int(item.current),
-        int(item.autocontinue), float(item.param1), float(item.param2), float(item.param3),
-        float(item.param4), int(item.x), int(item.y), float(item.z), mission_type)
+        target.system,
+        target.component,
+        seq,
+        int(item.frame),
+        int(item.command),
+        int(item.current),
+        int(item.autocontinue),
+        float(item.param1),
+        float(item.param2),
+        float(item.param3),
+        float(item.param4),
+        int(item.x),
+        int(item.y),
+        float(item.z),
+        mission_type,
+    )
 
 
 def _from_float_item(msg) -> mavlink.MAVLink_mission_item_int_message:
@@ -54,9 +79,22 @@ def _from_float_item(msg) -> mavlink.MAVLink_mission_item_int_message:
     x = int(round(msg.x * 1e7)) if positional and math.isfinite(msg.x) else 0
     y = int(round(msg.y * 1e7)) if positional and math.isfinite(msg.y) else 0
     return mavlink.MAVLink_mission_item_int_message(
-        msg.target_system, msg.target_component, msg.seq, msg.frame, msg.command, msg.current,
-        msg.autocontinue, msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z,
-        getattr(msg, "mission_type", 0))
+        msg.target_system,
+        msg.target_component,
+        msg.seq,
+        msg.frame,
+        msg.command,
+        msg.current,
+        msg.autocontinue,
+        msg.param1,
+        msg.param2,
+        msg.param3,
+        msg.param4,
+        x,
+        y,
+        msg.z,
+        getattr(msg, "mission_type", 0),
+    )
 
 
 class _Transfer:
@@ -120,16 +158,18 @@ class _Transfer:
 class MissionUpload(_Transfer):
     """Upload ``items`` (objects with MISSION_ITEM_INT fields; their ``seq`` is replaced by position)."""
 
-    def __init__(self, items: list, target: Target, mission_type: int = 0, timeout_s: float = 1.5,
-                 max_retries: int = 5):
+    def __init__(
+        self, items: list, target: Target, mission_type: int = 0, timeout_s: float = 1.5, max_retries: int = 5
+    ):
         super().__init__(target, mission_type, timeout_s, max_retries)
         self.items = list(items)
         self.requested: set[int] = set()
         self.result: int | None = None
 
     def start(self, now: float) -> list:
-        count = mavlink.MAVLink_mission_count_message(self.target.system, self.target.component,
-                                                      len(self.items), self.mission_type)
+        count = mavlink.MAVLink_mission_count_message(
+            self.target.system, self.target.component, len(self.items), self.mission_type
+        )
         return self._send([count], now)
 
     def on_message(self, msg, now: float) -> list:
@@ -150,8 +190,9 @@ class MissionUpload(_Transfer):
                 name = MISSION_RESULT_NAMES.get(msg.type, msg.type)
                 return self._fail(f"vehicle rejected the mission: {name}")
             if len(self.requested) < len(self.items):
-                return self._fail(f"vehicle accepted after only {len(self.requested)} of "
-                                  f"{len(self.items)} items")
+                return self._fail(
+                    f"vehicle accepted after only {len(self.requested)} of {len(self.items)} items"
+                )
             return self._succeed([])
         return []
 
@@ -165,18 +206,23 @@ class MissionDownload(_Transfer):
         self.items: list = []
 
     def start(self, now: float) -> list:
-        req = mavlink.MAVLink_mission_request_list_message(self.target.system, self.target.component,
-                                                           self.mission_type)
+        req = mavlink.MAVLink_mission_request_list_message(
+            self.target.system, self.target.component, self.mission_type
+        )
         return self._send([req], now)
 
     def _request(self, seq: int, now: float) -> list:
-        req = mavlink.MAVLink_mission_request_int_message(self.target.system, self.target.component, seq,
-                                                          self.mission_type)
+        req = mavlink.MAVLink_mission_request_int_message(
+            self.target.system, self.target.component, seq, self.mission_type
+        )
         return self._send([req], now)
 
     def _ack(self) -> list:
-        return [mavlink.MAVLink_mission_ack_message(self.target.system, self.target.component,
-                                                    MAV_MISSION_ACCEPTED, self.mission_type)]
+        return [
+            mavlink.MAVLink_mission_ack_message(
+                self.target.system, self.target.component, MAV_MISSION_ACCEPTED, self.mission_type
+            )
+        ]
 
     def on_message(self, msg, now: float) -> list:
         if self.done or not self._from_vehicle(msg):

@@ -11,8 +11,20 @@ MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 MAV_AUTOPILOT_PX4 = 12
 
 ARDUPLANE_MODES: dict[str, int] = {
-    "MANUAL": 0, "CIRCLE": 1, "STABILIZE": 2, "TRAINING": 3, "ACRO": 4, "FBWA": 5, "FBWB": 6,
-    "CRUISE": 7, "AUTOTUNE": 8, "AUTO": 10, "RTL": 11, "LOITER": 12, "TAKEOFF": 13, "GUIDED": 15,
+    "MANUAL": 0,
+    "CIRCLE": 1,
+    "STABILIZE": 2,
+    "TRAINING": 3,
+    "ACRO": 4,
+    "FBWA": 5,
+    "FBWB": 6,
+    "CRUISE": 7,
+    "AUTOTUNE": 8,
+    "AUTO": 10,
+    "RTL": 11,
+    "LOITER": 12,
+    "TAKEOFF": 13,
+    "GUIDED": 15,
 }
 
 
@@ -21,9 +33,17 @@ def _px4(main: int, sub: int = 0) -> int:
 
 
 PX4_MODES: dict[str, int] = {
-    "MANUAL": _px4(1), "ALTCTL": _px4(2), "POSCTL": _px4(3), "ACRO": _px4(5), "OFFBOARD": _px4(6),
-    "STABILIZED": _px4(7), "TAKEOFF": _px4(4, 2), "LOITER": _px4(4, 3), "MISSION": _px4(4, 4),
-    "RTL": _px4(4, 5), "LAND": _px4(4, 6),
+    "MANUAL": _px4(1),
+    "ALTCTL": _px4(2),
+    "POSCTL": _px4(3),
+    "ACRO": _px4(5),
+    "OFFBOARD": _px4(6),
+    "STABILIZED": _px4(7),
+    "TAKEOFF": _px4(4, 2),
+    "LOITER": _px4(4, 3),
+    "MISSION": _px4(4, 4),
+    "RTL": _px4(4, 5),
+    "LAND": _px4(4, 6),
 }
 _PX4_ALIASES = {"AUTO": "MISSION", "HOLD": "LOITER"}
 

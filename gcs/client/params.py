@@ -12,8 +12,14 @@ import struct
 
 from gcs.mavlink import mavlink
 
-INT_TYPES = {mavlink.MAV_PARAM_TYPE_UINT8, mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_UINT16,
-             mavlink.MAV_PARAM_TYPE_INT16, mavlink.MAV_PARAM_TYPE_UINT32, mavlink.MAV_PARAM_TYPE_INT32}
+INT_TYPES = {
+    mavlink.MAV_PARAM_TYPE_UINT8,
+    mavlink.MAV_PARAM_TYPE_INT8,
+    mavlink.MAV_PARAM_TYPE_UINT16,
+    mavlink.MAV_PARAM_TYPE_INT16,
+    mavlink.MAV_PARAM_TYPE_UINT32,
+    mavlink.MAV_PARAM_TYPE_INT32,
+}
 MAV_AUTOPILOT_PX4 = 12
 
 
@@ -67,8 +73,11 @@ class ParamListCollector:
         if msg.param_index in self.by_index or msg.param_index >= msg.param_count:
             return False
         name = param_id(msg.param_id)
-        self.by_index[msg.param_index] = (name, decode(msg.param_value, msg.param_type, self.autopilot),
-                                          msg.param_type)
+        self.by_index[msg.param_index] = (
+            name,
+            decode(msg.param_value, msg.param_type, self.autopilot),
+            msg.param_type,
+        )
         return True
 
     def missing(self) -> list[int]:

@@ -25,8 +25,15 @@ class Device:
     baud: int = 115200
 
 
-_SCHEMES = {"udpin": "udpin", "udpout": "udpout", "udp": "udpin", "tcp": "tcp", "tcpout": "tcp",
-            "tcpin": "tcpin", "serial": "serial"}
+_SCHEMES = {
+    "udpin": "udpin",
+    "udpout": "udpout",
+    "udp": "udpin",
+    "tcp": "tcp",
+    "tcpout": "tcp",
+    "tcpin": "tcpin",
+    "serial": "serial",
+}
 
 
 def parse_url(url: str) -> Device:
@@ -36,8 +43,10 @@ def parse_url(url: str) -> Device:
     scheme, rest = url.split(":", 1)
     scheme = scheme.lower()
     if scheme not in _SCHEMES:
-        raise BadUrl(f"bad connection URL {url!r}: unknown scheme {scheme!r} "
-                     f"(use one of {', '.join(sorted(_SCHEMES))})")
+        raise BadUrl(
+            f"bad connection URL {url!r}: unknown scheme {scheme!r} "
+            f"(use one of {', '.join(sorted(_SCHEMES))})"
+        )
     rest = rest[2:] if rest.startswith("//") else rest
     if scheme == "serial":
         path, sep, baud = rest.rpartition(":")

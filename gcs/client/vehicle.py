@@ -32,8 +32,15 @@ MAV_TYPE_GCS = 6
 MAV_AUTOPILOT_INVALID = 8
 SENSOR_GPS = 32
 MISSION_STATE_COMPLETE = 5
-RESULT_NAMES = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED", 4: "FAILED",
-                5: "IN_PROGRESS", 6: "CANCELLED"}
+RESULT_NAMES = {
+    0: "ACCEPTED",
+    1: "TEMPORARILY_REJECTED",
+    2: "DENIED",
+    3: "UNSUPPORTED",
+    4: "FAILED",
+    5: "IN_PROGRESS",
+    6: "CANCELLED",
+}
 
 
 class VehicleError(RuntimeError):
@@ -63,15 +70,22 @@ class MissionProgress:
 class Vehicle:
     """A connection to one vehicle. Use :func:`connect`; close with :meth:`close` (or ``with``)."""
 
-    def __init__(self, url: str, tlog: str | None = None, source_system: int = 255,
-                 source_component: int = 190, heartbeat_hz: float = 1.0, record: list | None = None):
+    def __init__(
+        self,
+        url: str,
+        tlog: str | None = None,
+        source_system: int = 255,
+        source_component: int = 190,
+        heartbeat_hz: float = 1.0,
+        record: list | None = None,
+    ):
         """``record``: a list that receives every message of the link in both directions, in the
         tlog's order (sent ones parsed back from their bytes, so they equal what a tlog reader sees)."""
         device = parse_url(url)
         self.url = url
-        self._conn = mavutil.mavlink_connection(device.device, baud=device.baud,
-                                                source_system=source_system,
-                                                source_component=source_component)
+        self._conn = mavutil.mavlink_connection(
+            device.device, baud=device.baud, source_system=source_system, source_component=source_component
+        )
         self.own_system, self.own_component = source_system, source_component
         _widen_receive_buffer(self._conn)
         self._tlog = TlogWriter(tlog) if tlog else None
@@ -92,8 +106,9 @@ class Vehicle:
         self.progress = MissionProgress()
         self._have_target = threading.Event()
         self._reader = threading.Thread(target=self._read_loop, name="mavlink-read", daemon=True)
-        self._beater = threading.Thread(target=self._heartbeat_loop, args=(1.0 / heartbeat_hz,),
-                                        name="mavlink-heartbeat", daemon=True)
+        self._beater = threading.Thread(
+            target=self._heartbeat_loop, args=(1.0 / heartbeat_hz,), name="mavlink-heartbeat", daemon=True
+        )
         self._reader.start()
         self._beater.start()
 
@@ -142,8 +157,11 @@ class Vehicle:
     def _heartbeat_loop(self, period: float) -> None:
         while not self._stop.is_set():
             try:
-                self.send(mavlink.MAVLink_heartbeat_message(MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0,
-                                                            mavlink.MAV_STATE_ACTIVE, 3))
+                self.send(
+                    mavlink.MAVLink_heartbeat_message(
+                        MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3
+                    )
+                )
             except OSError:
                 pass  # no peer yet on a listening link, or the link is closing
             self._stop.wait(period)
@@ -166,8 +184,13 @@ class Vehicle:
     def _update_state(self, msg) -> None:
         kind = msg.get_type()
         src = msg.get_srcSystem()
-        if kind == "HEARTBEAT" and self.target_system is None and msg.type != MAV_TYPE_GCS \
-                and msg.autopilot != MAV_AUTOPILOT_INVALID and src != 0:
+        if (
+            kind == "HEARTBEAT"
+            and self.target_system is None
+            and msg.type != MAV_TYPE_GCS
+            and msg.autopilot != MAV_AUTOPILOT_INVALID
+            and src != 0
+        ):
             self.target_system, self.target_component = src, msg.get_srcComponent()
             self.autopilot = msg.autopilot
             self._have_target.set()
@@ -200,6 +223,7 @@ class Vehicle:
         def listener(msg):
             if msg.get_srcSystem() == self.target_system and msg.get_type() in wanted:
                 callback(msg)
+
         return self.add_listener(listener)
 
     async def messages(self, types: str | Iterable[str]) -> AsyncIterator:
@@ -233,8 +257,11 @@ class Vehicle:
         next_ask = 0.0
         while time.monotonic() < end:
             if self.home is None and time.monotonic() >= next_ask:
-                self.send(self._command_long_msg(mavlink.MAV_CMD_REQUEST_MESSAGE,
-                                                 [mavlink.MAVLINK_MSG_ID_HOME_POSITION]))
+                self.send(
+                    self._command_long_msg(
+                        mavlink.MAV_CMD_REQUEST_MESSAGE, [mavlink.MAVLINK_MSG_ID_HOME_POSITION]
+                    )
+                )
                 next_ask = time.monotonic() + 2.0
             if self.home is not None and (not need_gps or self.gps_ok()):
                 return
@@ -263,11 +290,13 @@ class Vehicle:
     # ----------------------------------------------------------------- commands
     def _command_long_msg(self, command: int, params: list[float]):
         p = list(params) + [0.0] * (7 - len(params))
-        return mavlink.MAVLink_command_long_message(self.target_system or 0, self.target_component,
-                                                    command, 0, *p)
+        return mavlink.MAVLink_command_long_message(
+            self.target_system or 0, self.target_component, command, 0, *p
+        )
 
-    def command(self, command: int, params: list[float] | None = None, timeout: float = 1.0,
-                retries: int = 3) -> int:
+    def command(
+        self, command: int, params: list[float] | None = None, timeout: float = 1.0, retries: int = 3
+    ) -> int:
         """Send COMMAND_LONG and wait for its COMMAND_ACK; re-send on timeout (same bytes).
 
         Returns the MAV_RESULT; raises :class:`CommandRejected` unless it is ACCEPTED and
@@ -350,8 +379,9 @@ class Vehicle:
         finally:
             remove()
 
-    def upload_mission(self, items: list, mission_type: int = 0, timeout: float = 1.5,
-                       retries: int = 5) -> None:
+    def upload_mission(
+        self, items: list, mission_type: int = 0, timeout: float = 1.5, retries: int = 5
+    ) -> None:
         """Upload ``items`` (objects with MISSION_ITEM_INT fields: frame, command, current,
         autocontinue, param1..4, x, y as degE7 ints, z in metres); raises TransferFailed."""
         transfer = MissionUpload(items, self._target(), mission_type, timeout, retries)
@@ -364,23 +394,33 @@ class Vehicle:
 
     def clear_mission(self, mission_type: int = 0, timeout: float = 1.5, retries: int = 5) -> None:
         self._request_until(
-            mavlink.MAVLink_mission_clear_all_message(self.target_system, self.target_component,
-                                                      mission_type),
+            mavlink.MAVLink_mission_clear_all_message(
+                self.target_system, self.target_component, mission_type
+            ),
             lambda m: m.get_type() == "MISSION_ACK" and getattr(m, "mission_type", 0) == mission_type,
-            timeout, retries, "MISSION_CLEAR_ALL", check=lambda m: m.type == 0)
+            timeout,
+            retries,
+            "MISSION_CLEAR_ALL",
+            check=lambda m: m.type == 0,
+        )
 
     def set_current(self, seq: int, timeout: float = 1.5, retries: int = 5) -> None:
         self._request_until(
             mavlink.MAVLink_mission_set_current_message(self.target_system, self.target_component, seq),
-            lambda m: m.get_type() == "MISSION_CURRENT" and m.seq == seq, timeout, retries,
-            f"MISSION_SET_CURRENT({seq})")
+            lambda m: m.get_type() == "MISSION_CURRENT" and m.seq == seq,
+            timeout,
+            retries,
+            f"MISSION_SET_CURRENT({seq})",
+        )
 
-    def _request_until(self, msg, matches: Callable, timeout: float, retries: int, what: str,
-                       check: Callable | None = None):
+    def _request_until(
+        self, msg, matches: Callable, timeout: float, retries: int, what: str, check: Callable | None = None
+    ):
         self._target()
         answers: queue.Queue = queue.Queue()
         remove = self.add_listener(
-            lambda m: answers.put(m) if m.get_srcSystem() == self.target_system and matches(m) else None)
+            lambda m: answers.put(m) if m.get_srcSystem() == self.target_system and matches(m) else None
+        )
         try:
             for _ in range(retries + 1):
                 self.send(msg)
@@ -395,23 +435,30 @@ class Vehicle:
         finally:
             remove()
 
-    def wait_mission_complete(self, timeout: float, on_progress: Callable | None = None,
-                              poll_s: float = 0.1) -> MissionProgress:
+    def wait_mission_complete(
+        self, timeout: float, on_progress: Callable | None = None, poll_s: float = 0.1
+    ) -> MissionProgress:
         """Block until MISSION_CURRENT says COMPLETE; ``on_progress(progress)`` on each change."""
         end = time.monotonic() + timeout
         last = None
         while time.monotonic() < end:
             with self._state_lock:
-                snapshot = (self.progress.current, self.progress.total, self.progress.state,
-                            len(self.progress.reached))
+                snapshot = (
+                    self.progress.current,
+                    self.progress.total,
+                    self.progress.state,
+                    len(self.progress.reached),
+                )
             if snapshot != last and on_progress:
                 on_progress(self.progress)
             last = snapshot
             if self.progress.finished:
                 return self.progress
             time.sleep(poll_s)
-        raise VehicleError(f"mission not complete within {timeout:g} s "
-                           f"(at item {self.progress.current} of {self.progress.total})")
+        raise VehicleError(
+            f"mission not complete within {timeout:g} s "
+            f"(at item {self.progress.current} of {self.progress.total})"
+        )
 
     # ----------------------------------------------------------------- parameters
     def list_params(self, timeout: float = 30.0, quiet_s: float = 1.0) -> dict[str, float | int]:
@@ -436,17 +483,26 @@ class Vehicle:
                 if collector.count is None:
                     self.send(mavlink.MAVLink_param_request_list_message(target.system, target.component))
                 for index in missing[:10]:
-                    self.send(mavlink.MAVLink_param_request_read_message(target.system, target.component,
-                                                                         b"", index))
-            raise VehicleError(f"parameter list incomplete after {timeout:g} s: "
-                               f"{len(collector.by_index)} of {collector.count}")
+                    self.send(
+                        mavlink.MAVLink_param_request_read_message(
+                            target.system, target.component, b"", index
+                        )
+                    )
+            raise VehicleError(
+                f"parameter list incomplete after {timeout:g} s: "
+                f"{len(collector.by_index)} of {collector.count}"
+            )
         finally:
             remove()
 
     def _param_value(self, name: str, request, timeout: float, retries: int, expect: float | None = None):
         answer = self._request_until(
-            request, lambda m: m.get_type() == "PARAM_VALUE" and param_id(m.param_id) == name,
-            timeout, retries, f"parameter {name}")
+            request,
+            lambda m: m.get_type() == "PARAM_VALUE" and param_id(m.param_id) == name,
+            timeout,
+            retries,
+            f"parameter {name}",
+        )
         if expect is not None and not values_equal(answer.param_value, expect):
             kept = decode(answer.param_value, answer.param_type, self.autopilot)
             raise VehicleError(f"vehicle kept {name} at {kept} (value refused or out of range)")
@@ -454,20 +510,23 @@ class Vehicle:
 
     def get_param(self, name: str, timeout: float = 1.5, retries: int = 3) -> float | int:
         target = self._target()
-        req = mavlink.MAVLink_param_request_read_message(target.system, target.component,
-                                                         name.encode("ascii"), -1)
+        req = mavlink.MAVLink_param_request_read_message(
+            target.system, target.component, name.encode("ascii"), -1
+        )
         answer = self._param_value(name, req, timeout, retries)
         return decode(answer.param_value, answer.param_type, self.autopilot)
 
     def set_param(self, name: str, value: float, timeout: float = 1.5, retries: int = 3) -> float | int:
         """Set ``name`` to ``value`` and return the value the vehicle echoed."""
         target = self._target()
-        read = mavlink.MAVLink_param_request_read_message(target.system, target.component,
-                                                          name.encode("ascii"), -1)
+        read = mavlink.MAVLink_param_request_read_message(
+            target.system, target.component, name.encode("ascii"), -1
+        )
         current = self._param_value(name, read, timeout, retries)
         wire = encode(value, current.param_type, self.autopilot)
-        req = mavlink.MAVLink_param_set_message(target.system, target.component, name.encode("ascii"),
-                                                wire, current.param_type)
+        req = mavlink.MAVLink_param_set_message(
+            target.system, target.component, name.encode("ascii"), wire, current.param_type
+        )
         answer = self._param_value(name, req, timeout, retries, expect=wire)
         return decode(answer.param_value, answer.param_type, self.autopilot)
 
@@ -496,4 +555,3 @@ def connect(url: str, tlog: str | None = None, timeout: float = 15.0, **kwargs) 
         vehicle.close()
         raise
     return vehicle
-

@@ -1,6 +1,5 @@
 """The planner's one error type: bad input, reported as one line naming the offending value."""
 
-
 from pathlib import Path
 
 

@@ -290,4 +290,3 @@ def min_width_m(poly: Polygon | MultiPolygon) -> float:
     xy = np.asarray(rect.exterior.coords)
     sides = np.hypot(*np.diff(xy[:3], axis=0).T)
     return float(min(sides))
-

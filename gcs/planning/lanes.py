@@ -167,8 +167,11 @@ def lanes_at(
 
     out = []
     for k, y in enumerate(centres):
-        parts = [g for g in getattr(clipped_strips[k], "geoms", [clipped_strips[k]])
-                 if isinstance(g, Polygon) and g.area > MIN_PART_M2]
+        parts = [
+            g
+            for g in getattr(clipped_strips[k], "geoms", [clipped_strips[k]])
+            if isinstance(g, Polygon) and g.area > MIN_PART_M2
+        ]
         centre = _intervals(clipped_lines[k])
         pieces = []
         for part in parts:

@@ -85,7 +85,7 @@ def _popcount(bits: int) -> np.ndarray:
     """Number of set bits of every mask below 2**bits."""
     counts = np.zeros(1 << bits, dtype=np.int64)
     for b in range(bits):
-        counts[1 << b:2 << b] = counts[:1 << b] + 1
+        counts[1 << b : 2 << b] = counts[: 1 << b] + 1
     return counts
 
 
@@ -116,8 +116,10 @@ def _seeds(strips: list[int], cost, start) -> list[list[int]]:
     n = len(by_strip)
     seeds = [by_strip, by_strip[::-1]]
     # skip-lane seeds around the cheapest jump from the first strip (about 2R / spacing lanes)
-    first_turns = [min(cost[2 * by_strip[0] + d, 2 * by_strip[j] + e] for d in (0, 1) for e in (0, 1))
-                   for j in range(1, n)]
+    first_turns = [
+        min(cost[2 * by_strip[0] + d, 2 * by_strip[j] + e] for d in (0, 1) for e in (0, 1))
+        for j in range(1, n)
+    ]
     best_jump = 1 + int(np.argmin(first_turns))
     for k in range(max(2, best_jump - 1), min(n // 2, best_jump + 2) + 1):
         seq = []
@@ -168,7 +170,7 @@ def _window_polish(nodes: list[int], cost, start, end) -> list[int] | None:
     gained = False
     nodes = list(nodes)
     for i in range(0, max(1, n - WINDOW + 1)):
-        sub = nodes[i:i + WINDOW]
+        sub = nodes[i : i + WINDOW]
         ids = np.array([2 * (k // 2) + d for k in sub for d in (0, 1)])
         sub_start = cost[nodes[i - 1], ids] if i > 0 else start[ids]
         sub_end = cost[ids, nodes[i + len(sub)]] if i + len(sub) < n else end[ids]
@@ -177,7 +179,7 @@ def _window_polish(nodes: list[int], cost, start, end) -> list[int] | None:
         before = path_cost(local, sub_cost, sub_start, sub_end)
         best = _held_karp(sub_cost, sub_start, sub_end)
         if path_cost(best, sub_cost, sub_start, sub_end) < before - 1e-6:
-            nodes[i:i + len(sub)] = [int(ids[k]) for k in best]
+            nodes[i : i + len(sub)] = [int(ids[k]) for k in best]
             gained = True
     return nodes if gained else None
 

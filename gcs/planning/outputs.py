@@ -63,8 +63,11 @@ def plan_json(plan: SurveyPlan) -> dict:
     outer = max(getattr(poly, "geoms", [poly]), key=lambda p: p.area)
     ring = [[round(lat, 9), round(lon, 9)] for lon, lat in list(outer.exterior.coords)[:-1]]
     # QGC draws the survey from these: the survey's own waypoints, lanes and turn arcs
-    visual = [[round(m.lat_deg, 7), round(m.lon_deg, 7)] for m in plan.items[first:last + 1]
-              if m.command == it.MAV_CMD_NAV_WAYPOINT]
+    visual = [
+        [round(m.lat_deg, 7), round(m.lon_deg, 7)]
+        for m in plan.items[first : last + 1]
+        if m.command == it.MAV_CMD_NAV_WAYPOINT
+    ]
     s = plan.scenario
     survey = {
         "first": first,

@@ -37,15 +37,26 @@ class FieldOfView:
 
 def body_to_ned(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Rotation matrix body FRD -> NED for 3-2-1 Euler angles (rad)."""
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
-    return np.array([[cp * cy, sr * sp * cy - cr * sy, cr * sp * cy + sr * sy],
-                     [cp * sy, sr * sp * sy + cr * cy, cr * sp * sy - sr * cy],
-                     [-sp, sr * cp, cr * cp]])
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    return np.array(
+        [
+            [cp * cy, sr * sp * cy - cr * sy, cr * sp * cy + sr * sy],
+            [cp * sy, sr * sp * sy + cr * cy, cr * sp * sy - sr * cy],
+            [-sp, sr * cp, cr * cp],
+        ]
+    )
 
 
-def footprint(east: float, north: float, height: float, roll: float, pitch: float, yaw: float,
-              fov: FieldOfView) -> np.ndarray | None:
+def footprint(
+    east: float, north: float, height: float, roll: float, pitch: float, yaw: float, fov: FieldOfView
+) -> np.ndarray | None:
     """The four ground corners (east, north; m) of a shot taken ``height`` m above flat ground, or
     None when a corner ray does not reach the ground (the aircraft banked or pitched too far)."""
     tx, ty = fov.tan_half_along, fov.tan_half_across
@@ -59,8 +70,10 @@ def footprint(east: float, north: float, height: float, roll: float, pitch: floa
 
 def required_multiplicity(frontal_overlap: float, side_overlap: float) -> int:
     """k: the fewest images covering any point of the planned shot grid (overlaps as fractions)."""
+
     def per_axis(f: float) -> int:
         return max(1, math.floor(1.0 / (1.0 - f) + 1e-9))
+
     return per_axis(frontal_overlap) * per_axis(side_overlap)
 
 
@@ -77,8 +90,9 @@ class CoverageResult:
     cell_m: float
 
 
-def coverage(field_en: np.ndarray, footprints: list[np.ndarray], k: int,
-             cell_m: float = 0.5) -> CoverageResult:
+def coverage(
+    field_en: np.ndarray, footprints: list[np.ndarray], k: int, cell_m: float = 0.5
+) -> CoverageResult:
     """Rasterise the field polygon (N x 2 east/north metres) and count the footprints on each cell."""
     lo, hi = field_en.min(axis=0), field_en.max(axis=0)
     ne = max(1, int(math.ceil((hi[0] - lo[0]) / cell_m)))

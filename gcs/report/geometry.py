@@ -12,8 +12,9 @@ import pymap3d
 
 def to_en(lat, lon, origin: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
     """East and north (m) of ``lat``/``lon`` (deg) from ``origin`` (lat deg, lon deg, alt m)."""
-    e, n, _ = pymap3d.geodetic2enu(np.asarray(lat, float), np.asarray(lon, float), origin[2],
-                                   origin[0], origin[1], origin[2])
+    e, n, _ = pymap3d.geodetic2enu(
+        np.asarray(lat, float), np.asarray(lon, float), origin[2], origin[0], origin[1], origin[2]
+    )
     return np.asarray(e, float), np.asarray(n, float)
 
 
@@ -26,4 +27,3 @@ def cross_track(e, n, a: tuple[float, float], b: tuple[float, float]) -> np.ndar
     if length == 0.0:
         return np.hypot(np.asarray(e) - a[0], np.asarray(n) - a[1])
     return ((np.asarray(e) - a[0]) * dn - (np.asarray(n) - a[1]) * de) / length
-

@@ -61,15 +61,16 @@ def _stats(x: np.ndarray) -> tuple[float | None, float | None]:
     x = x[np.isfinite(x)]
     if len(x) == 0:
         return None, None
-    return float(np.sqrt(np.mean(x ** 2))), float(np.max(np.abs(x)))
+    return float(np.sqrt(np.mean(x**2))), float(np.max(np.abs(x)))
 
 
 def _r(x: float | None, digits: int = 4) -> float | None:
     return None if x is None or not math.isfinite(x) else round(float(x), digits)
 
 
-def analyse(flight: Flight, survey: Survey | None = None, v_ref: float | None = None,
-            skip_home_item: bool = False) -> Analysis:
+def analyse(
+    flight: Flight, survey: Survey | None = None, v_ref: float | None = None, skip_home_item: bool = False
+) -> Analysis:
     """All metrics of one flight; ``v_ref`` (m/s) applies where neither mission nor survey give one."""
     survey = survey or Survey()
     pos = flight.position
@@ -105,8 +106,11 @@ def analyse(flight: Flight, survey: Survey | None = None, v_ref: float | None = 
     if len(hud_t):
         hud_seq = hud["seq"].astype(int)
         hud_leg = mg.active_leg_index(legs, hud_seq) if legs else np.full(len(hud_t), -1)
-        vref = np.where(hud_leg >= 0, speeds[np.clip(hud_leg, 0, None)] if legs else np.nan,
-                        default_v if default_v else np.nan)
+        vref = np.where(
+            hud_leg >= 0,
+            speeds[np.clip(hud_leg, 0, None)] if legs else np.nan,
+            default_v if default_v else np.nan,
+        )
         err_v = hud["airspeed"] - vref
         err_v[(hud_t < t0) | (hud_t > t1)] = np.nan
     else:
@@ -126,8 +130,9 @@ def analyse(flight: Flight, survey: Survey | None = None, v_ref: float | None = 
         fe, fn = to_en([p[0] for p in survey.field_latlon], [p[1] for p in survey.field_latlon], origin)
         field_en = np.column_stack([fe, fn])
         if survey.fov is not None:
-            cov = coverage(field_en, footprints, required_multiplicity(survey.frontal_overlap,
-                                                                       survey.side_overlap))
+            cov = coverage(
+                field_en, footprints, required_multiplicity(survey.frontal_overlap, survey.side_overlap)
+            )
 
     lane_rms, lane_max = _stats(cte[on_lane])
     all_rms, all_max = _stats(cte[window])
@@ -137,15 +142,24 @@ def analyse(flight: Flight, survey: Survey | None = None, v_ref: float | None = 
     for i, leg in enumerate(legs):
         if leg.is_lane:
             rms, mx = _stats(cte[(leg_idx == i) & window])
-            per_lane.append({"lane": len(per_lane) + 1, "to_item": leg.end_seq, "length_m": _r(leg.length, 1),
-                             "cte_rms_m": _r(rms), "cte_max_m": _r(mx), "flown": rms is not None})
+            per_lane.append(
+                {
+                    "lane": len(per_lane) + 1,
+                    "to_item": leg.end_seq,
+                    "length_m": _r(leg.length, 1),
+                    "cte_rms_m": _r(rms),
+                    "cte_max_m": _r(mx),
+                    "flown": rms is not None,
+                }
+            )
     act = flight.actuators
     surf = None
     if len(act.get("t", [])):
         in_window = (act["t"] >= t0) & (act["t"] <= t1)
         if in_window.any():
-            surf = math.degrees(float(np.max(np.abs(np.concatenate([act["right"][in_window],
-                                                                    act["left"][in_window]])))))
+            surf = math.degrees(
+                float(np.max(np.abs(np.concatenate([act["right"][in_window], act["left"][in_window]]))))
+            )
     step = np.hypot(np.diff(east[window]), np.diff(north[window]))
     summary = {
         "mission_complete": flight.end_t is not None,
@@ -153,10 +167,14 @@ def analyse(flight: Flight, survey: Survey | None = None, v_ref: float | None = 
         "distance_m": _r(float(step.sum()), 1),
         "lanes": len(per_lane),
         "lanes_flown": sum(1 for lane in per_lane if lane["flown"]),
-        "cte_lane_rms_m": _r(lane_rms), "cte_lane_max_m": _r(lane_max),
-        "cte_rms_m": _r(all_rms), "cte_max_m": _r(all_max),
-        "err_v_rms_mps": _r(v_rms), "err_v_max_mps": _r(v_max),
-        "err_h_rms_m": _r(h_rms), "err_h_max_m": _r(h_max),
+        "cte_lane_rms_m": _r(lane_rms),
+        "cte_lane_max_m": _r(lane_max),
+        "cte_rms_m": _r(all_rms),
+        "cte_max_m": _r(all_max),
+        "err_v_rms_mps": _r(v_rms),
+        "err_v_max_mps": _r(v_max),
+        "err_h_rms_m": _r(h_rms),
+        "err_h_max_m": _r(h_max),
         "triggers": len(shots),
         "coverage_pct": _r(100 * cov.fraction, 2) if cov else None,
         "coverage_any_pct": _r(100 * cov.fraction_any, 2) if cov else None,
@@ -164,6 +182,20 @@ def analyse(flight: Flight, survey: Survey | None = None, v_ref: float | None = 
         "max_surface_deg": _r(surf, 2),
         "per_lane": per_lane,
     }
-    return Analysis(origin, legs, t, east, north, cte, on_lane, err_h, hud_t, err_v, footprints,
-                    np.column_stack([np.atleast_1d(trig_e), np.atleast_1d(trig_n)]) if shots
-                    else np.zeros((0, 2)), cov, field_en, summary)
+    return Analysis(
+        origin,
+        legs,
+        t,
+        east,
+        north,
+        cte,
+        on_lane,
+        err_h,
+        hud_t,
+        err_v,
+        footprints,
+        np.column_stack([np.atleast_1d(trig_e), np.atleast_1d(trig_n)]) if shots else np.zeros((0, 2)),
+        cov,
+        field_en,
+        summary,
+    )

@@ -48,8 +48,9 @@ def item_altitude(item: MissionItem, home_alt_amsl: float) -> float:
     return item.z
 
 
-def legs(items: list[MissionItem], home: tuple[float, float, float],
-         skip_home_item: bool = False) -> list[Leg]:
+def legs(
+    items: list[MissionItem], home: tuple[float, float, float], skip_home_item: bool = False
+) -> list[Leg]:
     """The mission's legs in flight order (``skip_home_item``: seq 0 is ArduPilot's home line)."""
     out: list[Leg] = []
     previous = None
@@ -70,8 +71,18 @@ def legs(items: list[MissionItem], home: tuple[float, float, float],
         point = (float(e), float(n))
         if previous is not None:
             lane = trigger > 0
-            out.append(Leg(previous[0], item.seq, previous[1], point, item_altitude(item, home[2]), lane,
-                           speed, trigger if lane else 0.0))
+            out.append(
+                Leg(
+                    previous[0],
+                    item.seq,
+                    previous[1],
+                    point,
+                    item_altitude(item, home[2]),
+                    lane,
+                    speed,
+                    trigger if lane else 0.0,
+                )
+            )
         previous = (item.seq, point)
     return out
 

@@ -35,21 +35,51 @@ def _swath(a, b, width: float) -> np.ndarray:
 def trajectory(an: Analysis, path: Path, title: str, swath_width_m: float | None) -> Path:
     fig, ax = plt.subplots(figsize=(9, 7.5))
     if an.field_en is not None:
-        ax.add_patch(Polygon(an.field_en, closed=True, facecolor="#d9ead3", edgecolor="#38761d", lw=1.5,
-                             label="field"))
+        ax.add_patch(
+            Polygon(an.field_en, closed=True, facecolor="#d9ead3", edgecolor="#38761d", lw=1.5, label="field")
+        )
     for i, leg in enumerate(lane for lane in an.legs if lane.is_lane):
         if swath_width_m:
-            ax.add_patch(Polygon(_swath(leg.a, leg.b, swath_width_m), closed=True, facecolor="#fff2a8",
-                                 alpha=0.45, edgecolor="none", label="swath" if i == 0 else None))
-        ax.plot([leg.a[0], leg.b[0]], [leg.a[1], leg.b[1]], color="#b45f06", lw=1.0, ls="--",
-                label="lane" if i == 0 else None)
+            ax.add_patch(
+                Polygon(
+                    _swath(leg.a, leg.b, swath_width_m),
+                    closed=True,
+                    facecolor="#fff2a8",
+                    alpha=0.45,
+                    edgecolor="none",
+                    label="swath" if i == 0 else None,
+                )
+            )
+        ax.plot(
+            [leg.a[0], leg.b[0]],
+            [leg.a[1], leg.b[1]],
+            color="#b45f06",
+            lw=1.0,
+            ls="--",
+            label="lane" if i == 0 else None,
+        )
     for i, quad in enumerate(an.footprints):
-        ax.add_patch(Polygon(quad, closed=True, fill=False, edgecolor="#3d85c6", lw=0.4, alpha=0.6,
-                             label="camera footprint" if i == 0 else None))
+        ax.add_patch(
+            Polygon(
+                quad,
+                closed=True,
+                fill=False,
+                edgecolor="#3d85c6",
+                lw=0.4,
+                alpha=0.6,
+                label="camera footprint" if i == 0 else None,
+            )
+        )
     others = [leg for leg in an.legs if not leg.is_lane]
     for i, leg in enumerate(others):
-        ax.plot([leg.a[0], leg.b[0]], [leg.a[1], leg.b[1]], color="0.6", lw=0.7, ls=":",
-                label="other legs" if i == 0 else None)
+        ax.plot(
+            [leg.a[0], leg.b[0]],
+            [leg.a[1], leg.b[1]],
+            color="0.6",
+            lw=0.7,
+            ls=":",
+            label="other legs" if i == 0 else None,
+        )
     ax.plot(an.east, an.north, color="#cc0000", lw=1.2, label="flown path")
     if len(an.trigger_en):
         ax.plot(an.trigger_en[:, 0], an.trigger_en[:, 1], "o", ms=2.5, color="#073763", label="camera shots")
@@ -69,15 +99,18 @@ def _shade_lanes(ax, an: Analysis) -> None:
     on = an.on_lane.astype(int)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], on, [0]])))
     for k, (i0, i1) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
-        ax.axvspan(an.t[i0], an.t[i1 - 1], color="#fff2a8", alpha=0.5, lw=0,
-                   label="on lane" if k == 0 else None)
+        ax.axvspan(
+            an.t[i0], an.t[i1 - 1], color="#fff2a8", alpha=0.5, lw=0, label="on lane" if k == 0 else None
+        )
 
 
 def errors(an: Analysis, path: Path, title: str) -> Path:
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
-    rows = [(an.hud_t, an.err_v, "err_V [m/s]", "airspeed - reference"),
-            (an.t, an.err_h, "err_h [m]", "altitude - reference"),
-            (an.t, an.cte, "CTE [m]", "cross-track error")]
+    rows = [
+        (an.hud_t, an.err_v, "err_V [m/s]", "airspeed - reference"),
+        (an.t, an.err_h, "err_h [m]", "altitude - reference"),
+        (an.t, an.cte, "CTE [m]", "cross-track error"),
+    ]
     for ax, (t, y, label, legend) in zip(axes, rows, strict=True):
         _shade_lanes(ax, an)
         ax.plot(t, y, lw=0.9, label=legend)
@@ -136,8 +169,10 @@ def coverage_map(an: Analysis, path: Path, title: str) -> Path | None:
     ax.plot([], [], "s", color="red", label=f"seen fewer than {cov.k} time(s), the plan's minimum")
     ax.set_xlabel("east of home [m]")
     ax.set_ylabel("north of home [m]")
-    ax.set_title(f"{title}\ncoverage {100 * cov.fraction:.2f} % at >= {cov.k} image(s), "
-                 f"{100 * cov.fraction_any:.2f} % seen at least once")
+    ax.set_title(
+        f"{title}\ncoverage {100 * cov.fraction:.2f} % at >= {cov.k} image(s), "
+        f"{100 * cov.fraction_any:.2f} % seen at least once"
+    )
     ax.legend(loc="upper right", fontsize=8)
     ax.set_aspect("equal")
     fig.tight_layout()

@@ -102,8 +102,19 @@ class _MissionTraffic:
             self.count, self.pending = msg.count, {}
         elif kind == "MISSION_ITEM_INT" and self.count is not None:
             self.pending[msg.seq] = MissionItem(
-                msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
-                msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
+                msg.seq,
+                msg.frame,
+                msg.command,
+                msg.current,
+                msg.autocontinue,
+                msg.param1,
+                msg.param2,
+                msg.param3,
+                msg.param4,
+                msg.x,
+                msg.y,
+                msg.z,
+            )
         elif kind == "MISSION_ACK" and msg.type == 0 and self.count is not None:
             if len(self.pending) == self.count:
                 self.complete = [self.pending[i] for i in range(self.count)]
@@ -139,13 +150,27 @@ def extract(messages) -> Flight:
         if hasattr(msg, "time_boot_ms"):
             now = msg.time_boot_ms * 1e-3
         if kind == "GLOBAL_POSITION_INT":
-            pos.add(now, lat=msg.lat * 1e-7, lon=msg.lon * 1e-7, alt=msg.relative_alt * 1e-3,
-                    vn=msg.vx * 1e-2, ve=msg.vy * 1e-2, vd=msg.vz * 1e-2, seq=seq)
+            pos.add(
+                now,
+                lat=msg.lat * 1e-7,
+                lon=msg.lon * 1e-7,
+                alt=msg.relative_alt * 1e-3,
+                vn=msg.vx * 1e-2,
+                ve=msg.vy * 1e-2,
+                vd=msg.vz * 1e-2,
+                seq=seq,
+            )
         elif kind == "ATTITUDE":
             att.add(now, roll=msg.roll, pitch=msg.pitch, yaw=msg.yaw)
         elif kind == "VFR_HUD":
-            hud.add(now, airspeed=msg.airspeed, groundspeed=msg.groundspeed, throttle=msg.throttle / 100.0,
-                    alt=msg.alt, seq=seq)
+            hud.add(
+                now,
+                airspeed=msg.airspeed,
+                groundspeed=msg.groundspeed,
+                throttle=msg.throttle / 100.0,
+                alt=msg.alt,
+                seq=seq,
+            )
         elif kind == "NAV_CONTROLLER_OUTPUT":
             nav.add(now, xtrack=msg.xtrack_error, alt_error=msg.alt_error, aspd_error=msg.aspd_error)
         elif kind == "MISSION_CURRENT":
@@ -160,20 +185,49 @@ def extract(messages) -> Flight:
         elif kind == "HOME_POSITION":
             home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
         elif kind == "CAMERA_FEEDBACK":
-            feedback.append(Trigger(now, msg.lat * 1e-7, msg.lng * 1e-7, msg.alt_rel, math.radians(msg.roll),
-                                    math.radians(msg.pitch), math.radians(msg.yaw)))
+            feedback.append(
+                Trigger(
+                    now,
+                    msg.lat * 1e-7,
+                    msg.lng * 1e-7,
+                    msg.alt_rel,
+                    math.radians(msg.roll),
+                    math.radians(msg.pitch),
+                    math.radians(msg.yaw),
+                )
+            )
         elif kind == "CAMERA_TRIGGER":
             trigger_times.append(now)
         elif kind == "SERVO_OUTPUT_RAW":
-            act.add(now, right=_pwm_to_surface(msg.servo1_raw), left=_pwm_to_surface(msg.servo2_raw),
-                    throttle=_pwm_to_throttle(msg.servo4_raw))
+            act.add(
+                now,
+                right=_pwm_to_surface(msg.servo1_raw),
+                left=_pwm_to_surface(msg.servo2_raw),
+                throttle=_pwm_to_throttle(msg.servo4_raw),
+            )
         elif kind == "HIL_ACTUATOR_CONTROLS":
-            act.add(msg.time_usec * 1e-6, right=msg.controls[0] * SURFACE_FULL_SCALE_RAD,
-                    left=msg.controls[1] * SURFACE_FULL_SCALE_RAD, throttle=msg.controls[3])
+            act.add(
+                msg.time_usec * 1e-6,
+                right=msg.controls[0] * SURFACE_FULL_SCALE_RAD,
+                left=msg.controls[1] * SURFACE_FULL_SCALE_RAD,
+                throttle=msg.controls[3],
+            )
     position, attitude = pos.arrays(), att.arrays()
     triggers = feedback or _interpolate_triggers(trigger_times, position, attitude)
-    return Flight(vehicle, home, position, attitude, hud.arrays(), nav.arrays(), cur.arrays(), act.arrays(),
-                  triggers, traffic.complete, start_t, end_t)
+    return Flight(
+        vehicle,
+        home,
+        position,
+        attitude,
+        hud.arrays(),
+        nav.arrays(),
+        cur.arrays(),
+        act.arrays(),
+        triggers,
+        traffic.complete,
+        start_t,
+        end_t,
+    )
 
 
 def _pwm_to_surface(pwm: float) -> float:
@@ -190,7 +244,16 @@ def _interpolate_triggers(times: list[float], position: dict, attitude: dict) ->
         return []
     t = np.asarray(times)
     yaw = np.unwrap(attitude["yaw"])
-    return [Trigger(float(ti), *(float(v) for v in vals)) for ti, *vals in zip(
-        t, np.interp(t, position["t"], position["lat"]), np.interp(t, position["t"], position["lon"]),
-        np.interp(t, position["t"], position["alt"]), np.interp(t, attitude["t"], attitude["roll"]),
-        np.interp(t, attitude["t"], attitude["pitch"]), np.interp(t, attitude["t"], yaw), strict=True)]
+    return [
+        Trigger(float(ti), *(float(v) for v in vals))
+        for ti, *vals in zip(
+            t,
+            np.interp(t, position["t"], position["lat"]),
+            np.interp(t, position["t"], position["lon"]),
+            np.interp(t, position["t"], position["alt"]),
+            np.interp(t, attitude["t"], attitude["roll"]),
+            np.interp(t, attitude["t"], attitude["pitch"]),
+            np.interp(t, attitude["t"], yaw),
+            strict=True,
+        )
+    ]

@@ -62,14 +62,15 @@ class Proc:
 CROPWING = [sys.executable, "-m", "gcs.cli"]
 
 
-
 def gcs_connection(port: int, timeout: float = 15.0):
     """A pymavlink GCS (255/190) listening on ``port`` that has heard the vehicle's heartbeat."""
     import socket
 
     from pymavlink import mavutil
-    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190,
-                                      dialect="ardupilotmega")
+
+    conn = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{port}", source_system=255, source_component=190, dialect="ardupilotmega"
+    )
     # a 100x run streams fast: a test that pauses reading must not lose datagrams to a full buffer
     conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
     hb = conn.wait_heartbeat(timeout=timeout)
@@ -100,6 +101,7 @@ def collect(conn, kinds, duration: float) -> list:
 def default_survey():
     """The planner's default survey (the paper's field) as MISSION_ITEM_INT-like items (no home)."""
     import gcs.planning as planning
+
     return planning.plan_survey(planning.default_scenario()).items
 
 
@@ -119,8 +121,9 @@ def lane_legs(items) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     return legs
 
 
-def lane_cte(truth_csv, items, home, window_m: float = 15.0,
-             until_s: float = float("inf")) -> tuple[list[float], dict]:
+def lane_cte(
+    truth_csv, items, home, window_m: float = 15.0, until_s: float = float("inf")
+) -> tuple[list[float], dict]:
     """Cross-track errors (m) on the lanes from the sim's ground-truth log, plus per-lane counts.
 
     A truth row counts for a lane when its along-track position lies within the lane; its error is
@@ -129,6 +132,7 @@ def lane_cte(truth_csv, items, home, window_m: float = 15.0,
     """
     import numpy as np
     import pymap3d
+
     data = read_truth(truth_csv)
     n, e = data["north_m"], data["east_m"]
     errors, counts = [], {}
@@ -153,5 +157,6 @@ def read_truth(path):
     import io
 
     import numpy as np
+
     lines = [ln for ln in open(path).read().splitlines() if not ln.startswith("#")]
     return np.genfromtxt(io.StringIO("\n".join(lines)), delimiter=",", names=True)

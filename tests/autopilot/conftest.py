@@ -30,12 +30,22 @@ def procs():
 def autopilot(procs, tmp_path):
     """start(*extra_args, gcs_port=None, state_dir=tmp_path) -> (Proc, gcs_port)."""
 
-    def start(*extra: str, gcs_port: int | None = None, api: str = "none", sim: str | None = None,
-              state_dir=None) -> tuple[Proc, int]:
+    def start(
+        *extra: str, gcs_port: int | None = None, api: str = "none", sim: str | None = None, state_dir=None
+    ) -> tuple[Proc, int]:
         port = gcs_port or free_port()
-        args = ["autopilot", "--gcs", f"udpout:127.0.0.1:{port}", "--api", api,
-                "--sim", sim or f"tcp:127.0.0.1:{free_port(socket.SOCK_STREAM)}",
-                "--state-dir", str(state_dir or tmp_path), *extra]
+        args = [
+            "autopilot",
+            "--gcs",
+            f"udpout:127.0.0.1:{port}",
+            "--api",
+            api,
+            "--sim",
+            sim or f"tcp:127.0.0.1:{free_port(socket.SOCK_STREAM)}",
+            "--state-dir",
+            str(state_dir or tmp_path),
+            *extra,
+        ]
         if "--controller" not in extra:
             args += ["--controller", "pid"]
         return procs(args, r"ready"), port
@@ -48,8 +58,7 @@ def sim(procs):
     """start(*extra) -> (Proc, port): `cropwing sim` listening on a free port."""
 
     def start(*extra: str) -> tuple[Proc, int]:
-        proc = procs(["sim", "--listen", "tcp:127.0.0.1:0", "--speed", "max", *extra],
-                     r"127\.0\.0\.1:(\d+)")
+        proc = procs(["sim", "--listen", "tcp:127.0.0.1:0", "--speed", "max", *extra], r"127\.0\.0\.1:(\d+)")
         return proc, int(proc.match.group(1))
 
     return start

@@ -41,8 +41,9 @@ def test_local_frame_matches_pymap3d():
     assert (n, e, d) == pytest.approx((120.0, -40.0, -100.0), abs=1e-6)
 
 
-@pytest.mark.parametrize("a,b", [((0, 0), (0, 100)), ((0, 0), (100, 0)), ((5, 5), (-95, 5)),
-                                 ((0, 0), (0, -100))])
+@pytest.mark.parametrize(
+    "a,b", [((0, 0), (0, 100)), ((0, 0), (100, 0)), ((5, 5), (-95, 5)), ((0, 0), (0, -100))]
+)
 def test_cross_track_sign_and_east_west_legs(a, b):
     # a point 3 m to the right of the leg, 40 m along it
     chi = math.atan2(b[1] - a[1], b[0] - a[0])
@@ -78,14 +79,14 @@ def test_turn_feed_forward_from_the_waypoints_ahead():
     far = follow_line(line, (-80.0, 0.0), GAINS, 13.5)  # 80 m before the arc: nothing yet
     near = follow_line(line, (-10.0, 0.0), GAINS, 13.5)  # 10 m before, within the 2 s lead
     assert far.roll_ff_rad == 0.0
-    assert near.roll_ff_rad == pytest.approx(math.atan(13.5 ** 2 / (9.80665 * radius)), rel=0.05)
+    assert near.roll_ff_rad == pytest.approx(math.atan(13.5**2 / (9.80665 * radius)), rel=0.05)
 
 
 def test_orbit_course_and_feed_forward():
     orbit = Orbit((0.0, 0.0), 60.0)
     g = follow_orbit(orbit, (60.0, 0.0), 13.5, GAINS)  # on the circle, due north of the centre
     assert g.course_rad == pytest.approx(math.pi / 2)  # clockwise: heading east
-    assert g.roll_ff_rad == pytest.approx(math.atan(13.5 ** 2 / (9.80665 * 60.0)))
+    assert g.roll_ff_rad == pytest.approx(math.atan(13.5**2 / (9.80665 * 60.0)))
     ccw = follow_orbit(Orbit((0.0, 0.0), 60.0, ccw=True), (60.0, 0.0), 13.5, GAINS)
     assert ccw.course_rad == pytest.approx(-math.pi / 2) and ccw.roll_ff_rad < 0
 
@@ -95,8 +96,9 @@ FRAME = LocalFrame(45.0, 8.0, 100.0)
 
 def _wp(seq, north, east, alt=100.0, radius=10.0, cmd=16):
     lat, lon, _ = FRAME.to_geodetic(north, east, 0.0)
-    return MissionItem(seq, 3, cmd, 0, 1, 0.0, radius, 0.0, math.nan, int(round(lat * 1e7)),
-                       int(round(lon * 1e7)), alt)
+    return MissionItem(
+        seq, 3, cmd, 0, 1, 0.0, radius, 0.0, math.nan, int(round(lat * 1e7)), int(round(lon * 1e7)), alt
+    )
 
 
 def _nav(items):
@@ -108,9 +110,14 @@ def _nav(items):
 
 
 def test_navigator_waypoints_jump_speed_camera_and_completion():
-    items = [_wp(0, 100, 0), MissionItem(1, 2, 178, 0, 1, 1, 15.0, -1, 0, 0, 0, 0),
-             MissionItem(2, 2, 206, 0, 1, 20.0, 0, 1, 0, 0, 0, 0), _wp(3, 100, 100),
-             MissionItem(4, 2, 177, 0, 1, 0, 1, 0, 0, 0, 0, 0), _wp(5, 0, 0)]
+    items = [
+        _wp(0, 100, 0),
+        MissionItem(1, 2, 178, 0, 1, 1, 15.0, -1, 0, 0, 0, 0),
+        MissionItem(2, 2, 206, 0, 1, 20.0, 0, 1, 0, 0, 0, 0),
+        _wp(3, 100, 100),
+        MissionItem(4, 2, 177, 0, 1, 0, 1, 0, 0, 0, 0, 0),
+        _wp(5, 0, 0),
+    ]
     nav = Navigator()
     nav.load(_nav(items))
     ev = nav.start(0, 0.0, 0.0, 100.0)
@@ -133,8 +140,12 @@ def test_navigator_waypoints_jump_speed_camera_and_completion():
 def test_navigator_acceptance_radius_scales_with_the_turn():
     # ArduPilot's L1 turn distance: a waypoint the path runs straight through (a lane's start, where
     # the camera switches on) is reached at its perpendicular, a 45 deg turn at half the radius
-    items = [_wp(0, 100, 0), MissionItem(1, 2, 206, 0, 1, 20.0, 0, 1, 0, 0, 0, 0), _wp(2, 200, 0),
-             _wp(3, 300, 100)]
+    items = [
+        _wp(0, 100, 0),
+        MissionItem(1, 2, 206, 0, 1, 20.0, 0, 1, 0, 0, 0, 0),
+        _wp(2, 200, 0),
+        _wp(3, 300, 100),
+    ]
     nav = Navigator()
     nav.load(_nav(items))
     nav.start(0, 0.0, 0.0, 100.0)
@@ -200,15 +211,16 @@ def test_params_ranges_and_file_round_trip():
 def test_frame_reader_survives_garbage_and_split_frames():
     enc = mav.MAVLink(None, srcSystem=1, srcComponent=51)
     sensor = enc.hil_sensor_encode(50000, *[0.5] * 13, 0x1FFF, 0).pack(enc)
-    state = enc.hil_state_quaternion_encode(50000, [1, 0, 0, 0], 0.1, 0, 0, 453721585, 82915845, 230000,
-                                            1350, 0, 0, 1350, 1351, 0, 0, -1000).pack(enc)
+    state = enc.hil_state_quaternion_encode(
+        50000, [1, 0, 0, 0], 0.1, 0, 0, 453721585, 82915845, 230000, 1350, 0, 0, 1350, 1351, 0, 0, -1000
+    ).pack(enc)
     corrupt = bytearray(sensor)
     corrupt[20] ^= 0xFF
     stream = b"junk\xfd\x05" + bytes(corrupt) + state + sensor
     reader = FrameReader((107, 115))
     got = []
     for i in range(0, len(stream), 7):  # arbitrary TCP segmenting
-        got += reader.feed(stream[i:i + 7])
+        got += reader.feed(stream[i : i + 7])
     assert [m for m, _, _ in got] == [115, 107]
     assert got[0][1][8] == 453721585 and got[0][1][15] == 1351
     assert reader.bad >= 1
@@ -245,12 +257,17 @@ def test_camera_distance_trigger():
 
 def test_estimator_recovers_alpha_and_a_steady_wind():
     from autopilot.estimator import TruthEstimator, TruthSample
+
     frame = LocalFrame(45.0, 8.0, 100.0)
     alpha, yaw, tas = math.radians(5.0), math.radians(30.0), 13.5
     wind = (1.0, -2.0)  # m/s north, east
     # level flight, pitch = alpha (no climb), no sideslip: air velocity along the body x-z plane
-    q = (math.cos(yaw / 2) * math.cos(alpha / 2), -math.sin(yaw / 2) * math.sin(alpha / 2),
-         math.cos(yaw / 2) * math.sin(alpha / 2), math.sin(yaw / 2) * math.cos(alpha / 2))
+    q = (
+        math.cos(yaw / 2) * math.cos(alpha / 2),
+        -math.sin(yaw / 2) * math.sin(alpha / 2),
+        math.cos(yaw / 2) * math.sin(alpha / 2),
+        math.sin(yaw / 2) * math.cos(alpha / 2),
+    )
     vel = (tas * math.cos(yaw) + wind[0], tas * math.sin(yaw) + wind[1], 0.0)
     est = TruthEstimator(seed=3)
     for k in range(200):

@@ -36,8 +36,9 @@ SURFACE_LIMIT = math.radians(25.0) + 1e-6
 def start_pair(sim, autopilot, tmp_path, api=None, gcs_port=None, extra=()):
     truth = tmp_path / "truth.csv"
     sim_proc, sim_port = sim("--disturbance", "paper", "--spread", "0.1", "--seed", "1", "--log", str(truth))
-    ap_proc, port = autopilot("--seed", "1", *extra, sim=f"tcp:127.0.0.1:{sim_port}",
-                              api=api or "none", gcs_port=gcs_port)
+    ap_proc, port = autopilot(
+        "--seed", "1", *extra, sim=f"tcp:127.0.0.1:{sim_port}", api=api or "none", gcs_port=gcs_port
+    )
     return sim_proc, ap_proc, port, truth
 
 
@@ -60,11 +61,23 @@ async def _mavsdk_flight(url: str, items):
     for lat, lon, alt, radius, cam in plan_items:
         kwargs = {}
         if cam is not None:
-            kwargs = dict(camera_action=MissionItem.CameraAction.START_PHOTO_DISTANCE if cam > 0
-                          else MissionItem.CameraAction.STOP_PHOTO_DISTANCE, camera_photo_distance_m=cam)
-        mission_items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=alt,
-                                         speed_m_s=speed, is_fly_through=True, acceptance_radius_m=radius,
-                                         **kwargs))
+            kwargs = dict(
+                camera_action=MissionItem.CameraAction.START_PHOTO_DISTANCE
+                if cam > 0
+                else MissionItem.CameraAction.STOP_PHOTO_DISTANCE,
+                camera_photo_distance_m=cam,
+            )
+        mission_items.append(
+            MissionItem(
+                latitude_deg=lat,
+                longitude_deg=lon,
+                relative_altitude_m=alt,
+                speed_m_s=speed,
+                is_fly_through=True,
+                acceptance_radius_m=radius,
+                **kwargs,
+            )
+        )
     plan = MissionPlan(mission_items)
     config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
     async with Mavsdk(config) as mavsdk:
@@ -77,6 +90,7 @@ async def _mavsdk_flight(url: str, items):
             async for health in telemetry.subscribe_health():
                 if health.is_global_position_ok and health.is_home_position_ok:
                     return
+
         await asyncio.wait_for(healthy(), 30)
         await mission.upload_mission(plan)
         await action.arm()
@@ -88,6 +102,7 @@ async def _mavsdk_flight(url: str, items):
                 seen.append((progress.current, progress.total))
                 if progress.total and progress.current == progress.total:
                     return
+
         await asyncio.wait_for(follow(), 120)
         finished = await mission.is_mission_finished()
         downloaded = await mission.download_mission()
@@ -100,18 +115,46 @@ def mavsdk_flight(tmp_path_factory):
     """The default survey flown once by MAVSDK (udpin on a free port), shared by the tests below."""
 
     import gcs.planning as planning
+
     tmp = tmp_path_factory.mktemp("mavsdk")
     truth = tmp / "truth.csv"
     api_port = free_port()
     items = default_survey()
-    sim_args = ["sim", "--listen", "tcp:127.0.0.1:0", "--speed", "max", "--disturbance", "paper",
-                "--spread", "0.1", "--seed", "1", "--log", str(truth)]
+    sim_args = [
+        "sim",
+        "--listen",
+        "tcp:127.0.0.1:0",
+        "--speed",
+        "max",
+        "--disturbance",
+        "paper",
+        "--spread",
+        "0.1",
+        "--seed",
+        "1",
+        "--log",
+        str(truth),
+    ]
     sim_proc = Proc(CROPWING + sim_args, r"127\.0\.0\.1:(\d+)")
     ap_proc = None
     try:
-        ap_args = ["autopilot", "--sim", f"tcp:127.0.0.1:{sim_proc.match.group(1)}", "--gcs", "none",
-                   "--api", f"udpout:127.0.0.1:{api_port}", "--state-dir", str(tmp), "--seed", "1",
-                   "--tlog", str(tmp / "flight.tlog"), "--tlog-plant", str(tmp / "plant.tlog")]
+        ap_args = [
+            "autopilot",
+            "--sim",
+            f"tcp:127.0.0.1:{sim_proc.match.group(1)}",
+            "--gcs",
+            "none",
+            "--api",
+            f"udpout:127.0.0.1:{api_port}",
+            "--state-dir",
+            str(tmp),
+            "--seed",
+            "1",
+            "--tlog",
+            str(tmp / "flight.tlog"),
+            "--tlog-plant",
+            str(tmp / "plant.tlog"),
+        ]
         ap_proc = Proc(CROPWING + ap_args, r"ready")
         result = asyncio.run(_mavsdk_flight(f"udpin://0.0.0.0:{api_port}", items))
     finally:
@@ -119,8 +162,14 @@ def mavsdk_flight(tmp_path_factory):
             ap_proc.stop()
         sim_proc.stop()
     home = planning.plan_survey(planning.default_scenario()).home
-    yield dict(zip(("plan", "downloaded", "seen", "finished"), result, strict=True), items=items, truth=truth,
-               home=home, tlog=tmp / "flight.tlog", plant_tlog=tmp / "plant.tlog")
+    yield dict(
+        zip(("plan", "downloaded", "seen", "finished"), result, strict=True),
+        items=items,
+        truth=truth,
+        home=home,
+        tlog=tmp / "flight.tlog",
+        plant_tlog=tmp / "plant.tlog",
+    )
 
 
 def test_mavsdk_mission_to_the_end_and_download_equal(mavsdk_flight):
@@ -150,7 +199,7 @@ def test_every_lane_flown_surfaces_within_limits(mavsdk_flight):
 def test_lane_cross_track_goal(mavsdk_flight):
     errors, counts = lane_cte(mavsdk_flight["truth"], mavsdk_flight["items"], mavsdk_flight["home"])
     err = np.array(errors)
-    rms, worst = float(np.sqrt(np.mean(err ** 2))), float(np.abs(err).max())
+    rms, worst = float(np.sqrt(np.mean(err**2))), float(np.abs(err).max())
     print(f"lane CTE RMS {rms:.2f} m, max {worst:.2f} m, samples per lane {counts}")
     assert all(c > 250 for c in counts.values()), f"a lane left the 15 m window: {counts}"
     assert rms <= 1.0 and worst <= 3.0, f"lane CTE RMS {rms:.2f} m, max {worst:.2f} m"
@@ -158,6 +207,7 @@ def test_lane_cross_track_goal(mavsdk_flight):
 
 def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
     from pymavlink.dialects.v20 import ardupilotmega as mav
+
     items = default_survey()
     sim_proc, ap_proc, port, truth = start_pair(sim, autopilot, tmp_path, extra=("--controller", "trmpc"))
     conn = gcs_connection(port)
@@ -169,24 +219,49 @@ def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
             assert m.type == 0
             break
         it = items[m.seq]
-        conn.mav.mission_item_int_send(1, 1, it.seq, it.frame, it.command, it.current, it.autocontinue,
-                                       it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, 0)
+        conn.mav.mission_item_int_send(
+            1,
+            1,
+            it.seq,
+            it.frame,
+            it.command,
+            it.current,
+            it.autocontinue,
+            it.param1,
+            it.param2,
+            it.param3,
+            it.param4,
+            it.x,
+            it.y,
+            it.z,
+            0,
+        )
     reached, shots, last = set(), 0, None
 
     def note_reached(m):
         if m.get_type() == "MISSION_ITEM_REACHED":
             reached.add(m.seq)
         return m.get_type() == "HEARTBEAT"
+
     conn.set_mode("AUTO")
-    assert wait_msg(conn, ["HEARTBEAT", "MISSION_ITEM_REACHED"], 5,
-                    lambda m: note_reached(m) and m.custom_mode == 10) is not None
+    assert (
+        wait_msg(
+            conn, ["HEARTBEAT", "MISSION_ITEM_REACHED"], 5, lambda m: note_reached(m) and m.custom_mode == 10
+        )
+        is not None
+    )
     conn.arducopter_arm()
-    assert wait_msg(conn, ["HEARTBEAT", "MISSION_ITEM_REACHED"], 5,
-                    lambda m: note_reached(m) and m.base_mode & 128) is not None
+    assert (
+        wait_msg(
+            conn, ["HEARTBEAT", "MISSION_ITEM_REACHED"], 5, lambda m: note_reached(m) and m.base_mode & 128
+        )
+        is not None
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
-        m = conn.recv_match(type=["MISSION_ITEM_REACHED", "MISSION_CURRENT", "CAMERA_TRIGGER"], blocking=True,
-                            timeout=1)
+        m = conn.recv_match(
+            type=["MISSION_ITEM_REACHED", "MISSION_CURRENT", "CAMERA_TRIGGER"], blocking=True, timeout=1
+        )
         if m is None:
             continue
         if m.get_type() == "MISSION_ITEM_REACHED":
@@ -216,55 +291,100 @@ def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
         if pos is None:
             continue
         import pymap3d
-        n, e, _ = pymap3d.geodetic2ned(pos.lat * 1e-7, pos.lon * 1e-7, 0, home.latitude * 1e-7,
-                                       home.longitude * 1e-7, 0)
+
+        n, e, _ = pymap3d.geodetic2ned(
+            pos.lat * 1e-7, pos.lon * 1e-7, 0, home.latitude * 1e-7, home.longitude * 1e-7, 0
+        )
         if math.hypot(n, e) < 100 and abs(pos.relative_alt * 1e-3 - 100) < 10:
             close = (n, e)
             break
     assert close is not None, "RTL never came back within 100 m of home"
     # GUIDED by DO_REPOSITION (COMMAND_INT, frame 6)
     target = lane_legs(items)[0][0]
-    conn.mav.command_int_send(1, 1, 6, mav.MAV_CMD_DO_REPOSITION, 0, 0, -1, 1, 60, math.nan,
-                              int(target[0] * 1e7), int(target[1] * 1e7), 100.0)
+    conn.mav.command_int_send(
+        1,
+        1,
+        6,
+        mav.MAV_CMD_DO_REPOSITION,
+        0,
+        0,
+        -1,
+        1,
+        60,
+        math.nan,
+        int(target[0] * 1e7),
+        int(target[1] * 1e7),
+        100.0,
+    )
     ack = wait_msg(conn, "COMMAND_ACK", 5, lambda a: a.command == mav.MAV_CMD_DO_REPOSITION)
     assert ack is not None and ack.result == 0
     assert wait_msg(conn, "HEARTBEAT", 5, lambda h: h.custom_mode == 15) is not None
     ap_proc.stop()
     sim_proc.stop()
     import gcs.planning as planning
-    errors, counts = lane_cte(truth, items, planning.plan_survey(planning.default_scenario()).home,
-                              until_s=done.time_boot_ms / 1000.0)
+
+    errors, counts = lane_cte(
+        truth,
+        items,
+        planning.plan_survey(planning.default_scenario()).home,
+        until_s=done.time_boot_ms / 1000.0,
+    )
     err = np.array(errors)
     assert all(c > 250 for c in counts.values()), counts
-    assert np.sqrt(np.mean(err ** 2)) <= 1.0 and np.abs(err).max() <= 3.0
+    assert np.sqrt(np.mean(err**2)) <= 1.0 and np.abs(err).max() <= 3.0
 
 
 def test_mavproxy_wp_load_mode_auto_arm(sim, autopilot, tmp_path):
     import gcs.planning as planning
+
     plan = planning.plan_survey(planning.default_scenario())
     wp = tmp_path / "survey.waypoints"
     home = plan.home
     lines = ["QGC WPL 110", f"0\t1\t0\t16\t0\t0\t0\t0\t{home[0]:.7f}\t{home[1]:.7f}\t{home[2]:.1f}\t1"]
     for i, it in enumerate(plan.items, 1):
-        lines.append("\t".join(str(v) for v in (i, 0, it.frame, it.command, it.param1, it.param2, it.param3,
-                                                 it.param4, f"{it.x * 1e-7:.7f}", f"{it.y * 1e-7:.7f}", it.z,
-                                                 it.autocontinue)))
+        lines.append(
+            "\t".join(
+                str(v)
+                for v in (
+                    i,
+                    0,
+                    it.frame,
+                    it.command,
+                    it.param1,
+                    it.param2,
+                    it.param3,
+                    it.param4,
+                    f"{it.x * 1e-7:.7f}",
+                    f"{it.y * 1e-7:.7f}",
+                    it.z,
+                    it.autocontinue,
+                )
+            )
+        )
     wp.write_text("\n".join(lines) + "\n")
     gcs_port, watch_port = free_port(), free_port()
-    watch = mavutil.mavlink_connection(f"udpin:127.0.0.1:{watch_port}", source_system=254,
-                                       dialect="ardupilotmega")
-    sim_proc, ap_proc, _, _ = start_pair(sim, autopilot, tmp_path, api=f"udpout:127.0.0.1:{watch_port}",
-                                         gcs_port=gcs_port)
+    watch = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{watch_port}", source_system=254, dialect="ardupilotmega"
+    )
+    sim_proc, ap_proc, _, _ = start_pair(
+        sim, autopilot, tmp_path, api=f"udpout:127.0.0.1:{watch_port}", gcs_port=gcs_port
+    )
     assert watch.wait_heartbeat(timeout=10) is not None
     mavproxy = Path(sys.executable).with_name("mavproxy.py")
-    proc = subprocess.Popen([sys.executable, str(mavproxy), f"--master=udpin:127.0.0.1:{gcs_port}",
-                             "--cmd", "set moddebug 0"],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, cwd=tmp_path)
+    proc = subprocess.Popen(
+        [sys.executable, str(mavproxy), f"--master=udpin:127.0.0.1:{gcs_port}", "--cmd", "set moddebug 0"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        cwd=tmp_path,
+    )
     try:
+
         def say(line: str) -> None:
             proc.stdin.write(line + "\n")
             proc.stdin.flush()
+
         time.sleep(4)
         say(f"wp load {wp}")
         # the watcher sees the new mission by MISSION_CURRENT's total

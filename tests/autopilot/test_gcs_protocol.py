@@ -26,9 +26,25 @@ def command(conn, cmd, *params, timeout=3.0):
 def waypoints(n=4, alt=100.0):
     out = []
     for i in range(n):
-        out.append(mav.MAVLink_mission_item_int_message(
-            1, 1, i, 3, 16, 0, 1, 0.0, 10.0, 0.0, math.nan,
-            int((LAT0 + 0.001 * (i // 2)) * 1e7), int((LON0 + 0.001 * (i % 2)) * 1e7), alt, 0))
+        out.append(
+            mav.MAVLink_mission_item_int_message(
+                1,
+                1,
+                i,
+                3,
+                16,
+                0,
+                1,
+                0.0,
+                10.0,
+                0.0,
+                math.nan,
+                int((LAT0 + 0.001 * (i // 2)) * 1e7),
+                int((LON0 + 0.001 * (i % 2)) * 1e7),
+                alt,
+                0,
+            )
+        )
     return out
 
 
@@ -37,8 +53,9 @@ def upload(conn, items, timeout=5.0):
     conn.mav.mission_count_send(1, 1, len(items), 0)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        m = conn.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True,
-                            timeout=0.5)
+        m = conn.recv_match(
+            type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=0.5
+        )
         if m is None:
             continue
         if m.get_type() == "MISSION_ACK":
@@ -139,17 +156,20 @@ def test_mission_round_trip_failed_upload_and_restart(autopilot):
     same_items(download(conn), sent)
     # an upload with a bad frame is refused with the proper result; the old mission stays
     bad = waypoints(3)
-    bad[1] = mav.MAVLink_mission_item_int_message(1, 1, 1, 99, 16, 0, 1, 0, 0, 0, 0, bad[1].x, bad[1].y,
-                                                  50, 0)
+    bad[1] = mav.MAVLink_mission_item_int_message(
+        1, 1, 1, 99, 16, 0, 1, 0, 0, 0, 0, bad[1].x, bad[1].y, 50, 0
+    )
     assert upload(conn, bad) == mav.MAV_MISSION_UNSUPPORTED_FRAME
     same_items(download(conn), sent)
     # a DO_JUMP to nowhere fails the whole-mission check after the last item
-    jump = waypoints(2) + [mav.MAVLink_mission_item_int_message(1, 1, 2, 2, 177, 0, 1, 9, 1, 0, 0, 0, 0, 0,
-                                                                0)]
+    jump = waypoints(2) + [
+        mav.MAVLink_mission_item_int_message(1, 1, 2, 2, 177, 0, 1, 9, 1, 0, 0, 0, 0, 0, 0)
+    ]
     assert upload(conn, jump) == mav.MAV_MISSION_INVALID_PARAM1
     # an unknown NAV command is unsupported; an unknown DO command is accepted verbatim
-    nav = waypoints(1) + [mav.MAVLink_mission_item_int_message(1, 1, 1, 3, 84, 0, 1, 0, 0, 0, 0,
-                                                               sent[0].x, sent[0].y, 50, 0)]
+    nav = waypoints(1) + [
+        mav.MAVLink_mission_item_int_message(1, 1, 1, 3, 84, 0, 1, 0, 0, 0, 0, sent[0].x, sent[0].y, 50, 0)
+    ]
     assert upload(conn, nav) == mav.MAV_MISSION_UNSUPPORTED
     same_items(download(conn), sent)
     # fence and rally: answered with count 0
@@ -185,11 +205,16 @@ def test_modes_without_plant(autopilot):
 def test_cli_help_and_bad_input():
     import subprocess
     import sys as _sys
+
     run = [_sys.executable, "-m", "gcs.cli", "autopilot"]
     out = subprocess.run(run + ["--help"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and "--signing-key" in out.stdout
-    cases = ((["--sim", "udp:nowhere"], "udp:nowhere"), (["--gcs", "udpout:127.0.0.1:99999"], "99999"),
-             (["--set", "WP_RADIUS=5000"], "5000"), (["--set", "NOPE=1"], "NOPE"))
+    cases = (
+        (["--sim", "udp:nowhere"], "udp:nowhere"),
+        (["--gcs", "udpout:127.0.0.1:99999"], "99999"),
+        (["--set", "WP_RADIUS=5000"], "5000"),
+        (["--set", "NOPE=1"], "NOPE"),
+    )
     for bad, word in cases:
         out = subprocess.run(run + bad, capture_output=True, text=True, timeout=60)
         assert out.returncode == 2 and word in out.stderr and out.stderr.count("\n") == 1, (bad, out.stderr)

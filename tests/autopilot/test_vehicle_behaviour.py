@@ -16,8 +16,20 @@ from ap_helpers import collect, gcs_connection, read_truth, wait_msg  # noqa: E4
 
 def _fly_for(sim, autopilot, tmp_path, name, seconds):
     truth = tmp_path / f"{name}.csv"
-    sim_proc, sim_port = sim("--disturbance", "paper", "--spread", "0.1", "--seed", "7", "--turbulence",
-                             "light", "--duration", str(seconds), "--log", str(truth))
+    sim_proc, sim_port = sim(
+        "--disturbance",
+        "paper",
+        "--spread",
+        "0.1",
+        "--seed",
+        "7",
+        "--turbulence",
+        "light",
+        "--duration",
+        str(seconds),
+        "--log",
+        str(truth),
+    )
     ap, port = autopilot("--seed", "7", sim=f"tcp:127.0.0.1:{sim_port}", state_dir=tmp_path / name)
     conn = gcs_connection(port)
     # a loiter keeps the aircraft turning, which exercises every loop
@@ -78,8 +90,9 @@ def test_tcpin_and_udpin_links_answer_their_senders(autopilot, procs):
     links = ap.stderr.split("links=")[1].split()[0].split(",")
     ports = dict(link.split(":")[0::2] for link in links)
     for url in (f"tcp:127.0.0.1:{ports['tcpin']}", f"udpout:127.0.0.1:{ports['udpin']}"):
-        conn = mavutil.mavlink_connection(url, source_system=255, source_component=190,
-                                          dialect="ardupilotmega")
+        conn = mavutil.mavlink_connection(
+            url, source_system=255, source_component=190, dialect="ardupilotmega"
+        )
         conn.mav.heartbeat_send(6, 8, 0, 0, 0)
         assert conn.wait_heartbeat(timeout=5) is not None, url
         conn.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0)
@@ -104,6 +117,7 @@ def test_px4_identity(autopilot):
 
 def test_signing_accepts_only_signed_frames(autopilot, tmp_path):
     import hashlib
+
     key_file = tmp_path / "key.txt"
     key_file.write_text("cropwing test passphrase\n")
     ap, port = autopilot("--signing-key", str(key_file))
@@ -119,6 +133,11 @@ def test_signing_accepts_only_signed_frames(autopilot, tmp_path):
     bad = tmp_path / "empty.txt"
     bad.write_text("")
     import subprocess
-    out = subprocess.run([sys.executable, "-m", "gcs.cli", "autopilot", "--signing-key", str(bad)],
-                         capture_output=True, text=True, timeout=60)
+
+    out = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "autopilot", "--signing-key", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 2 and "empty.txt" in out.stderr

@@ -12,18 +12,53 @@ from autopilot.control.mixing import unmix
 
 def to_state(t) -> VehicleState:
     """sim.plant.Truth -> the controller's VehicleState (same fields, same units)."""
-    return VehicleState(time_s=t.time_s, north_m=t.north_m, east_m=t.east_m, altitude_m=t.altitude_m,
-                        velocity_ned_mps=t.velocity_ned_mps, roll_rad=t.roll_rad, pitch_rad=t.pitch_rad,
-                        yaw_rad=t.yaw_rad, p_radps=t.p_radps, q_radps=t.q_radps, r_radps=t.r_radps,
-                        airspeed_mps=t.airspeed_mps, u_mps=t.u_mps, v_mps=t.v_mps, w_mps=t.w_mps,
-                        alpha_rad=t.alpha_rad, beta_rad=t.beta_rad, course_rad=t.course_rad)
+    return VehicleState(
+        time_s=t.time_s,
+        north_m=t.north_m,
+        east_m=t.east_m,
+        altitude_m=t.altitude_m,
+        velocity_ned_mps=t.velocity_ned_mps,
+        roll_rad=t.roll_rad,
+        pitch_rad=t.pitch_rad,
+        yaw_rad=t.yaw_rad,
+        p_radps=t.p_radps,
+        q_radps=t.q_radps,
+        r_radps=t.r_radps,
+        airspeed_mps=t.airspeed_mps,
+        u_mps=t.u_mps,
+        v_mps=t.v_mps,
+        w_mps=t.w_mps,
+        alpha_rad=t.alpha_rad,
+        beta_rad=t.beta_rad,
+        course_rad=t.course_rad,
+    )
 
 
-def fly_attitude(ctrl, plant, seconds: float, airspeed_ref: float, altitude_ref: float, roll_ref: float,
-                 board_dt: float = 0.05) -> dict[str, np.ndarray]:
+def fly_attitude(
+    ctrl,
+    plant,
+    seconds: float,
+    airspeed_ref: float,
+    altitude_ref: float,
+    roll_ref: float,
+    board_dt: float = 0.05,
+) -> dict[str, np.ndarray]:
     """Fly the inner loops for ``seconds``; returns logs of time, outputs, state deviations and commands."""
-    log = {k: [] for k in ("t", "airspeed", "altitude", "roll", "elevator", "aileron", "throttle", "x_lon",
-                           "x_lat", "surface_raw")}
+    log = {
+        k: []
+        for k in (
+            "t",
+            "airspeed",
+            "altitude",
+            "roll",
+            "elevator",
+            "aileron",
+            "throttle",
+            "x_lon",
+            "x_lat",
+            "surface_raw",
+        )
+    }
     trim = ctrl.artifact.trim
     for _ in range(int(round(seconds / board_dt))):
         s = to_state(plant.truth)
@@ -32,8 +67,22 @@ def fly_attitude(ctrl, plant, seconds: float, airspeed_ref: float, altitude_ref:
         de, da = unmix(cmd.elevon_right_rad, cmd.elevon_left_rad)
         x_lon = (s.u_mps - trim.u_mps, s.alpha_rad - trim.alpha_rad, s.pitch_rad - trim.theta_rad, s.q_radps)
         x_lat = (s.v_mps, s.p_radps, s.r_radps, s.roll_rad)
-        for k, v in zip(log, (s.time_s, s.airspeed_mps, s.altitude_m, s.roll_rad, de, da, cmd.throttle, x_lon,
-                              x_lat, max(abs(cmd.elevon_right_rad), abs(cmd.elevon_left_rad))), strict=True):
+        for k, v in zip(
+            log,
+            (
+                s.time_s,
+                s.airspeed_mps,
+                s.altitude_m,
+                s.roll_rad,
+                de,
+                da,
+                cmd.throttle,
+                x_lon,
+                x_lat,
+                max(abs(cmd.elevon_right_rad), abs(cmd.elevon_left_rad)),
+            ),
+            strict=True,
+        ):
             log[k].append(v)
     assert not plant.truth.crashed
     return {k: np.asarray(v) for k, v in log.items()}

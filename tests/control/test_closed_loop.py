@@ -12,12 +12,19 @@ from sim.airframe import load_airframe
 from sim.plant import Plant, PlantConfig
 
 AIRFRAME = load_airframe("mh850")
-CONTROLLERS = [("pid", {}), ("lqr", {}), ("trmpc", {"variant": "mayne"}), ("trmpc", {"variant": "chisci"}),
-               ("trmpc", {"variant": "paper"})]
+CONTROLLERS = [
+    ("pid", {}),
+    ("lqr", {}),
+    ("trmpc", {"variant": "mayne"}),
+    ("trmpc", {"variant": "chisci"}),
+    ("trmpc", {"variant": "paper"}),
+]
 # (name, airspeed ref, altitude ref, roll ref, logged output, target, step size, settle within s)
-STEPS = [("altitude +10 m", 13.5, 110.0, 0.0, "altitude", 110.0, 10.0, 20.0),
-         ("airspeed +1 m/s", 14.5, 100.0, 0.0, "airspeed", 14.5, 1.0, 20.0),
-         ("roll 20 deg", 13.5, 100.0, math.radians(20), "roll", math.radians(20), math.radians(20), 20.0)]
+STEPS = [
+    ("altitude +10 m", 13.5, 110.0, 0.0, "altitude", 110.0, 10.0, 20.0),
+    ("airspeed +1 m/s", 14.5, 100.0, 0.0, "airspeed", 14.5, 1.0, 20.0),
+    ("roll 20 deg", 13.5, 100.0, math.radians(20), "roll", math.radians(20), math.radians(20), 20.0),
+]
 
 
 IDS = [k + "-" + kw.get("variant", "") for k, kw in CONTROLLERS]

@@ -10,8 +10,9 @@ from autopilot.control.design_cli import main
 
 
 def _run(*args):
-    return subprocess.run([sys.executable, "-m", "gcs.cli", "design", *args], capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "design", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_help():

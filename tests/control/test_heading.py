@@ -18,7 +18,7 @@ def test_integrates_a_small_course_error_on_a_straight():
 
 def test_holds_the_integral_through_a_turn_and_a_large_course_change():
     pi = CoursePI(kp=2.0, ki=1.0, roll_limit_rad=math.radians(35))
-    turn_ff = math.atan(13.5 ** 2 / (9.80665 * 32.2))  # the survey's 30 deg turns
+    turn_ff = math.atan(13.5**2 / (9.80665 * 32.2))  # the survey's 30 deg turns
     for _ in range(40):
         pi.step(0.05, 0.0, 0.05, feedforward_rad=turn_ff)
     assert pi.integral == 0.0

@@ -25,9 +25,16 @@ def test_positive_aileron_is_right_trailing_edge_down():
     assert r > 0 > left
 
 
-@pytest.mark.parametrize("kw, word", [({"kind": "mpc"}, "'mpc'"), ({"variant": "x"}, "'x'"),
-                                      ({"backend": "qpoases"}, "'qpoases'"), ({"weights": "w"}, "'w'"),
-                                      ({"kind": "pid", "gains": {"kp_foo": 1}}, "'kp_foo'")])
+@pytest.mark.parametrize(
+    "kw, word",
+    [
+        ({"kind": "mpc"}, "'mpc'"),
+        ({"variant": "x"}, "'x'"),
+        ({"backend": "qpoases"}, "'qpoases'"),
+        ({"weights": "w"}, "'w'"),
+        ({"kind": "pid", "gains": {"kp_foo": 1}}, "'kp_foo'"),
+    ],
+)
 def test_factory_names_bad_value(kw, word):
     with pytest.raises(ValueError, match=word):
         make_controller(**kw)
@@ -39,12 +46,31 @@ def test_non_finite_input_holds_last_command_and_is_counted(kind):
 
     c = make_controller(kind)
     t = c.artifact.trim
-    good = VehicleState(0.0, 0, 0, 100, (13.5, 0, 0), 0, t.theta_rad, 0, 0, 0, 0, 13.5, t.u_mps, 0, t.w_mps,
-                        t.alpha_rad, 0, 0)
+    good = VehicleState(
+        0.0, 0, 0, 100, (13.5, 0, 0), 0, t.theta_rad, 0, 0, 0, 0, 13.5, t.u_mps, 0, t.w_mps, t.alpha_rad, 0, 0
+    )
     first = c.step(good, Setpoint(13.5, 100, 0.0))
     assert all(type(v) is float for v in (first.elevon_right_rad, first.elevon_left_rad, first.throttle))
-    bad = VehicleState(0.05, 0, 0, math.nan, (13.5, 0, 0), 0, t.theta_rad, 0, 0, 0, 0, 13.5, t.u_mps, 0,
-                       t.w_mps, t.alpha_rad, 0, 0)
+    bad = VehicleState(
+        0.05,
+        0,
+        0,
+        math.nan,
+        (13.5, 0, 0),
+        0,
+        t.theta_rad,
+        0,
+        0,
+        0,
+        0,
+        13.5,
+        t.u_mps,
+        0,
+        t.w_mps,
+        t.alpha_rad,
+        0,
+        0,
+    )
     assert c.step(bad, Setpoint(13.5, 100, 0.0)) == first
     assert c.step(good, Setpoint(math.inf, 100, 0.0)) == first
     assert c.bad_inputs == 2

@@ -37,8 +37,10 @@ def test_two_hundred_seeded_runs(record_property):
     rate = contained / ticks
     record_property("tube_containment_rate", rate)
     record_property("qp_fallbacks", fallbacks)
-    print(f"\n{RUNS} runs: {solves} QPs, {fallbacks} fallbacks, tube containment {100 * rate:.1f} %, "
-          f"max surface {math.degrees(worst_surface):.1f} deg")
+    print(
+        f"\n{RUNS} runs: {solves} QPs, {fallbacks} fallbacks, tube containment {100 * rate:.1f} %, "
+        f"max surface {math.degrees(worst_surface):.1f} deg"
+    )
     assert clips == 0 and worst_surface <= math.radians(25) + 1e-12
     assert solves == RUNS * 2 * int(SECONDS / 0.1)
     # every QP failure was handled by the fallback law (none raised); they must stay rare

@@ -19,8 +19,16 @@ def _feasible_with_margin(mpc: AxisMpc, x: np.ndarray, margin: float) -> bool:
     """True if the QP from deviation x (target 0) stays feasible with every bound tightened by
     ``margin`` (scaled units: a fraction of each constraint's half-range)."""
     zero_x, zero_u = np.zeros(len(mpc.dx)), np.zeros(len(mpc.du))
-    data = QpData(dz0=x / mpc.dx, xs=zero_x, us=zero_u, z_lo=mpc.z_lo + margin, z_hi=mpc.z_hi - margin,
-                  v_lo=mpc.v_lo + margin, v_hi=mpc.v_hi - margin, hf_rhs=mpc._hf_rhs(zero_x, zero_u) - margin)
+    data = QpData(
+        dz0=x / mpc.dx,
+        xs=zero_x,
+        us=zero_u,
+        z_lo=mpc.z_lo + margin,
+        z_hi=mpc.z_hi - margin,
+        v_lo=mpc.v_lo + margin,
+        v_hi=mpc.v_hi - margin,
+        hf_rhs=mpc._hf_rhs(zero_x, zero_u) - margin,
+    )
     return mpc.backend.solve(data).dv0 is not None
 
 
@@ -66,8 +74,26 @@ def test_infeasible_qp_falls_back_without_raising():
     c = make_controller("trmpc")
     trim = c.artifact.trim
     # alpha far outside its box and a huge roll rate: the tightened QP has no solution
-    s = VehicleState(0.0, 0, 0, 100, (13.5, 0, 0), 0.5, trim.theta_rad, 0, 6.0, 2.0, 0, 13.5, trim.u_mps, 9.0,
-                     trim.w_mps, trim.alpha_rad + 0.4, 0, 0)
+    s = VehicleState(
+        0.0,
+        0,
+        0,
+        100,
+        (13.5, 0, 0),
+        0.5,
+        trim.theta_rad,
+        0,
+        6.0,
+        2.0,
+        0,
+        13.5,
+        trim.u_mps,
+        9.0,
+        trim.w_mps,
+        trim.alpha_rad + 0.4,
+        0,
+        0,
+    )
     cmd = c.step(s, Setpoint(13.5, 100, 0.0))
     assert c.status.qp_solves == 2 and c.status.qp_fallbacks >= 1
     assert abs(cmd.elevon_right_rad) <= np.radians(25) and abs(cmd.elevon_left_rad) <= np.radians(25)

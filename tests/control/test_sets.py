@@ -72,14 +72,16 @@ def test_robust_gain_stabilises_every_vertex():
 
 def test_tightening_that_empties_a_constraint_names_it():
     with pytest.raises(sets.DesignError, match="'alpha'"):
-        sets.tighten_box(("u", "alpha"), np.array([-1.0, -0.1]), np.array([1.0, 0.1]), np.array([0.1, 0.2]),
-                         "state")
+        sets.tighten_box(
+            ("u", "alpha"), np.array([-1.0, -0.1]), np.array([1.0, 0.1]), np.array([0.1, 0.2]), "state"
+        )
 
 
 def test_gilbert_tan_on_a_known_system():
     # z+ = 0.5 z in the box |z| <= 1: the box itself is invariant, so no rows are added (k* = 0).
-    h, rhs, src, k = sets.max_invariant_set(np.array([[0.5]]), np.array([[1.0], [-1.0]]),
-                                            np.array([1.0, 1.0]))
+    h, rhs, src, k = sets.max_invariant_set(
+        np.array([[0.5]]), np.array([[1.0], [-1.0]]), np.array([1.0, 1.0])
+    )
     assert k == 0 and sorted(rhs) == [1.0, 1.0] and sorted(src) == [0, 1]
     # A rotation-plus-contraction needs extra rows; the result must be invariant.
     th = 0.7

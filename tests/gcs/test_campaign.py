@@ -20,8 +20,20 @@ def test_aggregate_statistics():
 def test_campaign_two_seeds_is_reproducible_locally_and_on_a_dask_cluster(tmp_path):
     def run(out, *where):
         done = subprocess.run(
-            [sys.executable, "-m", "gcs.cli", "campaign", "--runs", "2", "--seed", "7", "--out", str(out),
-             "--json", *where],
+            [
+                sys.executable,
+                "-m",
+                "gcs.cli",
+                "campaign",
+                "--runs",
+                "2",
+                "--seed",
+                "7",
+                "--out",
+                str(out),
+                "--json",
+                *where,
+            ],
             capture_output=True,
             text=True,
             timeout=300,
@@ -34,8 +46,9 @@ def test_campaign_two_seeds_is_reproducible_locally_and_on_a_dask_cluster(tmp_pa
     assert first["runs"][0]["cte_lane_rms_m"] != first["runs"][1]["cte_lane_rms_m"], "seeds differ"
     assert (tmp_path / "a" / "campaign.png").stat().st_size > 0
     # the same seeds on a real dask scheduler (TCP on loopback, one worker process) give the same flights
-    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1", scheduler_port=0,
-                      dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, host="127.0.0.1", scheduler_port=0, dashboard_address=None
+    ) as cluster:
         again = run(tmp_path / "b", "--scheduler", cluster.scheduler_address)
     assert again["runs"] == first["runs"]
 
@@ -52,8 +65,18 @@ def test_campaign_bad_runs(tmp_path):
 
 def test_campaign_unreachable_scheduler_is_a_clear_failure(tmp_path):
     done = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "campaign", "--runs", "1", "--scheduler", "tcp://127.0.0.1:9",
-         "--out", str(tmp_path)],
+        [
+            sys.executable,
+            "-m",
+            "gcs.cli",
+            "campaign",
+            "--runs",
+            "1",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            "--out",
+            str(tmp_path),
+        ],
         capture_output=True,
         text=True,
         timeout=120,

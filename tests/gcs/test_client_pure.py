@@ -14,14 +14,17 @@ from gcs.mavlink import mavlink
 TARGET = Target(1, 1, 255, 190)
 
 
-@pytest.mark.parametrize("url, device", [
-    ("udpin://0.0.0.0:14550", "udpin:0.0.0.0:14550"),
-    ("udpin:127.0.0.1:0", "udpin:127.0.0.1:0"),
-    ("udpout://127.0.0.1:14580", "udpout:127.0.0.1:14580"),
-    ("tcp://localhost:5760", "tcp:localhost:5760"),
-    ("tcpin://:5760", "tcpin:0.0.0.0:5760"),
-    ("udp://:14540", "udpin:0.0.0.0:14540"),
-])
+@pytest.mark.parametrize(
+    "url, device",
+    [
+        ("udpin://0.0.0.0:14550", "udpin:0.0.0.0:14550"),
+        ("udpin:127.0.0.1:0", "udpin:127.0.0.1:0"),
+        ("udpout://127.0.0.1:14580", "udpout:127.0.0.1:14580"),
+        ("tcp://localhost:5760", "tcp:localhost:5760"),
+        ("tcpin://:5760", "tcpin:0.0.0.0:5760"),
+        ("udp://:14540", "udpin:0.0.0.0:14540"),
+    ],
+)
 def test_urls(url, device):
     assert parse_url(url).device == device
 
@@ -31,8 +34,9 @@ def test_serial_url():
     assert (dev.device, dev.baud) == ("/dev/ttyUSB0", 57600)
 
 
-@pytest.mark.parametrize("bad", ["14550", "carrier:1.2.3.4:5", "udpin:host:port", "udpin:1.2.3.4:99999",
-                                 "serial:/dev/ttyS0"])
+@pytest.mark.parametrize(
+    "bad", ["14550", "carrier:1.2.3.4:5", "udpin:host:port", "udpin:1.2.3.4:99999", "serial:/dev/ttyS0"]
+)
 def test_bad_urls_name_the_value(bad):
     with pytest.raises(BadUrl, match=bad.replace("/", ".")[:5]):
         parse_url(bad)
@@ -68,8 +72,12 @@ def test_param_collector_tracks_missing():
 
 
 def _items(n):
-    return [mavlink.MAVLink_mission_item_int_message(0, 0, i, 3, 16, int(i == 0), 1, 0, 0, 0, math.nan,
-                                                     453728330 + i, 82928610, 100.0, 0) for i in range(n)]
+    return [
+        mavlink.MAVLink_mission_item_int_message(
+            0, 0, i, 3, 16, int(i == 0), 1, 0, 0, 0, math.nan, 453728330 + i, 82928610, 100.0, 0
+        )
+        for i in range(n)
+    ]
 
 
 def _request(seq):

@@ -93,5 +93,6 @@ def test_subscriptions_callback_and_async_iterator(vehicle):
             out.append(msg.get_type())
             if len(out) == 2:
                 return out
+
     kinds = asyncio.run(asyncio.wait_for(first_two(), timeout=10))
     assert set(kinds) <= {"GLOBAL_POSITION_INT", "VFR_HUD"}

@@ -20,8 +20,23 @@ def test_delay_line():
 
 
 def _compare(tmp_path, delay, *extra):
-    run = subprocess.run([sys.executable, "-m", "gcs.cli", "compare", "--hil-delay", delay, "--out",
-                          str(tmp_path), "--json", *extra], capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gcs.cli",
+            "compare",
+            "--hil-delay",
+            delay,
+            "--out",
+            str(tmp_path),
+            "--json",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     return json.loads(run.stdout)
 
@@ -48,6 +63,7 @@ def test_a_board_delay_moves_the_hil_trajectory_and_the_roll_retune_brings_it_ba
     sil, hil, retuned = result["sil"], result["hil"], result["hil_retuned"]
     assert result["discrepancy"]["max_m"] > 0.5
     assert retuned["mission_complete"] and result["discrepancy_retuned"]["ticks"] > 1000
+
     # the delay makes the roll loop ring on the lanes and the tilted footprints lose coverage; the
     # retuned roll weight damps it: both figures end closer to SIL than without the retune
     def off_sil(run, key):
@@ -60,8 +76,10 @@ def test_a_board_delay_moves_the_hil_trajectory_and_the_roll_retune_brings_it_ba
     assert result["discrepancy_retuned"]["path_max_m"] < 3.0
     flown = json.loads((tmp_path / "retuned-artifact.json").read_text())
     assert flown["q_lat_phi"] == result["retune_phi"] == result["retune"]["q_lat_phi"]
-    assert "artifact=" + str(tmp_path / "retuned-artifact.json") in (
-        tmp_path / "hil-retuned" / "autopilot.log").read_text()
+    assert (
+        "artifact=" + str(tmp_path / "retuned-artifact.json")
+        in (tmp_path / "hil-retuned" / "autopilot.log").read_text()
+    )
     assert len(result["plots"]) == 3 and all((tmp_path / p).stat().st_size > 0 for p in result["plots"])
 
 
@@ -80,18 +98,28 @@ def test_the_roll_weight_override_changes_the_lateral_design_and_its_hash():
     assert from_json(to_json(retuned)).q_lat_phi == 4.0 and from_json(to_json(base)).q_lat_phi == 1.0
 
 
-@pytest.mark.parametrize("args", [["design", "--q-lat-phi", "-2", "--out", "x.json"],
-                                  ["design", "--q-lat-phi", "2"],
-                                  ["compare", "--retune-phi", "abc"],
-                                  ["compare", "--retune-phi", "0.5", "--controller", "pid"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["design", "--q-lat-phi", "-2", "--out", "x.json"],
+        ["design", "--q-lat-phi", "2"],
+        ["compare", "--retune-phi", "abc"],
+        ["compare", "--retune-phi", "0.5", "--controller", "pid"],
+    ],
+)
 def test_bad_retune_factor_is_exit_2_naming_it(tmp_path, args):
-    run = subprocess.run([sys.executable, "-m", "gcs.cli", *args], capture_output=True, text=True, timeout=60,
-                         cwd=tmp_path)
+    run = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", *args], capture_output=True, text=True, timeout=60, cwd=tmp_path
+    )
     assert run.returncode == 2 and args[2] in run.stderr and run.stdout == ""
     assert not (tmp_path / "x.json").exists()
 
 
 def test_compare_bad_delay(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "gcs.cli", "compare", "--hil-delay", "0.07", "--out",
-                          str(tmp_path / "o")], capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "compare", "--hil-delay", "0.07", "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 2 and "0.07" in run.stderr

@@ -25,8 +25,23 @@ def _ll(e, n):
 
 def _wp(seq, e, n, alt=ALT):
     lat, lon = _ll(e, n)
-    return mavlink.MAVLink_mission_item_int_message(1, 1, seq, 3, 16, int(seq == 0), 1, 0, 0, 0, math.nan,
-                                                    int(round(lat * 1e7)), int(round(lon * 1e7)), alt, 0)
+    return mavlink.MAVLink_mission_item_int_message(
+        1,
+        1,
+        seq,
+        3,
+        16,
+        int(seq == 0),
+        1,
+        0,
+        0,
+        0,
+        math.nan,
+        int(round(lat * 1e7)),
+        int(round(lon * 1e7)),
+        alt,
+        0,
+    )
 
 
 def _do(seq, command, p1, p2=0.0):
@@ -40,8 +55,9 @@ def _mission():
         e0, e1 = (0.0, 100.0) if lane % 2 == 0 else (100.0, 0.0)
         items += [_wp(seq, e0, n), _do(seq + 1, 206, 10.0), _wp(seq + 2, e1, n), _do(seq + 3, 206, 0.0)]
         seq += 4
-    return [_do(0, 178, 0, SPEED)] + [type(m)(*[getattr(m, f) if f != "seq" else m.seq + 1
-                                               for f in m.fieldnames]) for m in items]
+    return [_do(0, 178, 0, SPEED)] + [
+        type(m)(*[getattr(m, f) if f != "seq" else m.seq + 1 for f in m.fieldnames]) for m in items
+    ]
 
 
 def _flight_messages(offset=0.5, alt_error=2.0, roll=0.0, speed_error=0.3):
@@ -51,9 +67,13 @@ def _flight_messages(offset=0.5, alt_error=2.0, roll=0.0, speed_error=0.3):
     gcs = [mavlink.MAVLink_mission_count_message(1, 1, len(mission), 0)] + mission
     msgs += [received(m, 255, 190) for m in gcs]
     msgs.append(received(mavlink.MAVLink_mission_ack_message(255, 190, 0, 0)))
-    msgs.append(received(mavlink.MAVLink_home_position_message(int(HOME[0] * 1e7), int(HOME[1] * 1e7),
-                                                               int(HOME[2] * 1000), 0, 0, 0, [1, 0, 0, 0],
-                                                               0, 0, 0, 0)))
+    msgs.append(
+        received(
+            mavlink.MAVLink_home_position_message(
+                int(HOME[0] * 1e7), int(HOME[1] * 1e7), int(HOME[2] * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0, 0
+            )
+        )
+    )
     t = 0.0
     lanes = [(0.0, 100.0, 10.0, 3), (100.0, 0.0, 30.0, 7), (0.0, 100.0, 50.0, 11)]
     img = 0
@@ -67,16 +87,47 @@ def _flight_messages(offset=0.5, alt_error=2.0, roll=0.0, speed_error=0.3):
             right = -direction  # right of an eastbound track is south
             lat, lon = _ll(float(e), n + right * offset)
             ms = int(round(t * 1000))
-            msgs.append(received(mavlink.MAVLink_global_position_int_message(
-                ms, int(round(lat * 1e7)), int(round(lon * 1e7)), int((HOME[2] + ALT + alt_error) * 1000),
-                int((ALT + alt_error) * 1000), 0, int(direction * SPEED * 100), 0, 9000)))
+            msgs.append(
+                received(
+                    mavlink.MAVLink_global_position_int_message(
+                        ms,
+                        int(round(lat * 1e7)),
+                        int(round(lon * 1e7)),
+                        int((HOME[2] + ALT + alt_error) * 1000),
+                        int((ALT + alt_error) * 1000),
+                        0,
+                        int(direction * SPEED * 100),
+                        0,
+                        9000,
+                    )
+                )
+            )
             msgs.append(received(mavlink.MAVLink_attitude_message(ms, roll, 0.0, yaw, 0, 0, 0)))
-            msgs.append(received(mavlink.MAVLink_vfr_hud_message(SPEED + speed_error, SPEED, 90, 50,
-                                                                 ALT + alt_error, 0)))
+            msgs.append(
+                received(
+                    mavlink.MAVLink_vfr_hud_message(SPEED + speed_error, SPEED, 90, 50, ALT + alt_error, 0)
+                )
+            )
             if (e - next_shot) * direction >= -1e-6:
-                msgs.append(received(mavlink.MAVLink_camera_feedback_message(
-                    int(t * 1e6), 1, 0, img, int(round(lat * 1e7)), int(round(lon * 1e7)), 0,
-                    ALT + alt_error, math.degrees(roll), 0.0, math.degrees(yaw), 0, 0)))
+                msgs.append(
+                    received(
+                        mavlink.MAVLink_camera_feedback_message(
+                            int(t * 1e6),
+                            1,
+                            0,
+                            img,
+                            int(round(lat * 1e7)),
+                            int(round(lon * 1e7)),
+                            0,
+                            ALT + alt_error,
+                            math.degrees(roll),
+                            0.0,
+                            math.degrees(yaw),
+                            0,
+                            0,
+                        )
+                    )
+                )
                 img += 1
                 next_shot += direction * 10.0
             t += 0.1
@@ -98,8 +149,9 @@ def test_extract_finds_vehicle_mission_and_shots():
 
 
 def test_lane_cte_alt_and_speed_errors_are_the_flown_offsets():
-    an = analyse(extract(_flight_messages(offset=0.5, alt_error=2.0, speed_error=0.3)),
-                 Survey(FIELD, FOV, 0.1, 0.1))
+    an = analyse(
+        extract(_flight_messages(offset=0.5, alt_error=2.0, speed_error=0.3)), Survey(FIELD, FOV, 0.1, 0.1)
+    )
     s = an.summary
     assert s["lanes"] == 3 and s["lanes_flown"] == 3
     assert s["cte_lane_rms_m"] == pytest.approx(0.5, abs=0.02)
@@ -114,8 +166,10 @@ def test_coverage_full_when_on_track_and_holes_when_banked():
     level = analyse(extract(_flight_messages(offset=0.0, alt_error=0.0)), Survey(FIELD, FOV, 0.1, 0.1))
     assert level.summary["coverage_pct"] > 99.0
     # 10 deg of bank shifts every footprint ~17.6 m sideways: the southern edge goes unseen
-    banked = analyse(extract(_flight_messages(offset=0.0, alt_error=0.0, roll=math.radians(10))),
-                     Survey(FIELD, FOV, 0.1, 0.1))
+    banked = analyse(
+        extract(_flight_messages(offset=0.0, alt_error=0.0, roll=math.radians(10))),
+        Survey(FIELD, FOV, 0.1, 0.1),
+    )
     assert banked.summary["coverage_pct"] < level.summary["coverage_pct"] - 10
 
 

@@ -12,10 +12,11 @@ from gcs.tlog import TlogWriter, read_tlog
 
 def _packets():
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-    msgs = [mavlink.MAVLink_heartbeat_message(1, 3, 129, 10, 4, 3),
-            mavlink.MAVLink_global_position_int_message(1500, 453728330, 82928610, 230000, 100000,
-                                                        1, 2, 3, 90),
-            mavlink.MAVLink_nav_controller_output_message(0, 0, 90, 90, 50, 0.5, -0.25, 1.75)]
+    msgs = [
+        mavlink.MAVLink_heartbeat_message(1, 3, 129, 10, 4, 3),
+        mavlink.MAVLink_global_position_int_message(1500, 453728330, 82928610, 230000, 100000, 1, 2, 3, 90),
+        mavlink.MAVLink_nav_controller_output_message(0, 0, 90, 90, 50, 0.5, -0.25, 1.75),
+    ]
     return [m.pack(mav) for m in msgs]
 
 
@@ -27,7 +28,7 @@ def test_record_layout_and_readers(tmp_path):
             log.write(1_700_000_000_000_000 + i * 1000, packet)
     raw = path.read_bytes()
     assert struct.unpack(">Q", raw[:8])[0] == 1_700_000_000_000_000
-    assert raw[8:8 + len(packets[0])] == packets[0]
+    assert raw[8 : 8 + len(packets[0])] == packets[0]
 
     msgs = list(read_tlog(path))
     assert [m.get_type() for m in msgs] == ["HEARTBEAT", "GLOBAL_POSITION_INT", "NAV_CONTROLLER_OUTPUT"]
@@ -46,6 +47,11 @@ def test_mavlogdump_reads_it(tmp_path):
     beside_python = Path(sys.executable).parent / "mavlogdump.py"
     tool = str(beside_python) if beside_python.exists() else shutil.which("mavlogdump.py")
     assert tool, "mavlogdump.py (pymavlink) is not installed"
-    out = subprocess.run([sys.executable, tool, "--types", "NAV_CONTROLLER_OUTPUT", str(path)],
-                         capture_output=True, text=True, timeout=60, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, tool, "--types", "NAV_CONTROLLER_OUTPUT", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    ).stdout
     assert "NAV_CONTROLLER_OUTPUT" in out and "xtrack_error : 1.75" in out

@@ -30,8 +30,13 @@ gsd_cm = 5.0
 
 def test_default_run_prints_one_json_object(tmp_path):
     out = tmp_path / "plan"
-    proc = subprocess.run([sys.executable, "-m", "gcs.cli", "plan", "--json", "--out", str(out)],
-                          capture_output=True, text=True, timeout=120, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "plan", "--json", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["lanes"] == 8 and summary["coverage_pct"] == 100.0
@@ -133,18 +138,25 @@ def test_gsd_above_the_maximum_altitude(tmp_path, capsys, write_geojson, shapes)
     field = write_geojson(shapes.polygon([(0, 0), (400, 0), (400, 300), (0, 300)]))
     scen = tmp_path / "camera.toml"
     scen.write_text(CAMERA_TOML.format(field=field.name))
-    _bad(tmp_path, capsys, ["--scenario", str(scen), "--gsd", "10"],
-         "GSD 10 cm/px needs 144.0 m altitude, above the maximum 120 m")
+    _bad(
+        tmp_path,
+        capsys,
+        ["--scenario", str(scen), "--gsd", "10"],
+        "GSD 10 cm/px needs 144.0 m altitude, above the maximum 120 m",
+    )
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--angle", "north"], "--angle 'north' is not 'auto' or a number"),
-    (["--alt", "-5"], "altitude_m must be a positive number, got -5.0"),
-    (["--wind", "20"], "max_wind_mps 20.0 must be >= 0 and below the airspeed"),
-    (["--scenario", "nope.toml"], "scenario file 'nope.toml' does not exist"),
-    (["nope.geojson"], "field file 'nope.geojson' does not exist"),
-    (["--alt", "100", "--gsd", "3"], "not allowed with argument"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--angle", "north"], "--angle 'north' is not 'auto' or a number"),
+        (["--alt", "-5"], "altitude_m must be a positive number, got -5.0"),
+        (["--wind", "20"], "max_wind_mps 20.0 must be >= 0 and below the airspeed"),
+        (["--scenario", "nope.toml"], "scenario file 'nope.toml' does not exist"),
+        (["nope.geojson"], "field file 'nope.geojson' does not exist"),
+        (["--alt", "100", "--gsd", "3"], "not allowed with argument"),
+    ],
+)
 def test_bad_arguments(tmp_path, capsys, argv, message):
     if argv[0] == "--alt" and "--gsd" in argv:
         with pytest.raises(SystemExit) as exc:

@@ -22,13 +22,29 @@ def test_formats_read_the_same_field(tmp_path, shapes, write_geojson):
         f"<outerBoundaryIs><LinearRing><coordinates>{_ring_text(poly)}</coordinates></LinearRing>"
         "</outerBoundaryIs><innerBoundaryIs><LinearRing><coordinates>"
         + " ".join(f"{x:.9f},{y:.9f},0" for x, y in hole.coords)
-        + "</coordinates></LinearRing></innerBoundaryIs></Polygon></Placemark></kml>")
+        + "</coordinates></LinearRing></innerBoundaryIs></Polygon></Placemark></kml>"
+    )
     wkt = tmp_path / "f.wkt"
     wkt.write_text("SRID=4326;" + poly.wkt)
     plan = tmp_path / "f.plan"
-    plan.write_text(json.dumps({"fileType": "Plan", "version": 1, "mission": {"version": 2, "items": [
-        {"type": "ComplexItem", "complexItemType": "survey",
-         "polygon": [[y, x] for x, y in list(poly.exterior.coords)[:-1]]}]}}))
+    plan.write_text(
+        json.dumps(
+            {
+                "fileType": "Plan",
+                "version": 1,
+                "mission": {
+                    "version": 2,
+                    "items": [
+                        {
+                            "type": "ComplexItem",
+                            "complexItemType": "survey",
+                            "polygon": [[y, x] for x, y in list(poly.exterior.coords)[:-1]],
+                        }
+                    ],
+                },
+            }
+        )
+    )
     geo = read_field(write_geojson(poly))
     for path in (kml, wkt):
         assert read_field(path).symmetric_difference(geo).area < 1e-11  # 9 decimals in the file

@@ -13,8 +13,14 @@ R = turn_radius_m(13.5, 0.0, 30.0)
 
 def _problem(n, spacing=20.0, length=300.0, jitter=0.0, seed=0):
     rng = np.random.default_rng(seed)
-    lanes = [Lane(k, (float(rng.uniform(-jitter, jitter)), spacing * k),
-                  (length + float(rng.uniform(-jitter, jitter)), spacing * k)) for k in range(n)]
+    lanes = [
+        Lane(
+            k,
+            (float(rng.uniform(-jitter, jitter)), spacing * k),
+            (length + float(rng.uniform(-jitter, jitter)), spacing * k),
+        )
+        for k in range(n)
+    ]
     entries, exits = _states(lanes, 10.0)
     cost = dubins.lengths(exits[:, None, :], entries[None, :, :], R)
     idx = np.arange(2 * n)
@@ -24,6 +30,7 @@ def _problem(n, spacing=20.0, length=300.0, jitter=0.0, seed=0):
 
 def _brute(cost, zero, n):
     import itertools
+
     best = np.inf
     c = cost.tolist()
     for perm in itertools.permutations(range(n)):

@@ -34,8 +34,14 @@ def test_invariants_on_random_fields(seed, shapes):
     holes = []
     outer = Polygon(ring)
     centre = outer.representative_point()
-    hole = Polygon([(centre.x - 15, centre.y - 15), (centre.x + 15, centre.y - 15),
-                    (centre.x + 15, centre.y + 15), (centre.x - 15, centre.y + 15)])
+    hole = Polygon(
+        [
+            (centre.x - 15, centre.y - 15),
+            (centre.x + 15, centre.y - 15),
+            (centre.x + 15, centre.y + 15),
+            (centre.x - 15, centre.y + 15),
+        ]
+    )
     if seed % 2 and outer.buffer(-5).contains(hole):
         holes = [list(hole.exterior.coords)[:-1]]
     plan = plan_survey(default_scenario(), shapes.polygon(ring, holes))

@@ -18,8 +18,12 @@ class SimProcess:
     """A running `cropwing sim` child; stderr lines are collected by a reader thread."""
 
     def __init__(self, args: list[str]):
-        self.proc = subprocess.Popen([sys.executable, "-m", "gcs.cli", "sim", *args], stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "gcs.cli", "sim", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         self.lines: queue.Queue[str] = queue.Queue()
         self.stderr: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -78,10 +82,12 @@ class HilClient:
     def heartbeat(self) -> None:
         self.send(self.mav.heartbeat_encode(1, 0, 0, 0, 0).pack(self.mav))
 
-    def actuators(self, time_usec: int, right: float = -0.5259, left: float = -0.5259,
-                  throttle: float = 0.79) -> bytes:
-        frame = self.mav.hil_actuator_controls_encode(time_usec, [right, left, 0.0, throttle] + [0.0] * 12,
-                                                      129, 1).pack(self.mav)
+    def actuators(
+        self, time_usec: int, right: float = -0.5259, left: float = -0.5259, throttle: float = 0.79
+    ) -> bytes:
+        frame = self.mav.hil_actuator_controls_encode(
+            time_usec, [right, left, 0.0, throttle] + [0.0] * 12, 129, 1
+        ).pack(self.mav)
         self.send(frame)
         return frame
 

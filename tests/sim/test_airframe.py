@@ -20,8 +20,9 @@ def test_bundled_airframes_load_with_their_published_values():
     # the surrogate keeps the Zagi's dimensionless derivatives, but for its fins' directional ones
     zagi = load_airframe("zagi")
     assert mh.longitudinal == zagi.longitudinal
-    assert {k: v for k, v in mh.lateral.items() if k not in FIN_KEYS} == \
-        {k: v for k, v in zagi.lateral.items() if k not in FIN_KEYS}
+    assert {k: v for k, v in mh.lateral.items() if k not in FIN_KEYS} == {
+        k: v for k, v in zagi.lateral.items() if k not in FIN_KEYS
+    }
     assert zagi.mass_kg == 1.56 and zagi.longitudinal["c_m_alpha"] == -0.5675
     aero = load_airframe("aerosonde")
     assert aero.mass_kg == 11.0 and aero.propulsion_model == "motor_prop"
@@ -33,8 +34,12 @@ def test_surrogate_fins_give_the_documented_increments():
     # 0.25 m, lift slope 2.5 /rad, centroid in the wing plane
     mh, zagi = load_airframe("mh850"), load_airframe("zagi")
     a_sv, arm = 2.5 * 0.05, 0.25 / mh.span_m
-    expected = {"c_y_beta": -a_sv, "c_y_r": 2 * a_sv * arm, "c_n_beta": a_sv * arm,
-                "c_n_r": -2 * a_sv * arm ** 2}
+    expected = {
+        "c_y_beta": -a_sv,
+        "c_y_r": 2 * a_sv * arm,
+        "c_n_beta": a_sv * arm,
+        "c_n_r": -2 * a_sv * arm**2,
+    }
     for key, increment in expected.items():
         assert mh.lateral[key] - zagi.lateral[key] == pytest.approx(increment, abs=1e-5), key
 
@@ -69,17 +74,20 @@ def _broken(tmp_path, old: str, new: str):
     return msg
 
 
-@pytest.mark.parametrize(("old", "new", "field"), [
-    ("mass_kg = 1.0", "", "mass.mass_kg"),                      # missing
-    ("mass_kg = 1.0", "mass_kg = -1.0", "mass.mass_kg"),        # out of range
-    ("mass_kg = 1.0", 'mass_kg = "heavy"', "mass.mass_kg"),     # wrong type
-    ("mass_kg = 1.0", "mass_g = 1000.0", "mass.mass_g"),        # wrong unit in the key
-    ("oswald = 0.9", "oswald = 1.7", "geometry.oswald"),
-    ('drag_model = "polar"', 'drag_model = "magic"', "longitudinal.drag_model"),
-    ("surface_limit_deg = 25.0", "surface_limit_rad = 0.43", "actuators.surface_limit_rad"),
-    ('model = "kmotor"', 'model = "rocket"', "propulsion.model"),
-    ("k_motor_mps = 25.0", "", "propulsion.k_motor_mps"),
-])
+@pytest.mark.parametrize(
+    ("old", "new", "field"),
+    [
+        ("mass_kg = 1.0", "", "mass.mass_kg"),  # missing
+        ("mass_kg = 1.0", "mass_kg = -1.0", "mass.mass_kg"),  # out of range
+        ("mass_kg = 1.0", 'mass_kg = "heavy"', "mass.mass_kg"),  # wrong type
+        ("mass_kg = 1.0", "mass_g = 1000.0", "mass.mass_g"),  # wrong unit in the key
+        ("oswald = 0.9", "oswald = 1.7", "geometry.oswald"),
+        ('drag_model = "polar"', 'drag_model = "magic"', "longitudinal.drag_model"),
+        ("surface_limit_deg = 25.0", "surface_limit_rad = 0.43", "actuators.surface_limit_rad"),
+        ('model = "kmotor"', 'model = "rocket"', "propulsion.model"),
+        ("k_motor_mps = 25.0", "", "propulsion.k_motor_mps"),
+    ],
+)
 def test_bad_field_is_named(tmp_path, old, new, field):
     assert field in _broken(tmp_path, old, new)
 

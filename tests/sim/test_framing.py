@@ -13,8 +13,24 @@ from sim.framing import FrameScanner
 def test_encoder_bytes_equal_pymavlink():
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=51)
     enc = mf.Encoder(1, 51)
-    values = (123456789, 0.1, -0.2, -9.8, 0.01, 0.02, -0.03, 0.2, 0.01, 0.4, 985.5, 1.1, 229.0, 13.5,
-              0x1FFF, 0)
+    values = (
+        123456789,
+        0.1,
+        -0.2,
+        -9.8,
+        0.01,
+        0.02,
+        -0.03,
+        0.2,
+        0.01,
+        0.4,
+        985.5,
+        1.1,
+        229.0,
+        13.5,
+        0x1FFF,
+        0,
+    )
     for k in range(3):  # pymavlink advances its sequence number in send(), not pack()
         ours = enc.frame(mf.MSG_HIL_SENSOR, mf.HIL_SENSOR.pack(*values))
         mav.seq = k
@@ -24,8 +40,27 @@ def test_encoder_bytes_equal_pymavlink():
     mav.seq = 3
     theirs = mav.hil_gps_encode(gps[0], gps[11], *gps[1:11], gps[12], gps[13], gps[14]).pack(mav)
     assert ours == theirs
-    q = (50_000, 0.99, 0.01, 0.04, 0.0, 0.1, 0.2, 0.3, 453721585, 82915845, 230_000, 1350, 1, -2, 1320, 1350,
-         80, -3, -995)
+    q = (
+        50_000,
+        0.99,
+        0.01,
+        0.04,
+        0.0,
+        0.1,
+        0.2,
+        0.3,
+        453721585,
+        82915845,
+        230_000,
+        1350,
+        1,
+        -2,
+        1320,
+        1350,
+        80,
+        -3,
+        -995,
+    )
     ours = enc.frame(mf.MSG_HIL_STATE_QUATERNION, mf.HIL_STATE_QUATERNION.pack(*q))
     mav.seq = 4
     assert ours == mav.hil_state_quaternion_encode(q[0], list(q[1:5]), *q[5:]).pack(mav)

@@ -59,8 +59,9 @@ def test_board_period_is_configurable(sim_process, hil_client):
 
 
 def _record(sim_process, hil_client, seed: int, ticks: int = 120) -> bytes:
-    sim = sim_process(*FAST, "--seed", str(seed), "--turbulence", "moderate", "--disturbance", "paper",
-                      "--spread", "0.1")
+    sim = sim_process(
+        *FAST, "--seed", str(seed), "--turbulence", "moderate", "--disturbance", "paper", "--spread", "0.1"
+    )
     client = hil_client(sim.wait_ready())
     client.heartbeat()
     for k in range(ticks):
@@ -214,22 +215,29 @@ def test_serial_link_on_a_pty(sim_process):
 
 
 def _sim_cli(*args):
-    return subprocess.run([sys.executable, "-m", "gcs.cli", "sim", *args], capture_output=True, text=True,
-                          timeout=60)
+    return subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "sim", *args], capture_output=True, text=True, timeout=60
+    )
 
 
-@pytest.mark.parametrize(("args", "needle"), [
-    (["--wind", "1,2"], "'1,2'"),
-    (["--listen", "udp:127.0.0.1:5"], "udp:127.0.0.1:5"),
-    (["--speed", "fast"], "fast"),
-    (["--turbulence", "hurricane"], "hurricane"),
-    (["--board-period", "0.033"], "0.033"),
-    (["--home", "95,8,100"], "95"),
-    (["--log", "out.txt"], "out.txt"),
-])
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--wind", "1,2"], "'1,2'"),
+        (["--listen", "udp:127.0.0.1:5"], "udp:127.0.0.1:5"),
+        (["--speed", "fast"], "fast"),
+        (["--turbulence", "hurricane"], "hurricane"),
+        (["--board-period", "0.033"], "0.033"),
+        (["--home", "95,8,100"], "95"),
+        (["--log", "out.txt"], "out.txt"),
+    ],
+)
 def test_bad_server_options_exit_2_naming_the_value(args, needle):
-    r = _sim_cli(*args, "--listen" if "--listen" not in args else "--seed",
-                 "tcp:127.0.0.1:0" if "--listen" not in args else "1")
+    r = _sim_cli(
+        *args,
+        "--listen" if "--listen" not in args else "--seed",
+        "tcp:127.0.0.1:0" if "--listen" not in args else "1",
+    )
     assert r.returncode == 2, r.stderr
     assert needle in r.stderr and r.stderr.strip().count("\n") == 0
 

@@ -70,7 +70,8 @@ def test_surfaces_are_limited_and_rate_limited():
     for _ in range(20):
         t = p.step(math.radians(60), math.radians(-60), -0.5, duration=0.01)
     assert t.elevon_right_rad == pytest.approx(math.radians(25)) and t.elevon_left_rad == pytest.approx(
-        math.radians(-25))
+        math.radians(-25)
+    )
     assert t.throttle == 0.0
     with pytest.raises(ValueError, match="nan"):
         p.step(float("nan"), 0.0, 0.5)

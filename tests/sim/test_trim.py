@@ -51,8 +51,9 @@ def test_no_trim_beyond_the_propeller():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "gcs.cli", "sim", *args], capture_output=True, text=True,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "sim", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 def test_trim_and_linearize_cli_json():
@@ -69,8 +70,12 @@ def test_trim_and_linearize_cli_json():
 
 
 def test_trim_cli_bad_input_exits_2_with_one_line():
-    for args, needle in ((["trim", "--speed", "fast"], "fast"), (["trim", "--airframe", "nope"], "nope"),
-                         (["linearize", "--ts", "-1"], "-1"), (["trim", "--speed", "60"], "throttle")):
+    for args, needle in (
+        (["trim", "--speed", "fast"], "fast"),
+        (["trim", "--airframe", "nope"], "nope"),
+        (["linearize", "--ts", "-1"], "-1"),
+        (["trim", "--speed", "60"], "throttle"),
+    ):
         r = _cli(*args)
         assert r.returncode == 2, (args, r.stderr)
         assert needle in r.stderr and r.stderr.strip().count("\n") == 0 and r.stdout == ""

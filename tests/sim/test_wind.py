@@ -75,8 +75,19 @@ def test_paper_disturbance_is_uniform_within_w_long_and_w_lat():
         phi0, theta0, _ = dyn.quat_to_euler(*base[6:10])
         phi1, theta1, _ = dyn.quat_to_euler(*x[6:10])
         alpha0, alpha1 = math.atan2(base[5], base[3]), math.atan2(x[5], x[3])
-        deltas.append([x[3] - base[3], alpha1 - alpha0, theta1 - theta0, x[11] - base[11], base[2] - x[2],
-                       x[4] - base[4], x[10] - base[10], x[12] - base[12], phi1 - phi0])
+        deltas.append(
+            [
+                x[3] - base[3],
+                alpha1 - alpha0,
+                theta1 - theta0,
+                x[11] - base[11],
+                base[2] - x[2],
+                x[4] - base[4],
+                x[10] - base[10],
+                x[12] - base[12],
+                phi1 - phi0,
+            ]
+        )
     d = np.abs(np.array(deltas))
     bounds = np.array(W_LONG + W_LAT)
     assert np.all(d.max(axis=0) <= bounds * (1 + 1e-6))

@@ -23,11 +23,20 @@ def dare_gain(ad: np.ndarray, bd: np.ndarray, q: np.ndarray, r: np.ndarray) -> t
     return 0.5 * (p + p.T), k
 
 
-def design_axis(states: tuple[str, ...], inputs: tuple[str, ...], ts_s: float,
-                nominal: tuple[np.ndarray, np.ndarray],
-                vertices: list[tuple[np.ndarray, np.ndarray]], x_max: np.ndarray, u_min: np.ndarray,
-                u_max: np.ndarray, q: np.ndarray, r: np.ndarray, w_max: np.ndarray,
-                horizon: int = 15) -> tuple[AxisDesign, dict]:
+def design_axis(
+    states: tuple[str, ...],
+    inputs: tuple[str, ...],
+    ts_s: float,
+    nominal: tuple[np.ndarray, np.ndarray],
+    vertices: list[tuple[np.ndarray, np.ndarray]],
+    x_max: np.ndarray,
+    u_min: np.ndarray,
+    u_max: np.ndarray,
+    q: np.ndarray,
+    r: np.ndarray,
+    w_max: np.ndarray,
+    horizon: int = 15,
+) -> tuple[AxisDesign, dict]:
     """Full design of one axis; returns the artifact part and a JSON-able summary.
 
     K_tube: LMI over ``vertices`` with identity weights in scaled coordinates (the tube gain is a
@@ -39,12 +48,14 @@ def design_axis(states: tuple[str, ...], inputs: tuple[str, ...], ts_s: float,
     ad, bd = nominal
     n, m = bd.shape
     u_half = 0.5 * (u_max - u_min)
-    k_tube, lmi_solver = robust_gain(vertices, np.diag(1.0 / x_max ** 2),
-                                     np.diag(1.0 / u_half ** 2), x_max, u_half)
+    k_tube, lmi_solver = robust_gain(
+        vertices, np.diag(1.0 / x_max**2), np.diag(1.0 / u_half**2), x_max, u_half
+    )
     radii = spectral_radii(vertices, k_tube)
     if max(radii) >= 1.0:
-        raise sets.DesignError(f"robust gain does not stabilise every vertex "
-                               f"(max spectral radius {max(radii):.4f})")
+        raise sets.DesignError(
+            f"robust gain does not stabilise every vertex (max spectral radius {max(radii):.4f})"
+        )
     a_k = ad + bd @ k_tube
     s, alpha = sets.mrpi_box(a_k, w_max)
     f_sup = sets.support_mrpi(np.eye(n), a_k, w_max, s, alpha)
@@ -61,17 +72,47 @@ def design_axis(states: tuple[str, ...], inputs: tuple[str, ...], ts_s: float,
     a_t_scaled = np.linalg.solve(dx, (ad + bd @ k_lqr) @ dx)
     hf_s, hf_rhs, hf_src, k_star = sets.max_invariant_set(a_t_scaled, h_c @ dx, rhs_c)
     hf = hf_s @ np.linalg.inv(dx)
-    axis = AxisDesign(states=states, inputs=inputs, ts_s=ts_s, ad=ad, bd=bd, x_max=x_max, u_min=u_min,
-                      u_max=u_max, q=q, r=r, p=p, k_lqr=k_lqr, k_tube=k_tube, w_max=w_max, mrpi_s=s,
-                      mrpi_alpha=alpha, f_support=f_sup, kf_support=kf_sup, z_max=z_max, z_min=z_min,
-                      v_min=v_min, v_max=v_max, stage_f_support=stage_f, stage_kf_support=stage_kf,
-                      hf=hf, hf_rhs=hf_rhs, hf_source=hf_src, horizon=horizon)
+    axis = AxisDesign(
+        states=states,
+        inputs=inputs,
+        ts_s=ts_s,
+        ad=ad,
+        bd=bd,
+        x_max=x_max,
+        u_min=u_min,
+        u_max=u_max,
+        q=q,
+        r=r,
+        p=p,
+        k_lqr=k_lqr,
+        k_tube=k_tube,
+        w_max=w_max,
+        mrpi_s=s,
+        mrpi_alpha=alpha,
+        f_support=f_sup,
+        kf_support=kf_sup,
+        z_max=z_max,
+        z_min=z_min,
+        v_min=v_min,
+        v_max=v_max,
+        stage_f_support=stage_f,
+        stage_kf_support=stage_kf,
+        hf=hf,
+        hf_rhs=hf_rhs,
+        hf_source=hf_src,
+        horizon=horizon,
+    )
     summary = {
-        "K_tube": k_tube.tolist(), "lmi_solver": lmi_solver, "spectral_radii": radii,
-        "max_spectral_radius": max(radii), "mrpi_s": s, "mrpi_alpha": alpha,
+        "K_tube": k_tube.tolist(),
+        "lmi_solver": lmi_solver,
+        "spectral_radii": radii,
+        "max_spectral_radius": max(radii),
+        "mrpi_s": s,
+        "mrpi_alpha": alpha,
         "tightening_state_pct": dict(zip(states, (100 * f_sup / x_max).tolist(), strict=True)),
         "tightening_input_pct": dict(zip(inputs, (100 * 2 * kf_sup / (u_max - u_min)).tolist(), strict=True)),
-        "terminal_rows": len(hf_rhs), "terminal_k_star": k_star,
+        "terminal_rows": len(hf_rhs),
+        "terminal_k_star": k_star,
         "lqr_spectral_radius": float(np.max(np.abs(np.linalg.eigvals(ad + bd @ k_lqr)))),
         "seconds": time.perf_counter() - t0,
     }

@@ -38,12 +38,22 @@ DESIGN_VERSION = 1
 
 
 def _settings(weights: str, q_lat_phi: float = 1.0) -> dict:
-    settings = {"version": DESIGN_VERSION, "weights": weights, "airspeed": REFERENCE_AIRSPEED_MPS,
-            "altitude": REFERENCE_ALTITUDE_M, "ts": TS_S, "horizon": HORIZON, "spread": SPREAD,
-            "aileron_budget": AILERON_BUDGET_RAD, "roll_limit": ROLL_LIMIT_RAD,
-            "lon_x_max": wts.LON_X_MAX.tolist(), "lat_x_max": wts.LAT_X_MAX.tolist(),
-            "w_long": wts.W_LONG_PAPER.tolist(), "w_lat": wts.W_LAT_PAPER.tolist(),
-            "bandwidths": dataclasses.asdict(LoopBandwidths())}
+    settings = {
+        "version": DESIGN_VERSION,
+        "weights": weights,
+        "airspeed": REFERENCE_AIRSPEED_MPS,
+        "altitude": REFERENCE_ALTITUDE_M,
+        "ts": TS_S,
+        "horizon": HORIZON,
+        "spread": SPREAD,
+        "aileron_budget": AILERON_BUDGET_RAD,
+        "roll_limit": ROLL_LIMIT_RAD,
+        "lon_x_max": wts.LON_X_MAX.tolist(),
+        "lat_x_max": wts.LAT_X_MAX.tolist(),
+        "w_long": wts.W_LONG_PAPER.tolist(),
+        "w_lat": wts.W_LAT_PAPER.tolist(),
+        "bandwidths": dataclasses.asdict(LoopBandwidths()),
+    }
     # only an override enters the hash: the weight sets' own designs keep the hashes they shipped with
     if q_lat_phi != 1.0:
         settings["q_lat_phi"] = q_lat_phi
@@ -53,8 +63,9 @@ def _settings(weights: str, q_lat_phi: float = 1.0) -> dict:
 def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
     """sha256 over the airframe parameters (not its file path) and every design setting."""
     params = {k: v for k, v in dataclasses.asdict(airframe).items() if k != "source"}
-    blob = json.dumps({"airframe": params, "settings": _settings(weights, q_lat_phi)}, sort_keys=True,
-                      default=repr)
+    blob = json.dumps(
+        {"airframe": params, "settings": _settings(weights, q_lat_phi)}, sort_keys=True, default=repr
+    )
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -75,19 +86,41 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
     nominal = linearize(af, airspeed=REFERENCE_AIRSPEED_MPS, altitude=REFERENCE_ALTITUDE_M, ts=TS_S)
     vertices = []
     for sv, sm, sj in itertools.product((1 - SPREAD, 1 + SPREAD), repeat=3):
-        vertices.append(linearize(af.scaled(mass=sm, inertia=sj), airspeed=REFERENCE_AIRSPEED_MPS * sv,
-                                  altitude=REFERENCE_ALTITUDE_M, ts=TS_S))
+        vertices.append(
+            linearize(
+                af.scaled(mass=sm, inertia=sj),
+                airspeed=REFERENCE_AIRSPEED_MPS * sv,
+                altitude=REFERENCE_ALTITUDE_M,
+                ts=TS_S,
+            )
+        )
     t_models = time.perf_counter() - t0
     tr = nominal.trim
-    trim = Trim(airspeed_mps=tr.airspeed, altitude_m=tr.altitude, u_mps=float(tr.state[3]),
-                w_mps=float(tr.state[5]), alpha_rad=tr.alpha, theta_rad=tr.theta, elevator_rad=tr.elevator,
-                throttle=tr.throttle, aileron_rad=tr.aileron)
+    trim = Trim(
+        airspeed_mps=tr.airspeed,
+        altitude_m=tr.altitude,
+        u_mps=float(tr.state[3]),
+        w_mps=float(tr.state[5]),
+        alpha_rad=tr.alpha,
+        theta_rad=tr.theta,
+        elevator_rad=tr.elevator,
+        throttle=tr.throttle,
+        aileron_rad=tr.aileron,
+    )
     elev_lim = af.surface_limit_rad - AILERON_BUDGET_RAD
-    limits = Limits(elevator_min_rad=-elev_lim, elevator_max_rad=elev_lim, aileron_max_rad=AILERON_BUDGET_RAD,
-                    throttle_min=0.0, throttle_max=1.0, roll_limit_rad=ROLL_LIMIT_RAD)
+    limits = Limits(
+        elevator_min_rad=-elev_lim,
+        elevator_max_rad=elev_lim,
+        aileron_max_rad=AILERON_BUDGET_RAD,
+        throttle_min=0.0,
+        throttle_max=1.0,
+        roll_limit_rad=ROLL_LIMIT_RAD,
+    )
     if not -elev_lim < tr.elevator < elev_lim:
-        raise ValueError(f"trim elevator {math.degrees(tr.elevator):.1f} deg outside the elevator budget "
-                         f"+-{math.degrees(elev_lim):.1f} deg")
+        raise ValueError(
+            f"trim elevator {math.degrees(tr.elevator):.1f} deg outside the elevator budget "
+            f"+-{math.degrees(elev_lim):.1f} deg"
+        )
     gains = pid_gains(nominal.lon.A, nominal.lon.B, nominal.lat.A, nominal.lat.B, tr.airspeed)
 
     lon_u_min = np.array([limits.throttle_min - tr.throttle, -elev_lim - tr.elevator])
@@ -96,14 +129,44 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
     lat_u_max = np.array([AILERON_BUDGET_RAD - tr.aileron])
     q_lon, r_lon = wts.weights("lon", weights, wts.LON_X_MAX, 0.5 * (lon_u_max - lon_u_min))
     q_lat, r_lat = wts.weights("lat", weights, wts.LAT_X_MAX, 0.5 * (lat_u_max - lat_u_min), q_lat_phi)
-    lon, s_lon = design_axis(wts.LON_STATES, wts.LON_INPUTS, TS_S, (nominal.lon.Ad, nominal.lon.Bd),
-                             [(v.lon.Ad, v.lon.Bd) for v in vertices], wts.LON_X_MAX, lon_u_min, lon_u_max,
-                             q_lon, r_lon, wts.W_LONG_PAPER, HORIZON)
-    lat, s_lat = design_axis(wts.LAT_STATES, wts.LAT_INPUTS, TS_S, (nominal.lat.Ad, nominal.lat.Bd),
-                             [(v.lat.Ad, v.lat.Bd) for v in vertices], wts.LAT_X_MAX, lat_u_min, lat_u_max,
-                             q_lat, r_lat, wts.W_LAT_PAPER, HORIZON)
-    summary = {"lon": s_lon, "lat": s_lat, "models_seconds": t_models,
-               "seconds": time.perf_counter() - t0}
-    return Artifact(airframe=af.name, weights=weights, input_hash=input_hash(af, weights, q_lat_phi),
-                    trim=trim, limits=limits, pid=gains, lon=lon, lat=lat, summary=summary,
-                    q_lat_phi=q_lat_phi)
+    lon, s_lon = design_axis(
+        wts.LON_STATES,
+        wts.LON_INPUTS,
+        TS_S,
+        (nominal.lon.Ad, nominal.lon.Bd),
+        [(v.lon.Ad, v.lon.Bd) for v in vertices],
+        wts.LON_X_MAX,
+        lon_u_min,
+        lon_u_max,
+        q_lon,
+        r_lon,
+        wts.W_LONG_PAPER,
+        HORIZON,
+    )
+    lat, s_lat = design_axis(
+        wts.LAT_STATES,
+        wts.LAT_INPUTS,
+        TS_S,
+        (nominal.lat.Ad, nominal.lat.Bd),
+        [(v.lat.Ad, v.lat.Bd) for v in vertices],
+        wts.LAT_X_MAX,
+        lat_u_min,
+        lat_u_max,
+        q_lat,
+        r_lat,
+        wts.W_LAT_PAPER,
+        HORIZON,
+    )
+    summary = {"lon": s_lon, "lat": s_lat, "models_seconds": t_models, "seconds": time.perf_counter() - t0}
+    return Artifact(
+        airframe=af.name,
+        weights=weights,
+        input_hash=input_hash(af, weights, q_lat_phi),
+        trim=trim,
+        limits=limits,
+        pid=gains,
+        lon=lon,
+        lat=lat,
+        summary=summary,
+        q_lat_phi=q_lat_phi,
+    )

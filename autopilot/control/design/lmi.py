@@ -13,8 +13,14 @@ import numpy as np
 from autopilot.control.design.sets import DesignError
 
 
-def robust_gain(vertices: list[tuple[np.ndarray, np.ndarray]], q: np.ndarray, r: np.ndarray,
-                x_scale: np.ndarray, u_scale: np.ndarray, x0_fraction: float = 0.5) -> tuple[np.ndarray, str]:
+def robust_gain(
+    vertices: list[tuple[np.ndarray, np.ndarray]],
+    q: np.ndarray,
+    r: np.ndarray,
+    x_scale: np.ndarray,
+    u_scale: np.ndarray,
+    x0_fraction: float = 0.5,
+) -> tuple[np.ndarray, str]:
     """K with u = K x robustly stabilising every (A_j, B_j) (discrete, physical units); returns (K, solver).
 
     In scaled coordinates: minimise gamma s.t. for all j
@@ -37,15 +43,24 @@ def robust_gain(vertices: list[tuple[np.ndarray, np.ndarray]], q: np.ndarray, r:
     cons = []
     for a, b in scaled:
         ay = a @ s_var + b @ y_var
-        cons.append(cp.bmat([[s_var, ay.T, s_var @ qh.T, y_var.T @ rh.T],
-                             [ay, s_var, zero((n, n)), zero((n, m))],
-                             [qh @ s_var, zero((n, n)), gamma * np.eye(n), zero((n, m))],
-                             [rh @ y_var, zero((m, n)), zero((m, n)), gamma * np.eye(m)]]) >> 0)
+        cons.append(
+            cp.bmat(
+                [
+                    [s_var, ay.T, s_var @ qh.T, y_var.T @ rh.T],
+                    [ay, s_var, zero((n, n)), zero((n, m))],
+                    [qh @ s_var, zero((n, n)), gamma * np.eye(n), zero((n, m))],
+                    [rh @ y_var, zero((m, n)), zero((m, n)), gamma * np.eye(m)],
+                ]
+            )
+            >> 0
+        )
     for signs in itertools.product((-1.0, 1.0), repeat=n):
         x = x0_fraction * np.array(signs)
         cons.append(cp.bmat([[np.ones((1, 1)), x[None]], [x[:, None], s_var]]) >> 0)
     for lidx in range(m):
-        cons.append(cp.bmat([[np.ones((1, 1)), y_var[lidx:lidx + 1]], [y_var[lidx:lidx + 1].T, s_var]]) >> 0)
+        cons.append(
+            cp.bmat([[np.ones((1, 1)), y_var[lidx : lidx + 1]], [y_var[lidx : lidx + 1].T, s_var]]) >> 0
+        )
     problem = cp.Problem(cp.Minimize(gamma), cons)
     for solver in ("CLARABEL", "SCS"):
         try:

@@ -39,8 +39,9 @@ class LoopBandwidths:
     pid_course_separation: float = 7.0
 
 
-def lateral_augmentation(a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, kd_roll: float,
-                         gain_penalty: float = 0.01) -> tuple[float, float]:
+def lateral_augmentation(
+    a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, kd_roll: float, gain_penalty: float = 0.01
+) -> tuple[float, float]:
     """Sideslip and yaw-rate gains (kv rad/(m/s), kr rad/(rad/s)) that stabilise the roll PD loop.
 
     With aileron = -kp phi - kd p + kv v + kr r on the continuous lateral model, choose (kv, kr) to
@@ -49,19 +50,22 @@ def lateral_augmentation(a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, k
     surrogate: zeta 0.11); on a weathercock-neutral one (the Zagi's derivatives) it has an unstable
     real pole.
     """
+
     def cost(k):
         gain = np.array([[k[0], -kd_roll, k[1], -kp_roll]])
         return float(np.max(np.linalg.eigvals(a_lat + b_lat @ gain).real)) + gain_penalty * float(k @ k)
 
-    res = minimize(cost, np.zeros(2), method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-9,
-                                                                   "maxiter": 4000})
+    res = minimize(
+        cost, np.zeros(2), method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 4000}
+    )
     if cost(res.x) - gain_penalty * float(res.x @ res.x) >= 0.0:
         raise ValueError("no sideslip/yaw-rate augmentation stabilises the roll loop")
     return float(res.x[0]), float(res.x[1])
 
 
-def course_pid_gains(a_cl: np.ndarray, b_cl: np.ndarray, airspeed_mps: float, separation: float,
-                     zeta: float) -> tuple[float, float]:
+def course_pid_gains(
+    a_cl: np.ndarray, b_cl: np.ndarray, airspeed_mps: float, separation: float, zeta: float
+) -> tuple[float, float]:
     """Course PI gains (kp rad/rad, ki 1/s) placed on the closed roll loop (B&M's rule, exactly).
 
     a_cl (4x4), b_cl (4,): the continuous lateral model (v, p, r, phi) with the roll loop closed, input
@@ -79,52 +83,75 @@ def course_pid_gains(a_cl: np.ndarray, b_cl: np.ndarray, airspeed_mps: float, se
     course = np.array([1.0 / airspeed_mps, 0.0, 0.0, 0.0, 1.0, 0.0])
     m[5] = -course
     b = np.concatenate([b_cl, np.zeros(2)])
-    s = complex(-zeta * omega_chi, omega_chi * math.sqrt(1.0 - zeta ** 2))
+    s = complex(-zeta * omega_chi, omega_chi * math.sqrt(1.0 - zeta**2))
     # det(sI - m - b k^T) = det(sI - m) (1 - k^T (sI - m)^-1 b) with k = -kp course + ki e_5
     g = np.linalg.solve(s * np.eye(6) - m, b)
     row = np.array([-course @ g, g[5]])
     kp, ki = np.linalg.solve(np.array([row.real, row.imag]), np.array([1.0, 0.0]))
     if not (kp > 0.0 and ki > 0.0):
-        raise ValueError(f"no positive course PI places omega {omega_chi:.3g} rad/s, zeta {zeta}: "
-                         f"raise pid_course_separation ({separation})")
+        raise ValueError(
+            f"no positive course PI places omega {omega_chi:.3g} rad/s, zeta {zeta}: "
+            f"raise pid_course_separation ({separation})"
+        )
     return float(kp), float(ki)
 
 
-def pid_gains(a_lon: np.ndarray, b_lon: np.ndarray, a_lat: np.ndarray, b_lat: np.ndarray, airspeed_mps: float,
-              bw: LoopBandwidths = LoopBandwidths()) -> PidGains:
+def pid_gains(
+    a_lon: np.ndarray,
+    b_lon: np.ndarray,
+    a_lat: np.ndarray,
+    b_lat: np.ndarray,
+    airspeed_mps: float,
+    bw: LoopBandwidths = LoopBandwidths(),
+) -> PidGains:
     """Gains for the PID baseline from continuous (A, B) in the project's state order (SI, rad)."""
     a_phi1, a_phi2 = -a_lat[1, 1], b_lat[1, 0]
     a_th1, a_th2, a_th3 = -a_lon[3, 3], -a_lon[3, 1], b_lon[3, 1]
     a_v1, a_v2 = -a_lon[0, 0], b_lon[0, 0]
     z = bw.zeta
-    kp_roll = bw.omega_roll ** 2 / a_phi2
+    kp_roll = bw.omega_roll**2 / a_phi2
     kd_roll = (2 * z * bw.omega_roll - a_phi1) / a_phi2
     w_chi = bw.omega_roll / bw.course_separation
     kp_course = 2 * z * w_chi * airspeed_mps / GRAVITY
-    ki_course = w_chi ** 2 * airspeed_mps / GRAVITY
-    kp_pitch = (bw.omega_pitch ** 2 - a_th2) / a_th3
+    ki_course = w_chi**2 * airspeed_mps / GRAVITY
+    kp_pitch = (bw.omega_pitch**2 - a_th2) / a_th3
     kd_pitch = (2 * z * bw.omega_pitch - a_th1) / a_th3
     k_dc = kp_pitch * a_th3 / (a_th2 + kp_pitch * a_th3)
     if not math.isfinite(k_dc) or k_dc <= 0.05:
         raise ValueError(f"pitch loop DC gain {k_dc:.3g} too small: raise omega_pitch ({bw.omega_pitch})")
     w_h = bw.omega_pitch / bw.altitude_separation
     kp_alt = 2 * z * w_h / (k_dc * airspeed_mps)
-    ki_alt = w_h ** 2 / (k_dc * airspeed_mps)
+    ki_alt = w_h**2 / (k_dc * airspeed_mps)
     kp_speed = (2 * z * bw.omega_speed - a_v1) / a_v2
-    ki_speed = bw.omega_speed ** 2 / a_v2
+    ki_speed = bw.omega_speed**2 / a_v2
     kv_slip, kr_yaw = lateral_augmentation(a_lat, b_lat, kp_roll, kd_roll)
-    ss = np.linalg.solve(np.block([[a_lat, b_lat], [np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])]]),
-                         np.array([0.0, 0.0, 0.0, 0.0, 1.0]))
+    ss = np.linalg.solve(
+        np.block([[a_lat, b_lat], [np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])]]),
+        np.array([0.0, 0.0, 0.0, 0.0, 1.0]),
+    )
     # the roll loop as pid.py closes it, sin(phi_c) ~ phi_c: phi_c enters through kp_roll and the
     # steady-turn feed-forward
     gain = np.array([[kv_slip, -kd_roll, kr_yaw, -kp_roll]])
     roll_input = (ss[4] + kp_roll - kv_slip * ss[0] - kr_yaw * ss[2]) * b_lat[:, 0]
-    kp_course_pid, ki_course_pid = course_pid_gains(a_lat + b_lat @ gain, roll_input, airspeed_mps,
-                                                    bw.pid_course_separation, z)
-    return PidGains(kv_slip=kv_slip, kr_yaw=kr_yaw, v_per_roll=float(ss[0]), r_per_roll=float(ss[2]),
-                    aileron_per_roll=float(ss[4]), kp_course=float(kp_course), ki_course=float(ki_course),
-                    kp_course_pid=kp_course_pid, ki_course_pid=ki_course_pid,
-                    kp_roll=float(kp_roll),
-                    kd_roll=float(kd_roll), kp_pitch=float(kp_pitch), kd_pitch=float(kd_pitch),
-                    kp_alt=float(kp_alt), ki_alt=float(ki_alt), kp_speed=float(kp_speed),
-                    ki_speed=float(ki_speed))
+    kp_course_pid, ki_course_pid = course_pid_gains(
+        a_lat + b_lat @ gain, roll_input, airspeed_mps, bw.pid_course_separation, z
+    )
+    return PidGains(
+        kv_slip=kv_slip,
+        kr_yaw=kr_yaw,
+        v_per_roll=float(ss[0]),
+        r_per_roll=float(ss[2]),
+        aileron_per_roll=float(ss[4]),
+        kp_course=float(kp_course),
+        ki_course=float(ki_course),
+        kp_course_pid=kp_course_pid,
+        ki_course_pid=ki_course_pid,
+        kp_roll=float(kp_roll),
+        kd_roll=float(kd_roll),
+        kp_pitch=float(kp_pitch),
+        kd_pitch=float(kd_pitch),
+        kp_alt=float(kp_alt),
+        ki_alt=float(ki_alt),
+        kp_speed=float(kp_speed),
+        ki_speed=float(ki_speed),
+    )

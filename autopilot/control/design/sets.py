@@ -33,8 +33,9 @@ def mrpi_box(a_k: np.ndarray, w_max: np.ndarray, eps: float = 1e-5, s_max: int =
     raise DesignError(f"mRPI did not converge in {s_max} terms: A + BK not Schur enough (eps {eps})")
 
 
-def support_mrpi(directions: np.ndarray, a_k: np.ndarray, w_max: np.ndarray, s: int,
-                 alpha: float) -> np.ndarray:
+def support_mrpi(
+    directions: np.ndarray, a_k: np.ndarray, w_max: np.ndarray, s: int, alpha: float
+) -> np.ndarray:
     """h_F(c) for F = (1 - alpha)^-1 sum_{i<s} A_K^i W and each row c of ``directions``.
 
     h_F(c) = (1 - alpha)^-1 sum_{i<s} |c' A_K^i| wbar, by the row recursion c' <- c' A_K.
@@ -60,8 +61,9 @@ def support_stages(directions: np.ndarray, a_k: np.ndarray, w_max: np.ndarray, h
     return out
 
 
-def tighten_box(names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray, support: np.ndarray,
-                kind: str) -> tuple[np.ndarray, np.ndarray]:
+def tighten_box(
+    names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray, support: np.ndarray, kind: str
+) -> tuple[np.ndarray, np.ndarray]:
     """Pontryagin difference of a box with a symmetric set S, row by row: [lo + h_S(-e), hi - h_S(e)].
 
     ``support`` is h_S(e_j) per coordinate. Raises DesignError naming the first emptied constraint.
@@ -69,8 +71,10 @@ def tighten_box(names: tuple[str, ...], lower: np.ndarray, upper: np.ndarray, su
     lo, hi = lower + support, upper - support
     for j, name in enumerate(names):
         if not (lo[j] < 0.0 < hi[j]):
-            raise DesignError(f"{kind} constraint {name!r} emptied by tightening: range [{lower[j]:.4g}, "
-                              f"{upper[j]:.4g}] minus tube support {support[j]:.4g}")
+            raise DesignError(
+                f"{kind} constraint {name!r} emptied by tightening: range [{lower[j]:.4g}, "
+                f"{upper[j]:.4g}] minus tube support {support[j]:.4g}"
+            )
     return lo, hi
 
 
@@ -84,8 +88,9 @@ def _row_max(c: np.ndarray, h: np.ndarray, rhs: np.ndarray) -> float:
     return -float(res.fun)
 
 
-def max_invariant_set(a_t: np.ndarray, h_c: np.ndarray, rhs_c: np.ndarray, k_max: int = 200,
-                      tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def max_invariant_set(
+    a_t: np.ndarray, h_c: np.ndarray, rhs_c: np.ndarray, k_max: int = 200, tol: float = 1e-9
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Gilbert & Tan 1991: O_inf = {z : H_c A_t^k z <= h_c, k = 0..k*} for z+ = A_t z.
 
     O_0 = {H_c z <= h_c}; at step k solve max H_c,j A_t^(k+1) z over O_k for every row j (HiGHS LP);

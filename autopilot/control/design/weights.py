@@ -48,8 +48,9 @@ def unscale(w_scaled: np.ndarray, scale: np.ndarray) -> np.ndarray:
 PHI = LAT_STATES.index("phi")
 
 
-def weights(axis: str, name: str, x_max: np.ndarray, u_half: np.ndarray,
-            q_lat_phi: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def weights(
+    axis: str, name: str, x_max: np.ndarray, u_half: np.ndarray, q_lat_phi: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
     """(Q, R) in physical units for axis "lon"/"lat" and weight set ``name`` ("default" or "paper").
 
     ``q_lat_phi`` multiplies the set's roll weight Q_lat(4,4) (the paper's HIL retune); a factor
