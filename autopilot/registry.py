@@ -8,10 +8,22 @@ The order of registration is the part's number where a parameter selects it (CTR
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterator
 from typing import Generic, TypeVar
 
 T = TypeVar("T")
+
+
+class _Lazy:
+    """An entry named by ``"package.module:attribute"``, imported when first looked up."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def load(self):
+        module, _, attribute = self.path.partition(":")
+        return getattr(importlib.import_module(module), attribute)
 
 
 class Registry(Generic[T]):
@@ -28,15 +40,23 @@ class Registry(Generic[T]):
         self._entries[name] = entry
         return entry
 
+    def register_lazy(self, name: str, path: str) -> None:
+        """Add the entry ``path`` ("package.module:attribute") under ``name``, importing it only when it
+        is first looked up: a command line that only lists the names does not load every solver."""
+        self.register(name, _Lazy(path))
+
     def unregister(self, name: str) -> None:
         """Remove ``name`` (for tests that register a dummy part and must leave the table as found)."""
         del self._entries[name]
 
     def __getitem__(self, name: str) -> T:
         try:
-            return self._entries[name]
+            entry = self._entries[name]
         except KeyError:
             raise ValueError(f"unknown {self.kind} {name!r} (choose from {', '.join(self.names)})") from None
+        if isinstance(entry, _Lazy):
+            entry = self._entries[name] = entry.load()
+        return entry
 
     def __contains__(self, name: object) -> bool:
         return name in self._entries

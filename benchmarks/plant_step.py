@@ -5,8 +5,8 @@ TCP with a minimal responder.
     python benchmarks/plant_step.py [--steps 20000] [--ticks 4000] [--json]
 
 Prints median and p99 per step/tick, the real-time factor (simulated time / wall time, from the
-median), and ratios against the baseline measured in the same run. Targets (issue 2): bare plant
->= 1000x real time on one core, HIL loop >= 300x.
+median), and ratios against the baseline measured in the same run. Targets: bare plant >= 1000x
+real time on one core, HIL loop >= 300x.
 """
 
 from __future__ import annotations
@@ -16,12 +16,16 @@ import json
 import math
 import re
 import socket
+import struct
 import subprocess
 import sys
 import time
 
 import numpy as np
+from scipy.constants import g as GRAVITY_MPS2
 
+from mavwire import hil
+from mavwire.dialect import mav
 from sim import dynamics as dyn
 from sim import mavframe as mf
 from sim.airframe import load_airframe
@@ -58,48 +62,31 @@ def numpy_derivative(x, de, da, dt, af, alt_ref):
     cd = lo["c_d_p"] + cl_lin**2 / (np.pi * af.oswald * af.aspect_ratio)
     lift = qbar * s * (cl + lo["c_l_q"] * c * q / (2 * va) + lo["c_l_de"] * de)
     drag = qbar * s * (cd + lo["c_d_q"] * c * q / (2 * va) + lo["c_d_de"] * abs(de))
-    side = (
-        qbar
-        * s
-        * (
-            la["c_y0"]
-            + la["c_y_beta"] * beta
-            + la["c_y_p"] * b * p / (2 * va)
-            + la["c_y_r"] * b * r / (2 * va)
-            + la["c_y_da"] * da
+
+    def lateral(k: str) -> float:
+        """The side-force (y), roll (l) or yaw (n) coefficient: one linear model for all three."""
+        return (
+            la[f"c_{k}0"]
+            + la[f"c_{k}_beta"] * beta
+            + la[f"c_{k}_p"] * b * p / (2 * va)
+            + la[f"c_{k}_r"] * b * r / (2 * va)
+            + la[f"c_{k}_da"] * da
         )
-    )
+
+    side = qbar * s * lateral("y")
     pr = af.propulsion
     thrust = 0.5 * rho * pr["s_prop_m2"] * pr["c_prop"] * ((pr["k_motor_mps"] * dt) ** 2 - va**2)
-    gravity = rot.T @ np.array([0.0, 0.0, dyn.GRAVITY * af.mass_kg])
+    gravity = rot.T @ np.array([0.0, 0.0, GRAVITY_MPS2 * af.mass_kg])
     ca, sa = np.cos(alpha), np.sin(alpha)
     force = gravity + np.array([-ca * drag + sa * lift + thrust, side, -sa * drag - ca * lift])
     moment = np.array(
         [
-            qbar
-            * s
-            * b
-            * (
-                la["c_l0"]
-                + la["c_l_beta"] * beta
-                + la["c_l_p"] * b * p / (2 * va)
-                + la["c_l_r"] * b * r / (2 * va)
-                + la["c_l_da"] * da
-            ),
+            qbar * s * b * lateral("l"),
             qbar
             * s
             * c
             * (lo["c_m0"] + lo["c_m_alpha"] * alpha + lo["c_m_q"] * c * q / (2 * va) + lo["c_m_de"] * de),
-            qbar
-            * s
-            * b
-            * (
-                la["c_n0"]
-                + la["c_n_beta"] * beta
-                + la["c_n_p"] * b * p / (2 * va)
-                + la["c_n_r"] * b * r / (2 * va)
-                + la["c_n_da"] * da
-            ),
+            qbar * s * b * lateral("n"),
         ]
     )
     inertia = np.array([[af.jx_kgm2, 0, -af.jxz_kgm2], [0, af.jy_kgm2, 0], [-af.jxz_kgm2, 0, af.jz_kgm2]])
@@ -196,8 +183,19 @@ def bench_board_tick(af, ticks: int) -> dict:
     return _stats(samples, 0.05)
 
 
-def bench_hil(ticks: int) -> dict:
-    """`cropwing sim --speed max` as a child process; this process answers every HIL_SENSOR at once."""
+def _trim_controls(af) -> list[float]:
+    """HIL_ACTUATOR_CONTROLS.controls holding the plant at trim (mavwire.hil scaling)."""
+    tr = Plant(af, PlantConfig()).trim
+    controls = [0.0] * 16
+    controls[hil.ELEVON_RIGHT] = tr.elevon_right / hil.SURFACE_FULL_SCALE_RAD
+    controls[hil.ELEVON_LEFT] = tr.elevon_left / hil.SURFACE_FULL_SCALE_RAD
+    controls[hil.THROTTLE] = tr.throttle
+    return controls
+
+
+def bench_hil(af, ticks: int) -> dict:
+    """`cropwing sim --speed max` as a child process; this process answers every HIL_SENSOR at once
+    with the trim controls, in lockstep, armed."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "gcs.cli", "sim", "--listen", "tcp:127.0.0.1:0", "--speed", "max"],
         stderr=subprocess.PIPE,
@@ -215,8 +213,12 @@ def bench_hil(ticks: int) -> dict:
         sock = socket.create_connection(("127.0.0.1", port))
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         enc, scanner = mf.Encoder(1, 1), FrameScanner()
-        sock.sendall(enc.frame(mf.MSG_HEARTBEAT, bytes([0, 0, 0, 0, 1, 0, 0, 0, 3])))
-        controls = [-0.5259, -0.5259, 0.0, 0.79] + [0.0] * 12
+        # HEARTBEAT wire order: custom_mode, type, autopilot, base_mode, system_status, mavlink_version
+        heartbeat = struct.pack("<IBBBBB", 0, mav.MAV_TYPE_FIXED_WING, mav.MAV_AUTOPILOT_GENERIC, 0, 0, 3)
+        sock.sendall(enc.frame(mf.MSG_HEARTBEAT, heartbeat))
+        controls = _trim_controls(af)
+        flags = mav.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
+        mode = mav.MAV_MODE_FLAG_SAFETY_ARMED | mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         samples, last, first_usec, usec, start = [], None, None, 0, None
         while len(samples) < ticks:
             data = sock.recv(65536)
@@ -234,7 +236,8 @@ def bench_hil(ticks: int) -> dict:
                 last = now
                 sock.sendall(
                     enc.frame(
-                        mf.MSG_HIL_ACTUATOR_CONTROLS, mf.HIL_ACTUATOR_CONTROLS.pack(usec, 1, *controls, 129)
+                        mf.MSG_HIL_ACTUATOR_CONTROLS,
+                        mf.HIL_ACTUATOR_CONTROLS.pack(usec, flags, *controls, mode),
                     )
                 )
         overall = (usec - first_usec) / 1e6 / (last - start)
@@ -258,15 +261,15 @@ def main() -> int:
     kernel = bench_kernel(af, args.steps)
     baseline, diff = bench_numpy(af, max(200, args.steps // 20))
     tick = bench_board_tick(af, args.ticks)
-    hil = bench_hil(args.ticks)
+    hil_loop = bench_hil(af, args.ticks)
     result = {
         "bare_plant_step": kernel,
         "numpy_baseline_step": baseline,
         "kernel_vs_numpy_speedup": baseline["median_us"] / kernel["median_us"],
         "kernel_numpy_max_state_difference_after_100_steps": diff,
         "board_tick_in_process": tick,
-        "hil_loop_tcp": hil,
-        "hil_vs_in_process_ratio": hil["realtime_factor"] / tick["realtime_factor"],
+        "hil_loop_tcp": hil_loop,
+        "hil_vs_in_process_ratio": hil_loop["realtime_factor"] / tick["realtime_factor"],
         "targets": {"bare_plant_realtime_factor": 1000, "hil_realtime_factor": 300},
     }
     if args.json:
@@ -276,7 +279,7 @@ def main() -> int:
         ("bare plant step (compiled scalar RK4, 0.01 s)", kernel),
         ("baseline: plain numpy RK4, same equations", baseline),
         ("board tick in-process (Plant.step 0.05 s + truth + sensors)", tick),
-        ("HIL lockstep loop over loopback TCP, minimal responder", hil),
+        ("HIL lockstep loop over loopback TCP, minimal responder", hil_loop),
     )
     for name, r in rows:
         print(
@@ -288,7 +291,7 @@ def main() -> int:
         f"(states agree to {diff:.1e} after 100 steps)"
     )
     print(
-        f"HIL overall real-time factor {hil['overall_realtime_factor']:.1f}x; "
+        f"HIL overall real-time factor {hil_loop['overall_realtime_factor']:.1f}x; "
         f"HIL / in-process tick ratio {result['hil_vs_in_process_ratio']:.2f}"
     )
     print("targets: bare plant >= 1000x, HIL loop >= 300x")

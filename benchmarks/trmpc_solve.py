@@ -1,5 +1,5 @@
-"""TRMPC solve-time benchmark: DAQP (condensed) vs OSQP (sparse, warm) vs Clarabel on the same
-closed-loop sequence of QPs, longitudinal and lateral, N = 15, default and paper (Table I) weights.
+"""TRMPC solve-time benchmark: every registered QP back end (autopilot.control.registry.BACKENDS) on
+the same closed-loop sequence of QPs, longitudinal and lateral, for every registered weight set.
 
 The sequence: the default TRMPC flies the nonlinear plant with the paper's W noise and a +-10 %
 parameter spread, with a new seeded altitude/airspeed/roll reference every 10 s; every MPC tick's
@@ -18,40 +18,25 @@ import json
 import math
 import sys
 import time
+from dataclasses import fields
 
 import numpy as np
 
 from autopilot.control.api import VehicleState
 from autopilot.control.design.build import design
 from autopilot.control.factory import make_controller
+from autopilot.control.registry import BACKENDS, WEIGHTS
 from autopilot.control.trmpc import AxisMpc
 from sim.airframe import load_airframe
 from sim.plant import Plant, PlantConfig
 
-BACKENDS = ("daqp", "osqp", "clarabel")
+#: the back end every other one is compared with, and the one their times are divided by
+REFERENCE, BASELINE = "daqp", "osqp"
 
 
 def _state(t) -> VehicleState:
-    return VehicleState(
-        t.time_s,
-        t.north_m,
-        t.east_m,
-        t.altitude_m,
-        t.velocity_ned_mps,
-        t.roll_rad,
-        t.pitch_rad,
-        t.yaw_rad,
-        t.p_radps,
-        t.q_radps,
-        t.r_radps,
-        t.airspeed_mps,
-        t.u_mps,
-        t.v_mps,
-        t.w_mps,
-        t.alpha_rad,
-        t.beta_rad,
-        t.course_rad,
-    )
+    """sim.plant.Truth -> VehicleState: the same fields in the same units."""
+    return VehicleState(**{f.name: getattr(t, f.name) for f in fields(VehicleState)})
 
 
 def record(weights: str, n_qp: int, seed: int = 11):
@@ -96,7 +81,7 @@ def time_backends(ctrl, seq, repeats: int) -> dict:
         res = {}
         first = {}
         for name in BACKENDS:
-            mpc = AxisMpc(design_axis, ctrl.variant, name)
+            mpc = AxisMpc(design_axis, ctrl.variant, BACKENDS[name])
             best = np.full(len(data), np.inf)
             fails, moves = 0, []
             for rep in range(repeats):
@@ -112,11 +97,11 @@ def time_backends(ctrl, seq, repeats: int) -> dict:
         for name in BACKENDS:
             errs = [
                 np.max(np.abs(a - b) * mpc.du)
-                for a, b in zip(first[name], first["daqp"], strict=True)
+                for a, b in zip(first[name], first[REFERENCE], strict=True)
                 if a is not None and b is not None
             ]
-            res[name]["max_dv0_vs_daqp"] = float(max(errs)) if errs else None
-            res[name]["ratio_to_osqp_median"] = res[name]["median_us"] / res["osqp"]["median_us"]
+            res[name][f"max_dv0_vs_{REFERENCE}"] = float(max(errs)) if errs else None
+            res[name][f"ratio_to_{BASELINE}_median"] = res[name]["median_us"] / res[BASELINE]["median_us"]
         out[axis] = res
     return out
 
@@ -152,8 +137,8 @@ def main(argv: list[str]) -> int:
             file=sys.stderr,
         )
         return 2
-    report = {"states": args.states, "repeats": args.repeats, "horizon": 15}
-    for weights in ("default", "paper"):
+    report = {"states": args.states, "repeats": args.repeats}
+    for weights in WEIGHTS:
         ctrl, seq, states, refs = record(weights, args.states)
         report[weights] = {
             "qp": time_backends(ctrl, seq, args.repeats),
@@ -165,17 +150,18 @@ def main(argv: list[str]) -> int:
     if args.json:
         print(json.dumps(report))
         return 0
-    for weights in ("default", "paper"):
+    for weights in WEIGHTS:
         r = report[weights]
-        print(f"== weights {weights} (N = 15, {args.states} QPs per axis, min of {args.repeats})")
+        print(f"== weights {weights} ({args.states} QPs per axis, min of {args.repeats})")
         for axis in ("lon", "lat"):
             for name in BACKENDS:
                 b = r["qp"][axis][name]
-                err = "-" if b["max_dv0_vs_daqp"] is None else f"{b['max_dv0_vs_daqp']:.1e}"
+                dv0 = b[f"max_dv0_vs_{REFERENCE}"]
+                err = "-" if dv0 is None else f"{dv0:.1e}"
                 print(
                     f"  {axis} {name:8s} median {b['median_us']:8.1f} us  p99 {b['p99_us']:8.1f} us  "
-                    f"fails {b['fails']:4d}  max|dv0-daqp| {err}  "
-                    f"ratio to OSQP {b['ratio_to_osqp_median']:.3f}"
+                    f"fails {b['fails']:4d}  max|dv0-{REFERENCE}| {err}  "
+                    f"ratio to {BASELINE} {b[f'ratio_to_{BASELINE}_median']:.3f}"
                 )
         t = r["tick"]
         print(

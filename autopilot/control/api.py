@@ -19,6 +19,9 @@ from typing import Protocol
 class VehicleState:
     """Estimated vehicle state at one board tick.
 
+    The fields are those of the plant's truth record (sim.plant.Truth) by name and unit, so in-process
+    tests and benchmarks convert one into the other field by field; the packages do not import each other.
+
     time_s: HIL time (s) -- the controller's only clock.
     north_m, east_m, altitude_m: position relative to home (altitude positive up).
     velocity_ned_mps: ground velocity (m/s, NED).
@@ -73,7 +76,8 @@ class ActuatorCommand:
     """Surface and throttle commands after elevon mixing.
 
     elevon_right_rad, elevon_left_rad: surface deflections, positive trailing edge down, each within
-        +-25 deg. Mixing (Beard & McLain): delta_e = (R + L) / 2, delta_a = (R - L) / 2.
+        the surface travel (mixing.SURFACE_LIMIT_RAD). Mixing (Beard & McLain):
+        delta_e = (R + L) / 2, delta_a = (R - L) / 2.
     throttle: 0..1.
     """
 
@@ -98,8 +102,8 @@ class ControllerStatus:
 class Controller(Protocol):
     """A pure control core: no clock reads, no I/O.
 
-    ``step`` is called at the board rate (20 Hz); a controller that runs slower inside (TRMPC at 10 Hz)
-    schedules itself from ``state.time_s``.
+    ``step`` is called every board tick; a controller that runs slower inside (the TRMPC and LQR at
+    the design's sample time ``ts_s``) schedules itself from ``state.time_s``.
     """
 
     name: str

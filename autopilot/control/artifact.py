@@ -1,11 +1,11 @@
 """The stored design artifact: everything the flight loop needs, written by `cropwing design`.
 
-The flight loop never imports `sim` (DESIGN.md section 1); it reads trim, linear models, gains,
-tube sets and terminal sets from a JSON file under ``autopilot/control/artifacts/``. Arrays are stored
-as nested lists; this module turns them back into numpy arrays. Units: SI, radians. Linear models are
-discrete (zero-order hold, sample time ``ts_s``) in deviation coordinates about trim; longitudinal
-states (u, alpha, theta, q, h), inputs (throttle, elevator); lateral states (v, p, r, phi), input
-(aileron).
+The flight loop never imports `sim` (the autopilot and the plant are separate processes); it reads trim,
+linear models, gains, tube sets and terminal sets from a JSON file under
+``autopilot/control/artifacts/``. Arrays are stored as nested lists; this module turns them back into
+numpy arrays. Units: SI, radians. Linear models are discrete (zero-order hold, sample time ``ts_s``) in
+deviation coordinates about trim; longitudinal states (u, alpha, theta, q, h), inputs (throttle,
+elevator); lateral states (v, p, r, phi), input (aileron).
 """
 
 from __future__ import annotations
@@ -156,6 +156,15 @@ class Artifact:
     lat: AxisDesign | None = None
     summary: dict = field(default_factory=dict)
     q_lat_phi: float = 1.0
+
+
+def mpc_axes(artifact: Artifact) -> tuple[AxisDesign, AxisDesign]:
+    """(lon, lat) of a design that has them; ArtifactError (a ValueError) for a PID-only artifact."""
+    if artifact.lon is None or artifact.lat is None:
+        raise ArtifactError(
+            f"design artifact for {artifact.airframe!r} has no MPC/LQR design; run `cropwing design`"
+        )
+    return artifact.lon, artifact.lat
 
 
 def _axis_to_json(axis: AxisDesign) -> dict:

@@ -1,5 +1,6 @@
 """What every controller shares: the board-tick clock from ``state.time_s``, the course PI that makes
-the roll reference, elevon mixing and a count of surface demands beyond +-25 deg.
+the roll reference, elevon mixing and a count of surface demands beyond the surface travel
+(mixing.SURFACE_LIMIT_RAD).
 
 A concrete controller implements ``_inner``: airspeed, altitude and roll references in, throttle,
 elevator and aileron (absolute, rad) out. ``step_attitude`` exposes that inner loop so roll steps can
@@ -43,7 +44,7 @@ class BaseController:
         self.course_pi = CoursePI(
             artifact.pid.kp_course, artifact.pid.ki_course, artifact.limits.roll_limit_rad
         )
-        #: board ticks whose mixed surface demand exceeded +-25 deg before clipping
+        #: board ticks whose mixed surface demand exceeded the surface travel before clipping
         self.surface_clips = 0
         #: board ticks with a non-finite state or reference (the last good command was held)
         self.bad_inputs = 0

@@ -8,7 +8,8 @@ import sys
 
 import numpy as np
 
-from autopilot.control.artifact import ArtifactError, artifact_path, load, save, to_json
+from autopilot.control.artifact import ArtifactError, artifact_path, load, save
+from autopilot.control.registry import WEIGHTS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -26,8 +27,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--weights",
         default="default",
-        choices=("default", "paper"),
-        help="MPC weights: 'default' (scaled, tuned for tracking) or 'paper' (Table I)",
+        choices=WEIGHTS.names,
+        help="MPC weight set: 'default' (scaled, tuned for tracking) or 'paper' (Table I)",
     )
     p.add_argument(
         "--q-lat-phi",
@@ -40,31 +41,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--check",
         action="store_true",
-        help="do not write; verify the shipped artifact matches a fresh design (exit 1 if not)",
+        help="do not write; verify the shipped artifact matches a fresh design within the accuracy of "
+        "its solvers (exit 1 if not)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON summary object on stdout")
     return p
-
-
-def _close(a, b, path: str = "") -> str | None:
-    """First path where two JSON-like trees differ beyond 1e-5 relative / 1e-9 absolute, else None."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        if set(a) != set(b):
-            return path or "<keys>"
-        for k in a:
-            bad = _close(a[k], b[k], f"{path}.{k}" if path else k)
-            if bad:
-                return bad
-        return None
-    if isinstance(a, list) and isinstance(b, list):
-        try:
-            x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        except (ValueError, TypeError):
-            return None if a == b else path
-        return None if x.shape == y.shape and np.allclose(x, y, rtol=1e-5, atol=1e-9) else path
-    if isinstance(a, float) or isinstance(b, float):
-        return None if np.isclose(a, b, rtol=1e-5, atol=1e-9) else path
-    return None if a == b else path
 
 
 def main(argv: list[str]) -> int:
@@ -84,6 +65,7 @@ def main(argv: list[str]) -> int:
         )
         return 2
     from autopilot.control.design.build import design
+    from autopilot.control.design.check import first_difference
     from autopilot.control.design.sets import DesignError
 
     try:
@@ -111,10 +93,7 @@ def main(argv: list[str]) -> int:
         except ArtifactError as exc:
             print(f"cropwing design: {exc}", file=sys.stderr)
             return 1
-        fresh, old = json.loads(to_json(art)), json.loads(to_json(shipped))
-        for d in (fresh, old):
-            d.pop("summary")
-        bad = "input_hash" if shipped.input_hash != art.input_hash else _close(fresh, old)
+        bad = first_difference(art, shipped)
         result["check"] = "ok" if bad is None else f"differs at {bad}"
         status = 0 if bad is None else 1
     else:

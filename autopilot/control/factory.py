@@ -1,7 +1,8 @@
 """Pick a controller by name: ``make_controller("trmpc" | "pid" | "lqr", ...)``.
 
 The flight loop calls this at start-up; the controller's models, gains and sets come from a stored
-design artifact (see artifact.py), never from `sim`.
+design artifact (see artifact.py), never from `sim`. Every name is checked against the registries
+in registry.py, so a registered controller, variant, backend or weight set is accepted here as is.
 """
 
 from __future__ import annotations
@@ -11,11 +12,7 @@ from pathlib import Path
 
 from autopilot.control.api import Controller
 from autopilot.control.artifact import Artifact, PidGains, load
-
-KINDS = ("trmpc", "pid", "lqr")
-VARIANTS = ("mayne", "chisci", "paper")
-BACKENDS = ("daqp", "osqp", "clarabel")
-WEIGHTS = ("default", "paper")
+from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
 
 
 def _gains(base: PidGains, gains: PidGains | dict | None) -> PidGains | None:
@@ -40,33 +37,19 @@ def make_controller(
 ) -> Controller:
     """Build a controller core.
 
-    kind: "trmpc", "pid" or "lqr". variant (TRMPC): "mayne", "chisci" or "paper". backend (TRMPC QP):
-    "daqp" (condensed), "osqp" (sparse, warm-started) or "clarabel". weights: which shipped artifact,
-    "default" or "paper" (Table I). artifact: an Artifact or a path overriding the shipped one. gains:
-    PID gain overrides (PidGains or a dict of field -> value). Raises ValueError naming a bad value.
+    kind: a CONTROLLERS name ("trmpc", "pid", "lqr"). variant (TRMPC): a VARIANTS name ("mayne",
+    "chisci", "paper"). backend (TRMPC QP): a BACKENDS name ("daqp" condensed, "osqp" sparse and
+    warm-started, "clarabel"). weights: a WEIGHTS name choosing the shipped artifact ("default" or
+    "paper", Table I). artifact: an Artifact or a path overriding the shipped one. gains: PID gain
+    overrides (PidGains or a dict of field -> value). Raises ValueError naming a bad value (an unknown
+    name, an unknown gain, an unreadable artifact, an artifact without the MPC design a kind needs).
     """
-    if kind not in KINDS:
-        raise ValueError(f"unknown controller kind {kind!r} (choose from {', '.join(KINDS)})")
-    if variant not in VARIANTS:
-        raise ValueError(f"unknown TRMPC variant {variant!r} (choose from {', '.join(VARIANTS)})")
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown QP backend {backend!r} (choose from {', '.join(BACKENDS)})")
-    if weights not in WEIGHTS:
-        raise ValueError(f"unknown weights {weights!r} (choose from {', '.join(WEIGHTS)})")
+    build = CONTROLLERS[kind]
+    VARIANTS[variant]
+    BACKENDS[backend]
+    WEIGHTS[weights]
     art = artifact if isinstance(artifact, Artifact) else load(artifact, airframe=airframe, weights=weights)
     pid_gains = _gains(art.pid, gains)
-    if kind == "pid":
-        from autopilot.control.pid import PidController
-
-        return PidController(art, pid_gains)
-    if art.lon is None or art.lat is None:
-        raise ValueError(f"design artifact for {art.airframe!r} has no MPC/LQR design; run `cropwing design`")
     if pid_gains is not None:
         art = replace(art, pid=pid_gains)
-    if kind == "lqr":
-        from autopilot.control.lqr import LqrController
-
-        return LqrController(art)
-    from autopilot.control.trmpc import TrmpcController
-
-    return TrmpcController(art, variant=variant, backend=backend)
+    return build(art, variant=variant, backend=backend)

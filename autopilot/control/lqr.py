@@ -1,4 +1,4 @@
-"""LQR baseline: u = u_s + K_lqr (x - x_s) per axis at the MPC rate (10 Hz), clipped to the input box.
+"""LQR baseline: u = u_s + K_lqr (x - x_s) per axis at the design sample time ts_s, clipped to the input box.
 
 K_lqr is the DARE gain of the stored design (same weights as the TRMPC), so the two differ only by
 the constraint handling.
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from autopilot.control.api import VehicleState
-from autopilot.control.artifact import Artifact
+from autopilot.control.artifact import Artifact, mpc_axes
 from autopilot.control.base import BaseController, RateGate
 from autopilot.control.tracking import Tracking
 
@@ -20,6 +20,8 @@ class LqrController(BaseController):
     name = "lqr"
 
     def __init__(self, artifact: Artifact):
+        """ArtifactError if ``artifact`` has no MPC/LQR design."""
+        mpc_axes(artifact)
         super().__init__(artifact)
         self.tracking = Tracking(artifact)
         self.gate = RateGate(artifact.lon.ts_s)

@@ -1,19 +1,20 @@
 """Elevon mixing (Beard & McLain): delta_e = (R + L) / 2, delta_a = (R - L) / 2.
 
-All angles in radians, positive trailing edge down. Each surface saturates at +-25 deg; mixing
-clips after combining because that is where the physical limit lives.
+All angles in radians, positive trailing edge down. Each surface saturates at +-SURFACE_LIMIT_RAD;
+mixing clips after combining because that is where the physical limit lives.
 """
 
 from __future__ import annotations
 
 import math
 
-#: physical deflection limit of each elevon (rad)
+#: physical travel of each elevon (rad), the airframe's ``surface_limit_deg``; a different fact from
+#: the HIL channel scaling ``mavwire.hil.SURFACE_FULL_SCALE_RAD``, which happens to have the same value
 SURFACE_LIMIT_RAD = math.radians(25.0)
 
 
 def mix(elevator_rad: float, aileron_rad: float) -> tuple[float, float]:
-    """Virtual elevator/aileron (rad) -> (right, left) elevon deflections (rad), each clipped to +-25 deg."""
+    """Virtual elevator/aileron (rad) -> (right, left) elevon deflections (rad), each clipped to travel."""
     right = elevator_rad + aileron_rad
     left = elevator_rad - aileron_rad
     return clip_surface(right), clip_surface(left)

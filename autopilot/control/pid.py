@@ -5,7 +5,7 @@ roll -> aileron (PD, with sideslip and yaw-rate augmentation), altitude -> pitch
 elevator (PD), airspeed -> throttle (PI). Every integrator has conditional-integration anti-windup: it
 freezes while its loop's output is saturated in the direction the error pushes. The augmentation
 damps the Dutch roll, which a tailless airframe without a rudder cannot damp by itself (a plain roll
-PD loop leaves the mh850 at zeta 0.11, and diverges on a weathercock-neutral wing).
+PD loop leaves it lightly damped, and diverges on a weathercock-neutral wing).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.control.api import VehicleState
-from autopilot.control.artifact import Artifact, PidGains
+from autopilot.control.artifact import Artifact
 from autopilot.control.base import BaseController
 
 
@@ -44,9 +44,9 @@ class PidController(BaseController):
 
     name = "pid"
 
-    def __init__(self, artifact: Artifact, gains: PidGains | None = None):
+    def __init__(self, artifact: Artifact):
         super().__init__(artifact)
-        self.gains = gains or artifact.pid
+        self.gains = artifact.pid
         trim, lim = artifact.trim, artifact.limits
         g = self.gains
         # its own course PI: the shared one is matched to the MPC/LQR's faster roll loop and rings on this one

@@ -1,6 +1,7 @@
-"""Tube-based robust MPC, longitudinal and lateral, at 10 Hz inside the 20 Hz board tick.
+"""Tube-based robust MPC, longitudinal and lateral, at the design's sample time (``ts_s``) inside the
+board tick.
 
-Variants (trmpc.md section 2.1):
+Variants (:class:`TubeVariant`; the registered ones are in registry.py):
 - ``mayne``: a nominal state z runs on its own (z+ = A z + B v0*); the QP starts from z; the
   applied input is u = v0* + K (x - z). While x - z stays in F this is Mayne et al. 2005 with its
   guarantees; when it leaves (parametric error the additive W does not cover), z is reset to x and
@@ -18,12 +19,28 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.control.api import VehicleState
-from autopilot.control.artifact import Artifact, AxisDesign
+from autopilot.control.artifact import Artifact, AxisDesign, mpc_axes
 from autopilot.control.base import BaseController, RateGate
-from autopilot.control.qp import MpcProblem, QpData, make_backend
+from autopilot.control.qp.problem import MpcProblem, QpBackend, QpData
 from autopilot.control.tracking import Tracking
 
-VARIANTS = ("mayne", "chisci", "paper")
+
+@dataclass(frozen=True)
+class TubeVariant:
+    """How the nominal state and the tightening are chosen.
+
+    own_nominal: the QP starts from a nominal state z that runs on its own and the ancillary law
+    K (x - z) is added (Mayne); else z0 = x. stagewise_tightening: stage bounds Z_i = X - F_i,
+    V_i = U - K F_i (Chisci); else the constant Z = X - F, V = U - K F.
+    """
+
+    own_nominal: bool
+    stagewise_tightening: bool
+
+
+MAYNE = TubeVariant(own_nominal=True, stagewise_tightening=False)
+CHISCI = TubeVariant(own_nominal=False, stagewise_tightening=True)
+PAPER = TubeVariant(own_nominal=False, stagewise_tightening=False)
 
 
 @dataclass
@@ -42,7 +59,7 @@ class TubeStats:
 class AxisMpc:
     """The MPC of one axis in scaled coordinates; all inputs and outputs are physical deviations."""
 
-    def __init__(self, axis: AxisDesign, variant: str, backend: str):
+    def __init__(self, axis: AxisDesign, variant: TubeVariant, backend: type[QpBackend]):
         self.axis, self.variant = axis, variant
         self.dx = axis.x_max
         self.du = 0.5 * (axis.u_max - axis.u_min)
@@ -51,9 +68,9 @@ class AxisMpc:
         q_s, r_s, p_s = dxm @ axis.q @ dxm, dum @ axis.r @ dum, dxm @ axis.p @ dxm
         self.hf_s = axis.hf @ dxm
         self.prob = MpcProblem(a_s, b_s, q_s, r_s, p_s, self.hf_s, axis.horizon)
-        self.backend = make_backend(backend, self.prob)
+        self.backend = backend(self.prob)
         big_n = axis.horizon
-        if variant == "chisci":
+        if variant.stagewise_tightening:
             f_i, kf_i = axis.stage_f_support[1 : big_n + 1], axis.stage_kf_support[:big_n]
             z_hi, z_lo = axis.x_max - f_i, -axis.x_max + f_i
             v_hi, v_lo = axis.u_max - kf_i, axis.u_min + kf_i
@@ -72,7 +89,8 @@ class AxisMpc:
         self.z = None
         self.stats = TubeStats()
 
-    def _hf_rhs(self, xs: np.ndarray, us: np.ndarray) -> np.ndarray:
+    def terminal_rhs(self, xs: np.ndarray, us: np.ndarray) -> np.ndarray:
+        """Right-hand side of the terminal set shifted to the target (xs, us) (physical deviations)."""
         # Source rows I, -I, K, -K act on z and K z; at the target they equal xs, -xs, us, -us.
         shift = np.concatenate([xs, -xs, us, -us])
         return self.axis.hf_rhs - shift[self._src]
@@ -81,7 +99,7 @@ class AxisMpc:
         """(u, solved, solve_s): the input deviation for measured deviation x and target (xs, us)."""
         ax = self.axis
         self.stats.ticks += 1
-        if self.variant == "mayne":
+        if self.variant.own_nominal:
             if self.z is None:
                 self.z = x.copy()
             inside = bool(np.all(np.abs(x - self.z) <= ax.f_support + 1e-12))
@@ -101,7 +119,7 @@ class AxisMpc:
             z_hi=self.z_hi,
             v_lo=self.v_lo,
             v_hi=self.v_hi,
-            hf_rhs=self._hf_rhs(xs, us),
+            hf_rhs=self.terminal_rhs(xs, us),
         )
         res = self.backend.solve(data)
         if res.dv0 is None:
@@ -109,7 +127,7 @@ class AxisMpc:
             u = us + ax.k_lqr @ (x - xs)
             return np.clip(u, ax.u_min, ax.u_max), False, res.solve_s
         v0 = us + res.dv0 * self.du
-        if self.variant == "mayne":
+        if self.variant.own_nominal:
             u = v0 + ax.k_tube @ (x - z0)
             self.z = ax.ad @ z0 + ax.bd @ v0
         else:
@@ -127,15 +145,18 @@ class TrmpcController(BaseController):
 
     name = "trmpc"
 
-    def __init__(self, artifact: Artifact, variant: str = "mayne", backend: str = "daqp"):
-        if variant not in VARIANTS:
-            raise ValueError(f"unknown TRMPC variant {variant!r} (choose from {', '.join(VARIANTS)})")
+    def __init__(
+        self, artifact: Artifact, variant: TubeVariant, backend: type[QpBackend], name: str = "trmpc"
+    ):
+        """``variant`` and ``backend`` as registered in registry.py (VARIANTS, BACKENDS); ``name`` the
+        controller's label (the factory gives "trmpc-<variant>"). ArtifactError without an MPC design."""
+        lon, lat = mpc_axes(artifact)
         super().__init__(artifact)
         self.variant = variant
-        self.name = f"trmpc-{variant}"
+        self.name = name
         self.tracking = Tracking(artifact)
-        self.lon = AxisMpc(artifact.lon, variant, backend)
-        self.lat = AxisMpc(artifact.lat, variant, backend)
+        self.lon = AxisMpc(lon, variant, backend)
+        self.lat = AxisMpc(lat, variant, backend)
         self.gate = RateGate(artifact.lon.ts_s)
         self._reset_inner()
 

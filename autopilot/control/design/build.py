@@ -20,6 +20,7 @@ from autopilot.control.artifact import Artifact, Limits, Trim
 from autopilot.control.design import weights as wts
 from autopilot.control.design.axis import design_axis
 from autopilot.control.design.pid_gains import LoopBandwidths, pid_gains
+from autopilot.control.registry import WEIGHTS
 
 REFERENCE_AIRSPEED_MPS = 13.5
 REFERENCE_ALTITUDE_M = 100.0
@@ -72,15 +73,14 @@ def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
 def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: float = 1.0) -> Artifact:
     """Run the full design; raises DesignError / TrimError / ValueError with a one-line reason.
 
-    ``q_lat_phi`` multiplies the weight set's roll weight Q_lat(4,4) (see ``weights.weights``); it
-    changes the lateral Q, hence P, K_lqr and the terminal set (K_tube and the tube do not depend
-    on Q), and is recorded in the artifact and its input hash.
+    ``weights`` names a set in ``registry.WEIGHTS``; ``q_lat_phi`` multiplies its roll weight
+    Q_lat(4,4) (see ``WeightSet.physical``); it changes the lateral Q, hence P, K_lqr and the terminal
+    set (K_tube and the tube do not depend on Q), and is recorded in the artifact and its input hash.
     """
     from sim.airframe import load_airframe
     from sim.linearize import linearize
 
-    if weights not in wts.WEIGHT_SETS:
-        raise ValueError(f"unknown weights {weights!r} (choose from {', '.join(wts.WEIGHT_SETS)})")
+    weight_set = WEIGHTS[weights]
     t0 = time.perf_counter()
     af = load_airframe(airframe_name)
     nominal = linearize(af, airspeed=REFERENCE_AIRSPEED_MPS, altitude=REFERENCE_ALTITUDE_M, ts=TS_S)
@@ -123,41 +123,36 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
         )
     gains = pid_gains(nominal.lon.A, nominal.lon.B, nominal.lat.A, nominal.lat.B, tr.airspeed)
 
-    lon_u_min = np.array([limits.throttle_min - tr.throttle, -elev_lim - tr.elevator])
-    lon_u_max = np.array([limits.throttle_max - tr.throttle, elev_lim - tr.elevator])
-    lat_u_min = np.array([-AILERON_BUDGET_RAD - tr.aileron])
-    lat_u_max = np.array([AILERON_BUDGET_RAD - tr.aileron])
-    q_lon, r_lon = wts.weights("lon", weights, wts.LON_X_MAX, 0.5 * (lon_u_max - lon_u_min))
-    q_lat, r_lat = wts.weights("lat", weights, wts.LAT_X_MAX, 0.5 * (lat_u_max - lat_u_min), q_lat_phi)
-    lon, s_lon = design_axis(
-        wts.LON_STATES,
-        wts.LON_INPUTS,
-        TS_S,
-        (nominal.lon.Ad, nominal.lon.Bd),
-        [(v.lon.Ad, v.lon.Bd) for v in vertices],
-        wts.LON_X_MAX,
-        lon_u_min,
-        lon_u_max,
-        q_lon,
-        r_lon,
-        wts.W_LONG_PAPER,
-        HORIZON,
-    )
-    lat, s_lat = design_axis(
-        wts.LAT_STATES,
-        wts.LAT_INPUTS,
-        TS_S,
-        (nominal.lat.Ad, nominal.lat.Bd),
-        [(v.lat.Ad, v.lat.Bd) for v in vertices],
-        wts.LAT_X_MAX,
-        lat_u_min,
-        lat_u_max,
-        q_lat,
-        r_lat,
-        wts.W_LAT_PAPER,
-        HORIZON,
-    )
-    summary = {"lon": s_lon, "lat": s_lat, "models_seconds": t_models, "seconds": time.perf_counter() - t0}
+    u_boxes = {
+        "lon": (
+            np.array([limits.throttle_min - tr.throttle, -elev_lim - tr.elevator]),
+            np.array([limits.throttle_max - tr.throttle, elev_lim - tr.elevator]),
+        ),
+        "lat": (np.array([-AILERON_BUDGET_RAD - tr.aileron]), np.array([AILERON_BUDGET_RAD - tr.aileron])),
+    }
+    axes, summary = {}, {}
+    for name, states, inputs, x_max, w_max in (
+        ("lon", wts.LON_STATES, wts.LON_INPUTS, wts.LON_X_MAX, wts.W_LONG_PAPER),
+        ("lat", wts.LAT_STATES, wts.LAT_INPUTS, wts.LAT_X_MAX, wts.W_LAT_PAPER),
+    ):
+        u_min, u_max = u_boxes[name]
+        q, r = weight_set.physical(name, x_max, 0.5 * (u_max - u_min), q_lat_phi)
+        model = getattr(nominal, name)
+        axes[name], summary[name] = design_axis(
+            states,
+            inputs,
+            TS_S,
+            (model.Ad, model.Bd),
+            [(getattr(v, name).Ad, getattr(v, name).Bd) for v in vertices],
+            x_max,
+            u_min,
+            u_max,
+            q,
+            r,
+            w_max,
+            HORIZON,
+        )
+    summary.update(models_seconds=t_models, seconds=time.perf_counter() - t0)
     return Artifact(
         airframe=af.name,
         weights=weights,
@@ -165,8 +160,8 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
         trim=trim,
         limits=limits,
         pid=gains,
-        lon=lon,
-        lat=lat,
+        lon=axes["lon"],
+        lat=axes["lat"],
         summary=summary,
         q_lat_phi=q_lat_phi,
     )

@@ -12,11 +12,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.constants import g as GRAVITY_MPS2
 from scipy.optimize import minimize
 
 from autopilot.control.artifact import PidGains
-
-GRAVITY = 9.80665
 
 
 @dataclass(frozen=True)
@@ -24,10 +23,9 @@ class LoopBandwidths:
     """Design choices (rad/s, dimensionless): inner loop natural frequencies and separations, damping.
 
     The course loop sits course_separation (B&M's W_chi, 5..20) below the roll loop:
-    omega_course = omega_roll / course_separation = 1 rad/s, so a 200 m lane is settled on within
-    a few seconds of a turn's end. That holds for the LQR/TRMPC's fast closed roll loop; the PID's
-    own closed roll loop is slower, so its course PI sits pid_course_separation below that loop's
-    slowest closed-loop pole (course_pid_gains).
+    omega_course = omega_roll / course_separation (rad/s). That holds for the LQR/TRMPC's fast closed
+    roll loop; the PID's own closed roll loop is slower, so its course PI sits pid_course_separation
+    below that loop's slowest closed-loop pole (course_pid_gains).
     """
 
     omega_roll: float = 12.0
@@ -46,9 +44,8 @@ def lateral_augmentation(
 
     With aileron = -kp phi - kd p + kv v + kr r on the continuous lateral model, choose (kv, kr) to
     minimise the spectral abscissa plus gain_penalty (kv^2 + kr^2) (Nelder-Mead from zero). On a
-    rudderless flying wing the roll PD loop alone leaves the Dutch roll barely damped (the mh850
-    surrogate: zeta 0.11); on a weathercock-neutral one (the Zagi's derivatives) it has an unstable
-    real pole.
+    rudderless flying wing the roll PD loop alone leaves the Dutch roll barely damped; on a
+    weathercock-neutral one it has an unstable real pole.
     """
 
     def cost(k):
@@ -74,7 +71,7 @@ def course_pid_gains(
     omega_chi = omega_phi / separation (rad/s), omega_phi the slowest closed roll pole's magnitude,
     and damping zeta. The closed loop's characteristic polynomial is affine in (kp, ki), so the pair is
     placed by one 2x2 linear solve. Unlike kp = 2 zeta omega_chi V / g, ki = omega_chi^2 V / g, this
-    accounts for the roll loop's own lag (with those the mh850's PID course loop rings at zeta 0.27).
+    accounts for the roll loop's own lag (with those a slow roll loop makes the course loop ring).
     """
     omega_chi = float(np.min(np.abs(np.linalg.eigvals(a_cl)))) / separation
     m = np.zeros((6, 6))  # states v, p, r, phi, psi, integral(e)
@@ -112,8 +109,8 @@ def pid_gains(
     kp_roll = bw.omega_roll**2 / a_phi2
     kd_roll = (2 * z * bw.omega_roll - a_phi1) / a_phi2
     w_chi = bw.omega_roll / bw.course_separation
-    kp_course = 2 * z * w_chi * airspeed_mps / GRAVITY
-    ki_course = w_chi**2 * airspeed_mps / GRAVITY
+    kp_course = 2 * z * w_chi * airspeed_mps / GRAVITY_MPS2
+    ki_course = w_chi**2 * airspeed_mps / GRAVITY_MPS2
     kp_pitch = (bw.omega_pitch**2 - a_th2) / a_th3
     kd_pitch = (2 * z * bw.omega_pitch - a_th1) / a_th3
     k_dc = kp_pitch * a_th3 / (a_th2 + kp_pitch * a_th3)

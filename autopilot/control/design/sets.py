@@ -78,7 +78,7 @@ def tighten_box(
     return lo, hi
 
 
-def _row_max(c: np.ndarray, h: np.ndarray, rhs: np.ndarray) -> float:
+def row_max(c: np.ndarray, h: np.ndarray, rhs: np.ndarray) -> float:
     """max c'z s.t. h z <= rhs (HiGHS); +inf if unbounded."""
     res = linprog(-c, A_ub=h, b_ub=rhs, bounds=[(None, None)] * len(c), method="highs")
     if res.status == 3:
@@ -102,7 +102,7 @@ def max_invariant_set(
     power = a_t.copy()
     for k in range(k_max):
         cand = h_c @ power
-        worst = np.array([_row_max(c, h_rows, rhs) for c in cand])
+        worst = np.array([row_max(c, h_rows, rhs) for c in cand])
         if np.all(worst <= rhs_c + tol):
             keep = prune_rows(h_rows, rhs)
             return h_rows[keep], rhs[keep], source[keep], k
@@ -121,11 +121,11 @@ def prune_rows(h: np.ndarray, rhs: np.ndarray, tol: float = 1e-9) -> np.ndarray:
         others = [i for i in keep if i != r]
         if not others:
             continue
-        if _row_max(h[r], h[others], rhs[others]) <= rhs[r] + tol:
+        if row_max(h[r], h[others], rhs[others]) <= rhs[r] + tol:
             keep.remove(r)
     return np.array(keep, dtype=int)
 
 
 def is_positively_invariant(a_t: np.ndarray, h: np.ndarray, rhs: np.ndarray, tol: float = 1e-7) -> bool:
     """LP check that {h z <= rhs} is positively invariant under z+ = A_t z: max h_r A_t z <= rhs_r."""
-    return all(_row_max(c, h, rhs) <= rhs[r] + tol for r, c in enumerate(h @ a_t))
+    return all(row_max(c, h, rhs) <= rhs[r] + tol for r, c in enumerate(h @ a_t))

@@ -53,7 +53,7 @@ def test_terminal_set_is_positively_invariant_and_admissible(name):
     rows = np.vstack([np.eye(len(ax.z_max)), -np.eye(len(ax.z_max)), ax.k_lqr, -ax.k_lqr])
     rhs = np.concatenate([ax.z_max, -ax.z_min, ax.v_max, -ax.v_min])
     for r, c in enumerate(rows):
-        assert sets._row_max(c, ax.hf, ax.hf_rhs) <= rhs[r] + 1e-7
+        assert sets.row_max(c, ax.hf, ax.hf_rhs) <= rhs[r] + 1e-7
 
 
 def test_robust_gain_stabilises_every_vertex():

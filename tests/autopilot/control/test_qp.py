@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 
 from autopilot.control.artifact import load
-from autopilot.control.qp import QpData
+from autopilot.control.qp.problem import QpData
+from autopilot.control.registry import BACKENDS, VARIANTS
 from autopilot.control.trmpc import AxisMpc
 
 
-def _states(ax, rng, count):
+def lane_states(ax, rng, count):
     """Deviations from 0.6 of the tightened box, plus a few pushed to where constraints bind."""
     xs = [rng.uniform(-0.6, 0.6, size=len(ax.z_max)) * ax.z_max for _ in range(count)]
     xs += [0.95 * ax.z_max * np.sign(rng.standard_normal(len(ax.z_max))) for _ in range(count // 4)]
@@ -27,7 +28,7 @@ def _feasible_with_margin(mpc: AxisMpc, x: np.ndarray, margin: float) -> bool:
         z_hi=mpc.z_hi - margin,
         v_lo=mpc.v_lo + margin,
         v_hi=mpc.v_hi - margin,
-        hf_rhs=mpc._hf_rhs(zero_x, zero_u) - margin,
+        hf_rhs=mpc.terminal_rhs(zero_x, zero_u) - margin,
     )
     return mpc.backend.solve(data).dv0 is not None
 
@@ -36,17 +37,17 @@ def _feasible_with_margin(mpc: AxisMpc, x: np.ndarray, margin: float) -> bool:
 @pytest.mark.parametrize("axis", ["lon", "lat"])
 def test_backends_agree_on_first_move(weights, axis):
     """All three agree within 1e-4. With the Table I weights sparse OSQP often stops at its iteration
-    cap (trmpc.md finding 5), and with any weights it may on a QP within 1 % of infeasibility; it must
+    cap, and with any weights it may on a QP within 1 % of infeasibility; it must
     then report failure, never a wrong move, and the condensed solvers must still agree."""
     art = load(weights=weights)
     ax = getattr(art, axis)
-    mpcs = {b: AxisMpc(ax, "paper", b) for b in ("daqp", "osqp", "clarabel")}
+    mpcs = {b: AxisMpc(ax, VARIANTS["paper"], BACKENDS[b]) for b in ("daqp", "osqp", "clarabel")}
     rng = np.random.default_rng(3)
     xs_t, us_t = np.zeros(len(ax.z_max)), np.zeros(len(ax.v_max))
     active = compared = 0
     # 200: under the Table I lateral weights (R = 1e6) only about 1 % of these states drive the aileron
     # to its bound, and the comparison must include some that do
-    for x in _states(ax, rng, 200):
+    for x in lane_states(ax, rng, 200):
         moves = {}
         for name, mpc in mpcs.items():
             u, ok, _ = mpc.control(x, xs_t, us_t)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import numpy as np
 
@@ -12,26 +13,7 @@ from autopilot.control.mixing import unmix
 
 def to_state(t) -> VehicleState:
     """sim.plant.Truth -> the controller's VehicleState (same fields, same units)."""
-    return VehicleState(
-        time_s=t.time_s,
-        north_m=t.north_m,
-        east_m=t.east_m,
-        altitude_m=t.altitude_m,
-        velocity_ned_mps=t.velocity_ned_mps,
-        roll_rad=t.roll_rad,
-        pitch_rad=t.pitch_rad,
-        yaw_rad=t.yaw_rad,
-        p_radps=t.p_radps,
-        q_radps=t.q_radps,
-        r_radps=t.r_radps,
-        airspeed_mps=t.airspeed_mps,
-        u_mps=t.u_mps,
-        v_mps=t.v_mps,
-        w_mps=t.w_mps,
-        alpha_rad=t.alpha_rad,
-        beta_rad=t.beta_rad,
-        course_rad=t.course_rad,
-    )
+    return VehicleState(**{f.name: getattr(t, f.name) for f in fields(VehicleState)})
 
 
 def fly_attitude(

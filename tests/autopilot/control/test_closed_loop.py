@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from control_closedloop import fly_attitude, settling_time
 
 from autopilot.control.factory import make_controller
 from sim.airframe import load_airframe
 from sim.plant import Plant, PlantConfig
+from tests.autopilot.control.closedloop import fly_attitude, settling_time
 
 AIRFRAME = load_airframe("mh850")
 CONTROLLERS = [

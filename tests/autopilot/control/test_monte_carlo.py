@@ -5,11 +5,11 @@ containment rate (x - z inside the box hull of F at each MPC tick) reported."""
 import math
 
 import numpy as np
-from control_closedloop import fly_attitude
 
 from autopilot.control.factory import make_controller
 from sim.airframe import load_airframe
 from sim.plant import Plant, PlantConfig
+from tests.autopilot.control.closedloop import fly_attitude
 
 RUNS = 200
 SECONDS = 12.0

@@ -1,0 +1,1 @@
+"""Tests of autopilot.control: controllers, QP back ends, the offline design and its CLI."""

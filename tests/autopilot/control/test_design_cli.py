@@ -1,0 +1,78 @@
+"""`cropwing design`: --help, --json (one object), --check against the shipped artifacts within the
+solvers' accuracy (and not beyond it), bad input."""
+
+import json
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from autopilot.control.artifact import load
+from autopilot.control.design.check import first_difference
+from autopilot.control.design_cli import main
+
+
+def _run(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "design", *args], capture_output=True, text=True, timeout=120
+    )
+
+
+def test_help():
+    res = _run("--help")
+    assert res.returncode == 0 and "--weights" in res.stdout and "--check" in res.stdout
+
+
+@pytest.mark.parametrize("weights", ["default", "paper"])
+def test_check_matches_shipped_artifact_and_prints_one_json_object(weights):
+    res = _run("--check", "--json", "--weights", weights)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["check"] == "ok"
+    assert out["lon"]["max_spectral_radius"] < 1 and out["lat"]["max_spectral_radius"] < 1
+    assert set(out["lon"]["tightening_state_pct"]) == {"u", "alpha", "theta", "q", "h"}
+    assert out["lon"]["terminal_rows"] > 0 and out["lon"]["mrpi_s"] > 0
+    assert out["seconds"] > 0  # how long it takes is benchmarks/trmpc_solve.py's business, not a test's
+
+
+def test_check_detects_a_stale_artifact(tmp_path, capsys):
+    assert main(["--out", str(tmp_path / "a.json"), "--json"]) == 0
+    capsys.readouterr()
+    art = json.loads((tmp_path / "a.json").read_text())
+    art["lon"]["k_tube"][0][0] += 0.01
+    (tmp_path / "a.json").write_text(json.dumps(art))
+    assert main(["--out", str(tmp_path / "a.json"), "--check", "--json"]) == 1
+    assert "lon.k_tube" in json.loads(capsys.readouterr().out)["check"]
+
+
+def test_bad_airframe_is_exit_2_with_the_name():
+    res = _run("--airframe", "nosuchplane")
+    assert res.returncode == 2 and "nosuchplane" in res.stderr and res.stdout == ""
+
+
+def _perturbed(art, axis: str, field: str, index: tuple, by: float):
+    """``art`` with one entry of ``art.<axis>.<field>`` moved by ``by`` times that array's scale."""
+    value = np.array(getattr(getattr(art, axis), field), dtype=float)
+    value[index] += by * np.max(np.abs(value))
+    return replace(art, **{axis: replace(getattr(art, axis), **{field: value})})
+
+
+@pytest.mark.parametrize("weights", ["default", "paper"])
+def test_check_tolerates_solver_accuracy_and_reports_a_real_difference(weights):
+    art = load(weights=weights)
+    assert first_difference(art, art) is None
+    # within the LMI's accuracy: K_tube and the tube it sets
+    assert first_difference(art, _perturbed(art, "lon", "k_tube", (1, 1), 2e-4)) is None
+    assert first_difference(art, _perturbed(art, "lat", "f_support", (0,), 2e-4)) is None
+    # beyond it, or in a number only rounding may change
+    assert first_difference(art, _perturbed(art, "lon", "k_tube", (1, 1), 5e-3)) == "lon.k_tube"
+    assert first_difference(art, _perturbed(art, "lat", "ad", (0, 0), 1e-6)) == "lat.ad"
+    assert first_difference(art, replace(art, pid=replace(art.pid, kp_roll=art.pid.kp_roll * 1.001))) == (
+        "pid.kp_roll"
+    )
+    assert first_difference(art, replace(art, input_hash="0" * 64)) == "input_hash"
+    assert (
+        first_difference(art, replace(art, lat=replace(art.lat, mrpi_s=art.lat.mrpi_s + 1))) == "lat.mrpi_s"
+    )
