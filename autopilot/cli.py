@@ -3,29 +3,22 @@
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import signal
 import sys
 import time
 from pathlib import Path
 
-from autopilot.estimator import TruthEstimator
-from autopilot.hil import PlantLink
+from autopilot.build import BuildError, VehicleConfig, build_vehicle, parse_sets
+from autopilot.control.registry import CONTROLLERS
 from autopilot.link.mavconn import MavConn, TlogFile
 from autopilot.link.signing import load_key
 from autopilot.link.transport import open_transport
-from autopilot.link.url import parse_url
 from autopilot.loop import Loop
-from autopilot.mission.store import MissionStore
+from autopilot.mavlink.plant import PlantLink
 from autopilot.modes import Identity
-from autopilot.params import PID_GAIN_PARAMS, Params, pid_specs
-from autopilot.vehicle import RECORD_LINK, Vehicle
-
-CONTROLLERS = ("trmpc", "pid", "lqr")
-VARIANTS = ("mayne", "chisci", "paper")
-BACKENDS = ("daqp", "osqp", "clarabel")
-WEIGHTS = ("default", "paper")
+from autopilot.vehicle import RECORD_LINK
+from mavwire.links import BadLink, parse_link
 
 
 def _default_state_dir() -> Path:
@@ -50,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="another link: udpout:/udpin:/tcpin:HOST:PORT or serial:DEV:BAUD (repeatable)",
     )
     p.add_argument("--identity", choices=[i.value for i in Identity], default="ardupilot")
-    p.add_argument("--controller", choices=CONTROLLERS, help="controller (sets CTRL_TYPE for this run)")
+    p.add_argument("--controller", choices=CONTROLLERS.names, help="controller (sets CTRL_TYPE for this run)")
     p.add_argument(
         "--artifact",
         type=Path,
@@ -84,108 +77,40 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def controller_factory(airframe: str = "mh850", artifact=None):
-    """``make(params) -> Controller`` as the vehicle core calls it whenever a CTRL_* parameter
-    changes: kind, variant, backend and PID gains from the parameters; the design from ``artifact``
-    (an :class:`~autopilot.control.artifact.Artifact`) when given, else the shipped one for
-    ``airframe`` and CTRL_WEIGHTS."""
-    from autopilot.control.factory import make_controller
-
-    def make(params: Params):
-        gains = {attr: params[name] for name, attr in PID_GAIN_PARAMS.items()}
-        return make_controller(
-            CONTROLLERS[int(params["CTRL_TYPE"])],
-            variant=VARIANTS[int(params["CTRL_VARIANT"])],
-            backend=BACKENDS[int(params["CTRL_BACKEND"])],
-            weights=WEIGHTS[int(params["CTRL_WEIGHTS"])],
-            artifact=artifact,
-            gains=gains,
-            airframe=airframe,
-        )
-
-    return make
-
-
-def pid_defaults(artifact=None) -> dict[str, float]:
-    """The PID gain parameters' defaults: the gains of ``artifact``, else of the shipped mh850 design."""
-    from dataclasses import asdict
-
-    from autopilot.control.artifact import load
-
-    return asdict((artifact or load(None, airframe="mh850", weights="default")).pid)
-
-
-def load_artifact(path: Path):
-    """The design artifact at ``path``; ValueError with a one-line reason naming it."""
-    from autopilot.control.artifact import load
-
-    art = load(path)
-    if art.lon is None or art.lat is None:
-        raise ValueError(f"design artifact {str(path)!r} has no MPC/LQR design")
-    return art
-
-
 def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
     try:
-        sim_url = parse_url(args.sim, ("tcp", "serial"))
+        sim_url = parse_link(args.sim, ("tcp", "serial"))
         urls = [
-            parse_url(u, ("udpout", "udpin", "tcpin", "serial"))
+            parse_link(u, ("udpout", "udpin", "tcpin", "serial"))
             for u in [args.gcs, args.api, *args.link]
             if u != "none"
         ]
-    except ValueError as exc:
+    except BadLink as exc:
         print(f"cropwing autopilot: {exc}", file=sys.stderr)
         return 2
     state_dir = args.state_dir or _default_state_dir()
-    param_path = args.params or state_dir / "params.parm"
-    mission_path = args.mission_file or state_dir / "mission.json"
     try:
-        artifact = load_artifact(args.artifact) if args.artifact else None
-    except ValueError as exc:
-        print(f"cropwing autopilot: --artifact: {exc}", file=sys.stderr)
-        return 2
-    try:
-        params = Params(pid_specs(pid_defaults(artifact)))
-    except (OSError, ValueError) as exc:
-        print(f"cropwing autopilot: cannot load the control design artifact: {exc}", file=sys.stderr)
-        return 1
-    if param_path.exists():
-        for problem in params.load(param_path.read_text()):
-            print(f"cropwing autopilot: {param_path}: {problem} (default kept)", file=sys.stderr)
-    try:
-        for item in args.set:
-            name, sep, value = item.partition("=")
-            if not sep:
-                raise ValueError(f"--set {item!r}: expected NAME=VALUE")
-            try:
-                number = float(value)
-            except ValueError:
-                raise ValueError(f"--set {item!r}: value {value!r} is not a number") from None
-            params.set(name, number)
-        if args.controller:
-            params.set("CTRL_TYPE", CONTROLLERS.index(args.controller))
+        sets = parse_sets(args.set)
     except ValueError as exc:
         print(f"cropwing autopilot: {exc}", file=sys.stderr)
         return 2
-
-    def save_params() -> None:
-        param_path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = param_path.with_name(param_path.name + ".tmp")
-        tmp.write_text(params.dump())
-        os.replace(tmp, param_path)
-
-    store = MissionStore(mission_path)
-    problem = store.load()
-    if problem:
-        print(f"cropwing autopilot: {problem}; starting with no mission", file=sys.stderr)
-    make = controller_factory(artifact=artifact)
+    config = VehicleConfig(
+        identity=Identity(args.identity),
+        controller=args.controller,
+        artifact=args.artifact,
+        seed=args.seed,
+        sets=sets,
+        param_path=args.params or state_dir / "params.parm",
+        mission_path=args.mission_file or state_dir / "mission.json",
+        links=tuple(range(len(urls))) + ((RECORD_LINK,) if args.tlog else ()),
+        wall_unix_start_s=time.time(),
+    )
     try:
-        make(params)
-    except (ValueError, ImportError, OSError) as exc:
-        kind = CONTROLLERS[int(params["CTRL_TYPE"])]
-        print(f"cropwing autopilot: controller {kind}: {exc}", file=sys.stderr)
-        return 2 if isinstance(exc, ValueError) else 1
+        vehicle = build_vehicle(config, lambda text: print(f"cropwing autopilot: {text}", file=sys.stderr))
+    except BuildError as exc:
+        print(f"cropwing autopilot: {exc}", file=sys.stderr)
+        return exc.status
     try:
         key = load_key(args.signing_key, time.time()) if args.signing_key else None
     except ValueError as exc:
@@ -198,17 +123,6 @@ def main(argv: list[str]) -> int:
         return 1
     tlog = TlogFile(args.tlog) if args.tlog else None
     plant_tlog = TlogFile(args.tlog_plant) if args.tlog_plant else None
-    links = list(range(len(conns))) + ([RECORD_LINK] if tlog else [])
-    estimator = TruthEstimator(
-        args.seed,
-        params["EST_NOISE_POS"],
-        params["EST_NOISE_VEL"],
-        math.radians(params["EST_NOISE_ATT"]),
-        params["EST_WIND_TAU"],
-    )
-    vehicle = Vehicle(
-        params, store, Identity(args.identity), make, estimator, links, save_params, time.time()
-    )
     loop = Loop(vehicle, conns, PlantLink(sim_url, plant_tlog), tlog)
 
     def stop(signum, frame):
@@ -222,9 +136,9 @@ def main(argv: list[str]) -> int:
         described.append(f"{u.kind}:{u.host}:{port}")
     print(
         f"cropwing autopilot: ready identity={args.identity} "
-        f"controller={CONTROLLERS[int(params['CTRL_TYPE'])]} "
+        f"controller={CONTROLLERS.name_of(vehicle.params['CTRL_TYPE'])} "
         f"artifact={args.artifact or 'shipped'} sim={sim_url} links={','.join(described)} "
-        f"mission={len(store.items)} items signing={'on' if key else 'off'}",
+        f"mission={len(vehicle.store.items)} items signing={'on' if key else 'off'}",
         file=sys.stderr,
         flush=True,
     )

@@ -1,19 +1,26 @@
-"""Commander: flight mode, arming with pre-arm checks, and the failsafes.
+"""Commander: flight mode, arming with pre-arm checks, and every failsafe (GCS loss, plant silence).
 
-Pure: the vehicle reports what it knows (plant link, position, home, GCS heartbeats with their
-wall-clock time) and asks for transitions; the commander answers with results and reasons. The
-GCS-loss timer runs on the wall clock because the GCS's heartbeats do (at 100x lockstep a 5 s
-timeout on HIL time would fire between two 1 Hz heartbeats).
+Pure: the vehicle reports what it knows (plant link events, position, home, GCS heartbeats, all
+with their wall-clock time) and asks for transitions; the commander answers with results and
+reasons. The failsafe timers run on the wall clock because the GCS's heartbeats and the plant's
+silence do (at 100x lockstep a 5 s timeout on HIL time would fire between two 1 Hz heartbeats).
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 from autopilot.modes import Mode
+from mavwire.dialect import mav
 
-# MAV_RESULT
-ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
+ACCEPTED = mav.MAV_RESULT_ACCEPTED
+TEMPORARILY_REJECTED = mav.MAV_RESULT_TEMPORARILY_REJECTED
+DENIED = mav.MAV_RESULT_DENIED
+UNSUPPORTED = mav.MAV_RESULT_UNSUPPORTED
+
+#: FS_GCS_ACTION -> the mode the GCS-loss failsafe switches to (0: none)
+GCS_LOSS_ACTIONS = {1: Mode.RTL, 2: Mode.LOITER}
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,15 +42,28 @@ def prearm_failures(health: Health) -> list[str]:
     return out
 
 
+class PlantVerdict(enum.Enum):
+    """What the plant-silence failsafe decides: the link is lost (hold), or what answers on the
+    connection is no plant at all (close it and connect again later)."""
+
+    LOST = "lost"
+    NOT_A_PLANT = "not a plant"
+
+
 class Commander:
     """Mode and arming state plus the failsafe timers."""
 
     def __init__(self, initial_mode: Mode = Mode.MANUAL) -> None:
         self.mode = initial_mode
         self.armed = False
+        #: the plant counts as up on its first tick, not on a connect
+        self.plant_ok = False
         self._gcs_last_s: float | None = None
         self._gcs_failsafe = False
-        self.plant_lost = False
+        self._plant_connected_at = 0.0
+        self._plant_last_rx_s = 0.0
+        self._plant_ticks = 0
+        self._plant_ticks_at_connect = 0
 
     def arm(self, health: Health, force: bool) -> tuple[int, str]:
         if self.armed:
@@ -62,11 +82,11 @@ class Commander:
 
     def set_mode(self, mode: Mode) -> bool:
         """Switch mode; True if it changed."""
-        changed = mode is not self.mode
+        changed = mode != self.mode
         self.mode = mode
         return changed
 
-    # -- failsafes -----------------------------------------------------------------------------
+    # -- GCS loss ------------------------------------------------------------------------------
     def gcs_heartbeat(self, wall_s: float) -> None:
         self._gcs_last_s = wall_s
         self._gcs_failsafe = False
@@ -80,8 +100,103 @@ class Commander:
         if wall_s - self._gcs_last_s < timeout_s:
             return None
         self._gcs_failsafe = True
-        return {1: Mode.RTL, 2: Mode.LOITER}.get(action)
+        return GCS_LOSS_ACTIONS.get(action)
 
-    @property
-    def gcs_failsafe_active(self) -> bool:
-        return self._gcs_failsafe
+    # -- plant silence -------------------------------------------------------------------------
+    def set_plant(self, ok: bool) -> bool:
+        """The plant link is up (a tick came) or lost; True if that changed."""
+        changed = ok != self.plant_ok
+        self.plant_ok = ok
+        return changed
+
+    def plant_connected(self, wall_s: float) -> None:
+        self._plant_connected_at = wall_s
+        self._plant_ticks_at_connect = self._plant_ticks
+        self._plant_last_rx_s = wall_s
+
+    def plant_heard(self, wall_s: float, ticks: int) -> None:
+        """Bytes came from the plant at ``wall_s``, closing ``ticks`` ticks."""
+        self._plant_last_rx_s = wall_s
+        self._plant_ticks += ticks
+
+    def check_plant(self, wall_s: float, timeout_s: float, tick_owed: bool) -> PlantVerdict | None:
+        """The plant-silence failsafe on a connected link. ``tick_owed``: the autopilot has answered
+        and waits for the next tick (silence counts only then: a held plant is quiet by design)."""
+        if self._plant_ticks == self._plant_ticks_at_connect:
+            if wall_s - self._plant_connected_at > 2 * timeout_s + 3:
+                return PlantVerdict.NOT_A_PLANT  # connected, but no tick ever came
+            return None
+        if tick_owed and self.plant_ok and wall_s - self._plant_last_rx_s > timeout_s:
+            return PlantVerdict.LOST
+        return None
+
+
+# -- requests the commander answers (routed by autopilot/requests.py) --------------------------
+# Each takes the vehicle (autopilot.requests.RequestContext), the link id and the typed request
+# (autopilot/mavlink/requests.py) and returns the MAV_RESULT.
+
+
+def request_mode(vehicle, mode: int) -> int:
+    """Switch to ``mode`` unless it is already flown (AUTO again restarts a complete mission)."""
+    if mode == Mode.AUTO and not vehicle.store.items:
+        vehicle.statustext("AUTO: no mission")
+        return DENIED
+    if mode != vehicle.commander.mode or mode == Mode.AUTO and vehicle.navigator.mission.complete:
+        vehicle.switch(mode)
+    return ACCEPTED
+
+
+def arm(vehicle, link: int, r) -> int:
+    commander = vehicle.commander
+    if r.arm:
+        result, text = commander.arm(vehicle.health(), r.force)
+    else:
+        result, text = commander.disarm()
+    if text:
+        vehicle.statustext(text, mav.MAV_SEVERITY_WARNING if result else mav.MAV_SEVERITY_INFO)
+        if result == ACCEPTED:
+            vehicle.heartbeat_now()
+            if commander.armed:
+                # the flight starts now (the plant clock was held while disarmed): anchor the
+                # mode's path at the aircraft's state now, so the flight does not depend on when
+                # the mode was chosen relative to the plant's first tick
+                vehicle.switch(commander.mode)
+    return result
+
+
+def set_mode(vehicle, link: int, r) -> int:
+    return request_mode(vehicle, r.mode)
+
+
+def mission_start(vehicle, link: int, r) -> int:
+    items = vehicle.store.items
+    if not items:
+        vehicle.statustext("MISSION_START: no mission")
+        return DENIED
+    if r.first is not None and r.first >= len(items):
+        vehicle.statustext(f"MISSION_START: first item {r.first} beyond the mission")
+        return DENIED
+    if vehicle.commander.mode == Mode.AUTO and r.first is None:
+        return ACCEPTED  # already flying it: a retry or MAVSDK's second step
+    if r.first is not None:
+        vehicle.set_current(r.first)
+    return request_mode(vehicle, Mode.AUTO)
+
+
+def rtl(vehicle, link: int, r) -> int:
+    return request_mode(vehicle, Mode.RTL)
+
+
+def takeoff(vehicle, link: int, r) -> int:
+    if r.alt_m is not None:
+        try:
+            vehicle.params.set("TKOFF_ALT", r.alt_m)
+        except ValueError as exc:
+            vehicle.statustext(f"NAV_TAKEOFF: {exc}")
+            return DENIED
+    return request_mode(vehicle, Mode.TAKEOFF)
+
+
+def land(vehicle, link: int, r) -> int:
+    vehicle.statustext("NAV_LAND: no landing in this airborne SITL; use RTL")
+    return DENIED

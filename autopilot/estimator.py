@@ -53,6 +53,10 @@ class Estimate:
 class Estimator(Protocol):
     def update(self, sample: TruthSample, frame: LocalFrame) -> Estimate: ...
 
+    def retune(self, params) -> None:
+        """Take the EST_* parameters of the store ``params`` (after one changed)."""
+        ...
+
 
 def quat_to_euler(q: tuple[float, float, float, float]) -> tuple[float, float, float]:
     """Roll, pitch, yaw (3-2-1, rad) of a unit quaternion (w, x, y, z)."""
@@ -101,6 +105,19 @@ class TruthEstimator:
         self.wind_tau_s = wind_tau_s
         self._wind = [0.0, 0.0]
         self._last_time: float | None = None
+
+    @classmethod
+    def from_params(cls, seed: int, params) -> TruthEstimator:
+        """Seeded with ``seed``, tuned by the EST_* parameters of ``params``."""
+        est = cls(seed)
+        est.retune(params)
+        return est
+
+    def retune(self, params) -> None:
+        self.pos_sigma_m = params["EST_NOISE_POS"]
+        self.vel_sigma_mps = params["EST_NOISE_VEL"]
+        self.att_sigma_rad = math.radians(params["EST_NOISE_ATT"])
+        self.wind_tau_s = params["EST_WIND_TAU"]
 
     def _noise(self, sigma: float, n: int) -> list[float]:
         if sigma <= 0.0:

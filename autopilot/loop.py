@@ -1,9 +1,8 @@
 """The autopilot's I/O shell: one selector over the GCS links and the plant link.
 
-Everything with a decision in it lives in :class:`autopilot.vehicle.Vehicle`; this loop only moves
-bytes, reads the wall clock, and holds the plant's lockstep answer while the vehicle is disarmed
-(an airborne start is parked in time until armed, so a flight does not depend on how long a client
-took to connect and arm).
+Everything with a decision in it lives in the vehicle core, :class:`autopilot.vehicle.Vehicle` and
+the stages it composes (when a tick is answered: armed, so an airborne start is parked in time until
+armed; when the plant counts as lost); this loop only moves bytes and reads the clocks.
 """
 
 from __future__ import annotations
@@ -12,9 +11,9 @@ import selectors
 import time
 from collections import deque
 
-from autopilot import telemetry as tm
-from autopilot.hil import PlantLink, actuator_msg
-from autopilot.link.mavconn import MavConn, TlogFile
+from autopilot.commander import PlantVerdict
+from autopilot.link.mavconn import MavConn, TlogFile, new_codec
+from autopilot.mavlink.plant import PlantLink
 from autopilot.vehicle import RECORD_LINK, Out, Vehicle
 
 POLL_S = 0.005  # wall time between telemetry/failsafe polls
@@ -45,15 +44,11 @@ class Loop:
         self._registered: dict[int, object] = {}
         self._last_poll = -1.0
         self._last_plant_hb = -1.0
-        self._tlog_codec = None
+        self._tlog_codec = new_codec() if tlog is not None else None
         self.stopping = False
         #: per answered tick: (link s, navigation/guidance s, control s) on the wall clock
         self.tick_times: deque[tuple[float, float, float]] = deque(maxlen=200_000)
         self._rx_s = 0.0
-        if tlog is not None:
-            from autopilot.link.mavconn import new_codec
-
-            self._tlog_codec = new_codec()
 
     def wall(self) -> float:
         return self._clock() - self._t0
@@ -114,12 +109,11 @@ class Loop:
     def run_once(self) -> None:
         wall = self.wall()
         if self.plant.maintain(wall):
-            # the plant counts as up on its first tick, not on a TCP connect: whatever listens on
-            # a recycled port is not necessarily a plant
+            self.vehicle.plant_connected(wall)
             self._last_plant_hb = -1.0
             self._plant_heartbeat(wall)
         self._sync_selector()
-        timeout = 0.0 if self._answer_due() else IDLE_SELECT_S
+        timeout = 0.0 if self.vehicle.answer_due else IDLE_SELECT_S
         events = self._sel.select(min(timeout, POLL_S))
         wall = self.wall()
         for key, _ in events:
@@ -137,36 +131,33 @@ class Loop:
             self.dispatch(self.vehicle.poll(wall), wall)
             if self.plant.connected:
                 self._plant_heartbeat(wall)
-                self._plant_silence(wall)
-
-    def _answer_due(self) -> bool:
-        return self.plant.pending_usec is not None and self.vehicle.commander.armed
+                verdict, outs = self.vehicle.check_plant(wall)
+                self.dispatch(outs, wall)
+                if verdict is PlantVerdict.NOT_A_PLANT:
+                    self.plant.close()
 
     def _plant_rx(self, wall: float) -> None:
         t0 = self._clock()
-        ticks, lost = self.plant.recv(wall, self._tlog_us())
+        data, ticks, lost = self.plant.recv(wall, self._tlog_us())
         self._rx_s = self._clock() - t0
         if lost:
-            self.dispatch(self.vehicle.set_plant(False), wall)
+            self.dispatch(self.vehicle.plant_lost(), wall)
             return
-        if ticks and not self.vehicle.plant_ok:
-            self.dispatch(self.vehicle.set_plant(True), wall)
-        for time_usec, truth, gps in ticks:
-            self.dispatch(self.vehicle.observe(truth, gps), wall)
-            self.plant.pending_usec = time_usec
+        if data:
+            self.dispatch(self.vehicle.plant_heard(len(ticks), wall), wall)
+        for tick in ticks:
+            self.dispatch(self.vehicle.observe(tick), wall)
             self._answer_pending(wall)
 
     def _answer_pending(self, wall: float) -> None:
-        if not self._answer_due():
+        if not self.vehicle.answer_due:
             return
         t0 = self._clock()
         self.vehicle.guide()
         t1 = self._clock()
-        command, outs = self.vehicle.actuate()
+        answer, outs = self.vehicle.actuate()
         t2 = self._clock()
-        base = self.vehicle.base_mode()
-        self.plant.send(actuator_msg(command, self.plant.pending_usec, base), self._tlog_us())
-        self.plant.pending_usec = None
+        self.plant.send(answer, self._tlog_us())
         t3 = self._clock()
         self.tick_times.append((self._rx_s + t3 - t2, t1 - t0, t2 - t1))
         self._rx_s = 0.0
@@ -180,22 +171,7 @@ class Loop:
         if wall - self._last_plant_hb < PLANT_HEARTBEAT_S:
             return
         self._last_plant_hb = wall
-        self.plant.send(tm.build(tm.HEARTBEAT, self.vehicle.snapshot()), self._tlog_us())
-
-    def _plant_silence(self, wall: float) -> None:
-        timeout = self.vehicle.params["FS_SIM_TIMEOUT"]
-        silent_since_connect = self.plant.ticks == self.plant.ticks_at_connect
-        if silent_since_connect and wall - self.plant.connected_at > 2 * timeout + 3:
-            self.plant.close()  # connected, but no tick ever came: not a plant; try again later
-            return
-        # silence counts only while the sim owes us a tick (we answered and wait for the next)
-        if (
-            self.plant.pending_usec is None
-            and self.plant.ticks > 0
-            and self.vehicle.plant_ok
-            and wall - self.plant.last_rx_wall > timeout
-        ):
-            self.dispatch(self.vehicle.set_plant(False), wall)
+        self.plant.send(self.vehicle.heartbeat(), self._tlog_us())
 
     def run(self) -> None:
         while not self.stopping:

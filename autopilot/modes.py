@@ -1,6 +1,6 @@
 """Flight modes and their wire encodings under the two vehicle identities.
 
-Internally a mode is its ArduPlane custom-mode number (spec mavlink-vehicle.md §2.1); the PX4
+Internally a mode is its ArduPlane custom-mode number; the PX4
 identity maps each one to PX4's main/sub mode layout (custom_mode bits 16-23 main, 24-31 sub).
 """
 
@@ -50,17 +50,18 @@ def custom_mode(mode: Mode, identity: Identity) -> int:
     """HEARTBEAT custom_mode for ``mode``."""
     if identity is Identity.ARDUPILOT:
         return int(mode)
-    main, sub = _PX4[mode]
+    main, sub = _PX4.get(mode, _PX4[Mode.GUIDED])  # a registered mode beyond these shows as GUIDED
     return (main << 16) | (sub << 24)
 
 
-def decode_custom_mode(value: int, identity: Identity) -> Mode | None:
-    """Mode from a SET_MODE custom_mode value, or None if it names no mode we fly."""
+def decode_custom_mode(value: int, identity: Identity, flown=()) -> Mode | int | None:
+    """Mode from a SET_MODE custom_mode value, or None if it names no mode we fly. ``flown``: the
+    mode numbers the navigator has (a mode registered beyond :class:`Mode` is its bare number)."""
     if identity is Identity.ARDUPILOT:
         try:
             return Mode(int(value))
         except ValueError:
-            return None
+            return int(value) if int(value) in flown else None
     value = int(value)
     return _PX4_REVERSE.get(((value >> 16) & 0xFF, (value >> 24) & 0xFF))
 

@@ -2,13 +2,15 @@
 
 A pure store: set() enforces type and range and says why a value is refused; load()/dump() read and
 write the persisted text file (one ``NAME VALUE`` line each, the format MAVProxy's ``param load``
-reads). The PARAM_* wire protocol lives in :mod:`autopilot.paramproto`.
+reads). The PARAM_* wire protocol lives in :mod:`autopilot.mavlink.params`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,10 +34,10 @@ def _i(name, default, low, high, doc):
 #: Every tunable of the flight software. Angles that a human sets are in degrees here (the edge);
 #: the autopilot converts them to radians where it reads them.
 SPECS: tuple[ParamSpec, ...] = (
-    _i("CTRL_TYPE", 0, 0, 2, "controller: 0 TRMPC, 1 PID, 2 LQR"),
-    _i("CTRL_VARIANT", 0, 0, 2, "TRMPC variant: 0 mayne, 1 chisci, 2 paper"),
-    _i("CTRL_BACKEND", 0, 0, 2, "TRMPC QP backend: 0 daqp, 1 osqp, 2 clarabel"),
-    _i("CTRL_WEIGHTS", 0, 0, 1, "design weight set: 0 default, 1 paper (Table I)"),
+    _i("CTRL_TYPE", 0, 0, len(CONTROLLERS) - 1, f"controller: {CONTROLLERS.describe()}"),
+    _i("CTRL_VARIANT", 0, 0, len(VARIANTS) - 1, f"TRMPC variant: {VARIANTS.describe()}"),
+    _i("CTRL_BACKEND", 0, 0, len(BACKENDS) - 1, f"TRMPC QP backend: {BACKENDS.describe()}"),
+    _i("CTRL_WEIGHTS", 0, 0, len(WEIGHTS) - 1, f"design weight set: {WEIGHTS.describe()}"),
     _f("AIRSPEED_CRUISE", 13.5, 9.0, 25.0, "cruise airspeed reference (m/s)"),
     _f("AIRSPEED_MIN", 10.0, 8.0, 20.0, "lowest airspeed a DO_CHANGE_SPEED may ask (m/s)"),
     _f("AIRSPEED_MAX", 20.0, 10.0, 30.0, "highest airspeed a DO_CHANGE_SPEED may ask (m/s)"),

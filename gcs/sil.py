@@ -2,12 +2,12 @@
 between them, with no sockets and no other processes (the paper's SIL); and the replay of a recorded
 plant link into the same core.
 
-This is the one place the ground side imports the other packages at run time (DESIGN.md section 1
-allows it for `cropwing compare`): ``sim.plant`` / ``sim.hil.Lockstep`` (the plant and its pure
-lockstep core) and the autopilot's pure vehicle core (``autopilot.vehicle.Vehicle``, built as
-``cropwing autopilot`` builds it). The data crossing between them are the very HIL_* frames of
-docs/hil-link.md, encoded and parsed by each side's own code, so SIL and HIL differ only in the
-transport and in the board delay HIL may add.
+This is the one place the ground side imports the other packages at run time (for `cropwing
+compare`): ``sim.plant`` / ``sim.hil.Lockstep`` (the plant and its pure lockstep core) and the
+autopilot's vehicle core, built by the autopilot's composition root (``autopilot.build``) as
+``cropwing autopilot`` builds it, fed through the autopilot's own tick assembler. The data
+crossing between them are the very HIL_* frames of docs/hil-link.md, encoded and parsed by each
+side's own code, so SIL and HIL differ only in the transport and in the board delay HIL may add.
 
 Mission upload, mode and arming go through the core's MAVLink handlers as message objects, in the
 order `cropwing fly` sends them (upload, AUTO, arm, all before the first answer), so SIL, HIL and a
@@ -17,7 +17,6 @@ as its wall clock), so the SIL record holds every stream at its full rate.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +45,12 @@ class _Wire:
         return out[0] if out else None
 
 
+def _gcs_heartbeat():
+    return mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3
+    )
+
+
 class CoreDriver:
     """The autopilot's vehicle core, configured like `cropwing autopilot --controller C --seed S
     --set ... [--artifact FILE]` (``artifact``: a path, or None for the shipped design), with the
@@ -64,36 +69,18 @@ class CoreDriver:
         sets: dict | None = None,
         artifact: str | Path | None = None,
     ):
-        from autopilot.cli import controller_factory, load_artifact, pid_defaults
-        from autopilot.estimator import TruthEstimator
-        from autopilot.hil import _new_reader
-        from autopilot.mission.store import MissionStore
-        from autopilot.modes import Identity
-        from autopilot.params import Params, pid_specs
-        from autopilot.vehicle import Vehicle
+        from autopilot.build import VehicleConfig, build_vehicle
+        from autopilot.mavlink.plant import TickAssembler
 
-        art = load_artifact(Path(artifact)) if artifact is not None else None
-        params = Params(pid_specs(pid_defaults(art)))
-        params.set("CTRL_TYPE", ("trmpc", "pid", "lqr").index(controller))
-        for name, value in (sets or {}).items():
-            params.set(name, value)
-        estimator = TruthEstimator(
-            seed,
-            params["EST_NOISE_POS"],
-            params["EST_NOISE_VEL"],
-            math.radians(params["EST_NOISE_ATT"]),
-            params["EST_WIND_TAU"],
+        config = VehicleConfig(
+            controller=controller,
+            artifact=Path(artifact) if artifact is not None else None,
+            seed=seed,
+            sets=dict(sets or {}),
         )
-        self.vehicle = Vehicle(
-            params,
-            MissionStore(None),
-            Identity("ardupilot"),
-            controller_factory(artifact=art),
-            estimator,
-            [0],
-        )
+        self.vehicle = build_vehicle(config)
         self.items = list(items)
-        self.reader = _new_reader()
+        self.ticks = TickAssembler()
         self.gcs, self.ap = _Wire(255, 190), _Wire(1, 1)
         self.messages: list = []
         self.truth = None
@@ -112,28 +99,21 @@ class CoreDriver:
         self._collect(self.vehicle.handle(0, GCS_ADDR, parsed, now))
 
     def _observe(self, data: bytes) -> bool:
-        """Parse tick bytes as the autopilot's plant link does; True when a tick closed."""
-        from autopilot.hil import MSG_HIL_GPS, MSG_HIL_SENSOR, MSG_HIL_STATE_QUATERNION, truth_from_fields
-
-        gps = None
-        for msgid, f, _raw in self.reader.feed(data):
-            if msgid == MSG_HIL_STATE_QUATERNION:
-                self.truth = truth_from_fields(f)
-            elif msgid == MSG_HIL_GPS:
-                gps = (f[11], f[4], f[5], f[12])  # fix_type, eph, epv, satellites (as autopilot/hil.py)
-            elif msgid == MSG_HIL_SENSOR and f[15] == 0:
-                self.usec = f[0]
-                self._collect(self.vehicle.observe(self.truth, gps))
-                return True
+        """Take tick bytes as the autopilot's plant link does; True when a tick closed."""
+        ticks = self.ticks.feed(data)
+        self._collect(self.vehicle.plant_heard(len(ticks), 0.0))  # no plant-silence check here
+        for tick in ticks[:1]:  # the plant sends one tick per answer
+            self.truth, self.usec = tick.truth, tick.time_usec
+            self._collect(self.vehicle.observe(tick))
+            return True
         return False
 
     def start(self, first_tick: bytes) -> None:
         """The plant link comes up (as the autopilot's loop reports it), tick 0 arrives, then the
         GCS's upload, AUTO and arm."""
-        self._collect(self.vehicle.set_plant(True))
         if not self._observe(first_tick):
             raise RuntimeError("the first tick has no HIL_SENSOR")
-        self._from_gcs(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), 0.0)
+        self._from_gcs(_gcs_heartbeat(), 0.0)
         self._from_gcs(mavlink.MAVLink_mission_count_message(1, 1, len(self.items), 0), 0.0)
         for seq, it in enumerate(self.items):
             self._from_gcs(
@@ -169,16 +149,14 @@ class CoreDriver:
 
     def answer(self):
         """The autopilot's HIL_ACTUATOR_CONTROLS for the tick last observed."""
-        from autopilot.hil import actuator_msg
-
         now = self.usec * 1e-6
         if now >= self._next_heartbeat:
-            self._from_gcs(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), now)
+            self._from_gcs(_gcs_heartbeat(), now)
             self._next_heartbeat += 1.0
         self.vehicle.guide()
-        command, outs = self.vehicle.actuate()
+        answer, outs = self.vehicle.actuate()
         self._collect(outs)
-        return actuator_msg(command, self.usec, self.vehicle.base_mode())
+        return answer
 
     def next_tick(self, data: bytes) -> bool:
         """Observe the next tick's bytes (True when a tick closed) and run the telemetry timers."""
@@ -189,7 +167,7 @@ class CoreDriver:
 
     @property
     def mission_complete(self) -> bool:
-        return self.vehicle.mission_state()[0] == 5
+        return self.vehicle.mission_complete
 
 
 @dataclass

@@ -7,12 +7,13 @@ geometric altitude are not distinguished: below 1 km the difference is under 0.0
 from __future__ import annotations
 
 from numba import njit
+from scipy.constants import g
 
 T0_K = 288.15
 P0_PA = 101325.0
 LAPSE_KPM = 0.0065
 R_AIR = 287.05287
-G0 = 9.80665
+G0 = g
 _EXPONENT = G0 / (R_AIR * LAPSE_KPM)
 
 

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 from numba import njit
+from scipy.constants import g as GRAVITY
 
 from sim.airframe import (
     DRAG_POLAR,
@@ -86,7 +87,6 @@ from sim.airframe import (
 )
 from sim.atmosphere import isa_density
 
-GRAVITY = 9.80665
 N_STATE = 13
 MIN_AIRSPEED = 0.5  # below this the non-dimensional rate terms (b/2Va) are meaningless
 # aux outputs of forces(): airspeed, alpha, beta, specific force (body, m/s^2), thrust (N), rho

@@ -22,6 +22,9 @@ import sys
 import time
 from dataclasses import dataclass, field
 
+from scipy.constants import g as G
+
+from mavwire.hil import ELEVON_LEFT, ELEVON_RIGHT, SURFACE_FULL_SCALE_RAD, THROTTLE
 from sim import mavframe as mf
 from sim.atmosphere import isa_density
 from sim.framing import FrameScanner
@@ -30,7 +33,6 @@ from sim.truthlog import TruthLog
 
 SIM_SYSID = 1
 SIM_COMPID = 51
-CONTROL_SCALE_RAD = math.radians(25.0)  # controls[0], [1] are elevon deflection / 25 deg
 RHO0 = 1.225
 
 
@@ -119,7 +121,7 @@ class Lockstep:
         ias = t.airspeed_mps * math.sqrt(isa_density(t.alt_amsl_m) / RHO0)
         sf = t.specific_force_mps2
         vn, ve, vd = t.velocity_ned_mps
-        mg = 1000.0 / 9.80665
+        mg = 1000.0 / G
         out.append(
             enc.frame(
                 mf.MSG_HIL_STATE_QUATERNION,
@@ -199,11 +201,11 @@ class Lockstep:
         return advanced
 
     def _apply(self, controls: list[float]) -> None:
-        right, left, thr = controls[0], controls[1], controls[3]
+        right, left, thr = controls[ELEVON_RIGHT], controls[ELEVON_LEFT], controls[THROTTLE]
         if all(math.isfinite(v) for v in (right, left, thr)):
             self._cmd = (
-                max(-1.0, min(1.0, right)) * CONTROL_SCALE_RAD,
-                max(-1.0, min(1.0, left)) * CONTROL_SCALE_RAD,
+                max(-1.0, min(1.0, right)) * SURFACE_FULL_SCALE_RAD,
+                max(-1.0, min(1.0, left)) * SURFACE_FULL_SCALE_RAD,
                 max(0.0, min(1.0, thr)),
             )
         else:

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.constants import g
 from scipy.optimize import least_squares
 
 from sim.airframe import Airframe
@@ -89,7 +90,7 @@ def trim(
             [xdot[3], xdot[4], xdot[5], xdot[10], xdot[11], xdot[12], -xdot[2] - airspeed * math.sin(gamma)]
         )
 
-    bank_guess = math.atan(omega * airspeed / 9.80665)
+    bank_guess = math.atan(omega * airspeed / g)
     z0 = np.array([0.05, 0.0, bank_guess, 0.05 + gamma, -0.05, 0.0, 0.5])
     sol = least_squares(residuals, z0, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000)
     alpha, beta, phi, theta, de, da, dt = (float(v) for v in sol.x)

@@ -1,1 +1,1 @@
-"""Mission: items and their validation, the persisted store, and the transfer protocol per partner."""
+"""Mission: validation of uploaded items (by their command handlers) and the persisted store."""

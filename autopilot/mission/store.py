@@ -12,7 +12,9 @@ import os
 import tempfile
 from pathlib import Path
 
-from autopilot.mission.items import ACCEPTED, MissionItem, check_mission
+from autopilot.mission.checks import check_mission
+from mavwire.dialect import mav
+from mavwire.mission import MissionItem
 
 
 class MissionStore:
@@ -34,7 +36,7 @@ class MissionStore:
         except (OSError, ValueError, KeyError, TypeError) as exc:
             return f"mission file {self.path}: unreadable ({exc})"
         result, reason = check_mission(items)
-        if result != ACCEPTED:
+        if result != mav.MAV_MISSION_ACCEPTED:
             return f"mission file {self.path}: {reason}"
         self.items = tuple(items)
         self.version += 1

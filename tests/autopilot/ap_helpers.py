@@ -1,14 +1,14 @@
-"""Helpers for the autopilot tests (imported by path: the tests run in importlib mode)."""
+"""Helpers for the autopilot tests: child processes, a GCS connection, flight-log readers."""
 
 from __future__ import annotations
 
-import os
-import re
 import socket
-import subprocess
 import sys
-import threading
+import tempfile
 import time
+from pathlib import Path
+
+from gcs.processes import Child, ChildFailed
 
 
 def free_port(kind=socket.SOCK_DGRAM) -> int:
@@ -18,45 +18,27 @@ def free_port(kind=socket.SOCK_DGRAM) -> int:
 
 
 class Proc:
-    """A child process whose stderr is collected by a thread (so it never blocks on a full pipe)."""
+    """A `cropwing` child (a :class:`gcs.processes.Child`) that has printed a line matching ``ready``
+    (``match``); its stderr also goes to a log file in ``log_dir``."""
 
-    def __init__(self, args: list[str], ready: str, timeout: float = 30.0) -> None:
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self.p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-        self.lines: list[str] = []
-        self._ready = threading.Event()
-        self._pattern = re.compile(ready)
-        self.match = None
-        threading.Thread(target=self._read, daemon=True).start()
-        threading.Thread(target=self.p.stdout.read, daemon=True).start()
-        if not self._ready.wait(timeout):
+    def __init__(self, args: list[str], ready: str, timeout: float = 30.0, log_dir=None) -> None:
+        name = args[3] if len(args) > 3 else "child"
+        folder = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(prefix="cropwing-test-"))
+        self.child = Child(name, args, folder / f"{name}-{id(self)}.log")
+        self.p = self.child.proc
+        try:
+            self.match = self.child.wait_for_line(ready, timeout)
+        except ChildFailed as exc:
             self.stop()
-            raise RuntimeError(f"{args[:3]} not ready: {''.join(self.lines)[-2000:]}")
-
-    def _read(self) -> None:
-        for line in self.p.stderr:
-            self.lines.append(line)
-            if self.match is None:
-                m = self._pattern.search(line)
-                if m:
-                    self.match = m
-                    self._ready.set()
-        if self.match is None:
-            self._ready.set()
+            raise RuntimeError(str(exc)) from None
 
     @property
     def stderr(self) -> str:
-        return "".join(self.lines)
+        """What it wrote to stderr so far."""
+        return self.child.stderr_text()
 
     def stop(self) -> int:
-        if self.p.poll() is None:
-            self.p.terminate()
-            try:
-                self.p.wait(10)
-            except subprocess.TimeoutExpired:
-                self.p.kill()
-                self.p.wait(5)
-        return self.p.returncode
+        return self.child.stop(grace_s=10.0)
 
 
 CROPWING = [sys.executable, "-m", "gcs.cli"]

@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import socket
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-from ap_helpers import CROPWING, Proc, free_port  # noqa: E402
+from tests.autopilot.ap_helpers import CROPWING, Proc, free_port
 
 
 @pytest.fixture

@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-sys.path.insert(0, str(Path(__file__).parent))
-from ap_helpers import (  # noqa: E402
+from tests.autopilot.ap_helpers import (
     CROPWING,
     Proc,
     collect,
@@ -218,24 +217,7 @@ def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
         if m.get_type() == "MISSION_ACK":
             assert m.type == 0
             break
-        it = items[m.seq]
-        conn.mav.mission_item_int_send(
-            1,
-            1,
-            it.seq,
-            it.frame,
-            it.command,
-            it.current,
-            it.autocontinue,
-            it.param1,
-            it.param2,
-            it.param3,
-            it.param4,
-            it.x,
-            it.y,
-            it.z,
-            0,
-        )
+        conn.mav.send(items[m.seq].to_message(1, 1))
     reached, shots, last = set(), 0, None
 
     def note_reached(m):

@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
-from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-sys.path.insert(0, str(Path(__file__).parent))
-from ap_helpers import collect, gcs_connection, wait_msg  # noqa: E402
+from tests.autopilot.ap_helpers import collect, gcs_connection, wait_msg
 
 LAT0, LON0 = 45.372833, 8.292861
 

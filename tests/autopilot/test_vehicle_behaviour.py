@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
-sys.path.insert(0, str(Path(__file__).parent))
-from ap_helpers import collect, gcs_connection, read_truth, wait_msg  # noqa: E402
+from tests.autopilot.ap_helpers import collect, gcs_connection, read_truth, wait_msg
 
 
 def _fly_for(sim, autopilot, tmp_path, name, seconds):

@@ -2,67 +2,36 @@
 
 from __future__ import annotations
 
-import queue
-import re
 import socket
-import subprocess
-import sys
-import threading
 import time
+from pathlib import Path
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
+from gcs.processes import Child, ChildFailed, cropwing_argv
+
 
 class SimProcess:
-    """A running `cropwing sim` child; stderr lines are collected by a reader thread."""
+    """A running `cropwing sim` child (a :class:`gcs.processes.Child`, log in ``log_dir``)."""
 
-    def __init__(self, args: list[str]):
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "gcs.cli", "sim", *args],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        self.lines: queue.Queue[str] = queue.Queue()
-        self.stderr: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
+    def __init__(self, args: list[str], log_dir: Path):
+        self.child = Child("sim", cropwing_argv("sim", *args), log_dir / f"sim-{id(self)}.log")
+        self.proc = self.child.proc
         self.port = None
 
-    def _read(self) -> None:
-        for line in self.proc.stderr:
-            self.stderr.append(line)
-            self.lines.put(line)
-
     def wait_ready(self, timeout: float = 60.0) -> int:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            try:
-                line = self.lines.get(timeout=0.2)
-            except queue.Empty:
-                if self.proc.poll() is not None:
-                    raise AssertionError(f"sim exited early: {''.join(self.stderr)}") from None
-                continue
-            m = re.match(r"sim: listening on tcp:[\d.]+:(\d+)", line)
-            if m:
-                self.port = int(m.group(1))
-                return self.port
-            if line.startswith("sim: listening on serial:"):
-                return 0
-        raise AssertionError(f"sim not ready: {''.join(self.stderr)}")
+        try:
+            m = self.child.wait_for_line(r"sim: listening on (?:tcp:[\d.]+:(\d+)|serial:)", timeout)
+        except ChildFailed as exc:
+            raise AssertionError(str(exc)) from None
+        self.port = int(m.group(1)) if m.group(1) else 0
+        return self.port
 
     def stop(self) -> tuple[int, str]:
-        if self.proc.poll() is None:
-            self.proc.terminate()
-        try:
-            rc = self.proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            rc = self.proc.wait()
-        self._reader.join(timeout=5)
-        self.proc.stdout.close()
-        return rc, "".join(self.stderr)
+        """Stop it; (exit status, what it printed)."""
+        rc = self.child.stop(grace_s=20.0)
+        return rc, self.child.stderr_text()
 
 
 class HilClient:
@@ -116,11 +85,11 @@ class HilClient:
 
 
 @pytest.fixture
-def sim_process():
+def sim_process(tmp_path):
     started: list[SimProcess] = []
 
     def start(*args: str) -> SimProcess:
-        sp = SimProcess(list(args))
+        sp = SimProcess(list(args), tmp_path)
         started.append(sp)
         return sp
 

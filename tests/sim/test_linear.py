@@ -71,7 +71,7 @@ def test_models_and_modes_of_the_surrogate(models):
 
     assert np.allclose(lon.Ad, expm(lon.A * TS), atol=1e-10)
     modes = models.modes
-    # longitudinal: the spec's surrogate figures (airframe-and-plant.md section 1c)
+    # longitudinal: the surrogate's modes (its derivation: sim/airframes/README.md)
     assert modes["short_period"]["wn_radps"] == pytest.approx(13.35, rel=0.02)
     assert modes["phugoid"]["wn_radps"] == pytest.approx(0.94, rel=0.03)
     # lateral, with the surrogate's wingtip fins (sim/airframes/README.md)
@@ -117,9 +117,10 @@ def test_surrogate_fins_remove_the_zagi_roll_zero_in_the_right_half_plane():
 
 
 def test_zagi_reproduces_the_reference_modes():
-    # airframe-and-plant.md section 1d (Zagi at 13.5 m/s). The reference uses B&M's rho = 1.2682,
-    # ISA gives that near sea level; its trim has the signed C_D_de drag while the plant uses |delta_e|,
-    # which leaves the lateral modes and the short period nearly alone but not the phugoid's damping.
+    # the Zagi's reference modes at 13.5 m/s (its data: sim/airframes/zagi.toml, B&M App. E). The
+    # reference uses B&M's rho = 1.2682, ISA gives that near sea level; its trim has the signed C_D_de
+    # drag while the plant uses |delta_e|, which leaves the lateral modes and the short period nearly
+    # alone but not the phugoid's damping.
     modes = linearize(load_airframe("zagi"), airspeed=13.5, altitude=0.0, ts=None).modes
     assert modes["short_period"]["wn_radps"] == pytest.approx(10.3, rel=0.03)
     assert modes["short_period"]["zeta"] == pytest.approx(0.38, rel=0.05)

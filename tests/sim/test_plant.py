@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import constants
 
 from sim.airframe import load_airframe
 from sim.plant import DEFAULT_HOME, Plant, PlantConfig
@@ -58,7 +59,7 @@ def test_coordinated_turn_at_60_m_holds_altitude_over_a_full_circle():
     assert np.ptp(radius) < 0.5
     assert ce > 55.0  # a right turn from heading north circles a centre to the east
     assert abs(north[-1]) < 2.0 and abs(east[-1]) < 2.0  # back where it started
-    assert p.truth.roll_rad == pytest.approx(math.atan(13.5**2 / (9.80665 * 60)), abs=math.radians(1))
+    assert p.truth.roll_rad == pytest.approx(math.atan(13.5**2 / (constants.g * 60)), abs=math.radians(1))
 
 
 def test_surfaces_are_limited_and_rate_limited():
@@ -119,7 +120,7 @@ def test_sensors_follow_truth_with_noise_and_gps_at_10_hz():
         s = p.sensors
         assert s.time_usec == t.time_usec == (k + 1) * 50_000
         # level flight: the accelerometer reads -g along the body's z (tilted by theta) and no net x
-        assert s.accel_mps2[2] == pytest.approx(-9.80665 * math.cos(t.pitch_rad), abs=0.3)
+        assert s.accel_mps2[2] == pytest.approx(-constants.g * math.cos(t.pitch_rad), abs=0.3)
         assert s.pressure_alt_m == pytest.approx(t.alt_amsl_m, abs=1.0)
         assert s.diff_pressure_hpa * 100 == pytest.approx(0.5 * 1.198 * 13.5**2, rel=0.03)
         assert s.gyro_radps[1] == pytest.approx(t.q_radps, abs=0.02)

@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import pytest
+from scipy import constants
 from scipy.optimize import brentq
 
 from sim.airframe import load_airframe
@@ -39,7 +40,7 @@ def test_mh850_trims_from_12_to_18_mps(speed):
 
 def test_turn_trim_banks_for_the_radius():
     tr = trim(load_airframe("mh850"), airspeed=13.5, altitude=100.0, turn_radius=60.0)
-    expected = math.atan(13.5**2 / (9.80665 * 60.0))
+    expected = math.atan(13.5**2 / (constants.g * 60.0))
     assert tr.phi == pytest.approx(expected, abs=math.radians(1.0))
     left = trim(load_airframe("mh850"), airspeed=13.5, altitude=100.0, turn_radius=-60.0)
     assert left.phi == pytest.approx(-tr.phi, abs=1e-6)

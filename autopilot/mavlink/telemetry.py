@@ -11,16 +11,27 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pymavlink.dialects.v20 import ardupilotmega as mav
-
 from autopilot.control.api import ActuatorCommand
 from autopilot.estimator import Estimate
 from autopilot.modes import AUTOPILOT_ID, Identity, Mode, custom_mode
+from mavwire.dialect import mav
+from mavwire.hil import SURFACE_FULL_SCALE_RAD
 
-HEARTBEAT, SYS_STATUS, SYSTEM_TIME, GPS_RAW_INT, ATTITUDE = 0, 1, 2, 24, 30
-LOCAL_POSITION_NED, GLOBAL_POSITION_INT, MISSION_CURRENT, SERVO_OUTPUT_RAW = 32, 33, 42, 36
-NAV_CONTROLLER_OUTPUT, VFR_HUD, BATTERY_STATUS, AUTOPILOT_VERSION = 62, 74, 147, 148
-HOME_POSITION, EXTENDED_SYS_STATE = 242, 245
+HEARTBEAT = mav.MAVLINK_MSG_ID_HEARTBEAT
+SYS_STATUS = mav.MAVLINK_MSG_ID_SYS_STATUS
+SYSTEM_TIME = mav.MAVLINK_MSG_ID_SYSTEM_TIME
+GPS_RAW_INT = mav.MAVLINK_MSG_ID_GPS_RAW_INT
+ATTITUDE = mav.MAVLINK_MSG_ID_ATTITUDE
+LOCAL_POSITION_NED = mav.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+GLOBAL_POSITION_INT = mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+MISSION_CURRENT = mav.MAVLINK_MSG_ID_MISSION_CURRENT
+SERVO_OUTPUT_RAW = mav.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW
+NAV_CONTROLLER_OUTPUT = mav.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT
+VFR_HUD = mav.MAVLINK_MSG_ID_VFR_HUD
+BATTERY_STATUS = mav.MAVLINK_MSG_ID_BATTERY_STATUS
+AUTOPILOT_VERSION = mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+HOME_POSITION = mav.MAVLINK_MSG_ID_HOME_POSITION
+EXTENDED_SYS_STATE = mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
 
 #: default stream intervals (s)
 DEFAULT_INTERVALS = {
@@ -43,25 +54,43 @@ DEFAULT_INTERVALS = {
 BUILDABLE = frozenset(DEFAULT_INTERVALS) | {AUTOPILOT_VERSION}
 #: REQUEST_DATA_STREAM stream id -> messages (MAV_DATA_STREAM, as ArduPilot groups them)
 DATA_STREAMS = {
-    1: (SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT),  # EXTENDED_STATUS
-    2: (SYS_STATUS, GPS_RAW_INT, NAV_CONTROLLER_OUTPUT, MISSION_CURRENT),
-    3: (SERVO_OUTPUT_RAW,),  # RC_CHANNELS
-    6: (GLOBAL_POSITION_INT, LOCAL_POSITION_NED),  # POSITION
-    10: (ATTITUDE,),  # EXTRA1
-    11: (VFR_HUD,),  # EXTRA2
-    12: (BATTERY_STATUS, EXTENDED_SYS_STATE),  # EXTRA3
+    mav.MAV_DATA_STREAM_RAW_SENSORS: (SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT),
+    mav.MAV_DATA_STREAM_EXTENDED_STATUS: (SYS_STATUS, GPS_RAW_INT, NAV_CONTROLLER_OUTPUT, MISSION_CURRENT),
+    mav.MAV_DATA_STREAM_RC_CHANNELS: (SERVO_OUTPUT_RAW,),
+    mav.MAV_DATA_STREAM_POSITION: (GLOBAL_POSITION_INT, LOCAL_POSITION_NED),
+    mav.MAV_DATA_STREAM_EXTRA1: (ATTITUDE,),
+    mav.MAV_DATA_STREAM_EXTRA2: (VFR_HUD,),
+    mav.MAV_DATA_STREAM_EXTRA3: (BATTERY_STATUS, EXTENDED_SYS_STATE),
 }
 
-# MAV_SYS_STATUS_SENSOR bits
-_GYRO, _ACCEL, _MAG, _BARO, _DIFF, _GPS = 1, 2, 4, 8, 16, 32
-_MOTORS, _GEOFENCE, _AHRS, _BATTERY, _PREARM = 0x8000, 0x100000, 0x200000, 0x2000000, 0x10000000
+_GYRO = mav.MAV_SYS_STATUS_SENSOR_3D_GYRO
+_ACCEL = mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+_MAG = mav.MAV_SYS_STATUS_SENSOR_3D_MAG
+_BARO = mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+_DIFF = mav.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+_GPS = mav.MAV_SYS_STATUS_SENSOR_GPS
+_MOTORS = mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+_GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE
+_AHRS = mav.MAV_SYS_STATUS_AHRS
+_BATTERY = mav.MAV_SYS_STATUS_SENSOR_BATTERY
+_PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
 _SENSORS = _GYRO | _ACCEL | _MAG | _BARO | _DIFF | _GPS | _AHRS
 SENSORS_PRESENT = _SENSORS | _MOTORS | _GEOFENCE | _BATTERY | _PREARM
 
 #: flight_sw_version 0.1.0, type official (255)
 FLIGHT_SW_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255
-_CAPS = 1 | 2 | 4 | 8 | 256 | 8192
-CAPABILITIES = {Identity.ARDUPILOT: _CAPS | 131072, Identity.PX4: _CAPS | 16}
+_CAPS = (
+    mav.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+    | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+)
+CAPABILITIES = {
+    Identity.ARDUPILOT: _CAPS | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
+    Identity.PX4: _CAPS | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
+}
 
 
 class StreamSet:
@@ -111,10 +140,6 @@ class StreamSet:
             out.append(msg_id)
         return out
 
-    def sent(self, msg_id: int, sim_s: float, wall_s: float) -> None:
-        """Note an unscheduled send (e.g. the HEARTBEAT on a mode change)."""
-        self._last[msg_id] = (sim_s, wall_s)
-
 
 @dataclass
 class NavStatus:
@@ -160,19 +185,24 @@ def base_mode(snap: Snapshot) -> int:
 
 def mode_flags(mode: Mode, armed: bool, hil: bool) -> int:
     """MAV_MODE_FLAG bits for ``mode``: custom mode enabled always, HIL while simulating."""
-    bits = 1
+    bits = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     if hil:
-        bits |= 32
+        bits |= mav.MAV_MODE_FLAG_HIL_ENABLED
+    auto, guided, stabilize = (
+        mav.MAV_MODE_FLAG_AUTO_ENABLED,
+        mav.MAV_MODE_FLAG_GUIDED_ENABLED,
+        mav.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    )
     if mode in (Mode.AUTO, Mode.RTL, Mode.LOITER, Mode.TAKEOFF):
-        bits |= 4 | 8 | 16
-    elif mode is Mode.GUIDED:
-        bits |= 8 | 16
-    elif mode is Mode.FBWA:
-        bits |= 16
+        bits |= auto | guided | stabilize
+    elif mode == Mode.GUIDED:
+        bits |= guided | stabilize
+    elif mode == Mode.FBWA:
+        bits |= stabilize
     else:
-        bits |= 64
+        bits |= mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
     if armed:
-        bits |= 128
+        bits |= mav.MAV_MODE_FLAG_SAFETY_ARMED
     return bits
 
 
@@ -182,11 +212,11 @@ def build(msg_id: int, snap: Snapshot):
     est = snap.estimate
     if msg_id == HEARTBEAT:
         return mav.MAVLink_heartbeat_message(
-            1,
+            mav.MAV_TYPE_FIXED_WING,
             AUTOPILOT_ID[snap.identity],
             base_mode(snap),
             custom_mode(snap.mode, snap.identity),
-            4 if snap.armed else 3,
+            mav.MAV_STATE_ACTIVE if snap.armed else mav.MAV_STATE_STANDBY,
             3,
         )
     if msg_id == SYS_STATUS:
@@ -316,9 +346,36 @@ def build(msg_id: int, snap: Snapshot):
     return None
 
 
-SURFACE_FULL_RAD = math.radians(25.0)
-
-
 def surface_pwm(angle_rad: float) -> int:
     """Surface angle as a servo PWM: 1500 us neutral, +-500 us at +-25 deg (trailing edge down +)."""
-    return int(round(1500 + 500 * angle_rad / SURFACE_FULL_RAD))
+    return int(round(1500 + 500 * angle_rad / SURFACE_FULL_SCALE_RAD))
+
+
+# -- requests telemetry answers (routed by autopilot/requests.py) ------------------------------
+# Each takes the vehicle (autopilot.requests.RequestContext), the link id and the typed request
+# (autopilot/mavlink/requests.py) and returns the MAV_RESULT.
+
+
+def message_interval(vehicle, link: int, r) -> int:
+    """SET_MESSAGE_INTERVAL on the link it came from."""
+    streams = vehicle.streams.get(link)
+    if streams is None:
+        return mav.MAV_RESULT_DENIED
+    return (
+        mav.MAV_RESULT_ACCEPTED
+        if streams.set_interval(r.msg_id, r.interval_us)
+        else mav.MAV_RESULT_UNSUPPORTED
+    )
+
+
+def request_message(vehicle, link: int, r) -> int:
+    """REQUEST_MESSAGE (and the older commands that name one message): the message goes to the
+    sender after the ack."""
+    if r.msg_id not in BUILDABLE:
+        return mav.MAV_RESULT_UNSUPPORTED
+    if r.msg_id == HOME_POSITION and vehicle.frame is None:
+        return mav.MAV_RESULT_TEMPORARILY_REJECTED
+    built = build(r.msg_id, vehicle.snapshot())
+    if built is not None:
+        vehicle.after_ack(built)
+    return mav.MAV_RESULT_ACCEPTED

@@ -8,12 +8,22 @@ from __future__ import annotations
 
 import struct
 
-from pymavlink.dialects.v20 import ardupilotmega as mav
-
 from autopilot.modes import Identity
 from autopilot.params import ParamError, Params
+from mavwire.dialect import mav
 
-REAL32, INT32 = 9, 6
+REAL32, INT32 = mav.MAV_PARAM_TYPE_REAL32, mav.MAV_PARAM_TYPE_INT32
+#: the integer MAV_PARAM_TYPEs (PX4 sends each bytewise in the float field)
+_INT_TYPES = frozenset(
+    {
+        mav.MAV_PARAM_TYPE_UINT8,
+        mav.MAV_PARAM_TYPE_INT8,
+        mav.MAV_PARAM_TYPE_UINT16,
+        mav.MAV_PARAM_TYPE_INT16,
+        mav.MAV_PARAM_TYPE_UINT32,
+        mav.MAV_PARAM_TYPE_INT32,
+    }
+)
 
 
 def _encode(value: float, is_int: bool, identity: Identity) -> tuple[float, int]:
@@ -25,7 +35,7 @@ def _encode(value: float, is_int: bool, identity: Identity) -> tuple[float, int]
 
 
 def _decode(value: float, param_type: int, identity: Identity) -> float:
-    if param_type in (1, 2, 3, 4, 5, 6) and identity is Identity.PX4:
+    if param_type in _INT_TYPES and identity is Identity.PX4:
         return float(struct.unpack("<i", struct.pack("<f", value))[0])
     return value
 

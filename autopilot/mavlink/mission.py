@@ -10,13 +10,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from pymavlink.dialects.v20 import ardupilotmega as mav
-
-from autopilot.mission import items as mi
-from autopilot.mission.items import MissionItem
+from autopilot.mission.checks import MAX_ITEMS, check_item, check_mission
 from autopilot.mission.store import MissionStore
+from mavwire.dialect import mav
+from mavwire.mission import MissionItem
 
-MISSION, FENCE, RALLY = 0, 1, 2
+MISSION = mav.MAV_MISSION_TYPE_MISSION
 RESEND_S = 0.5
 RESEND_TRIES = 5
 
@@ -74,13 +73,13 @@ class MissionProtocol:
             self._uploads.pop(key, None)
             if mtype == MISSION:
                 self.store.replace([])
-            return [self._ack(key, mi.ACCEPTED, mtype)]
+            return [self._ack(key, mav.MAV_MISSION_ACCEPTED, mtype)]
         if mtype != MISSION:
             self._log(f"mission type {mtype}: only count 0 accepted, got {msg.count}")
-            return [self._ack(key, mi.UNSUPPORTED, mtype)]
-        if msg.count > mi.MAX_ITEMS:
-            self._log(f"mission count {msg.count} exceeds {mi.MAX_ITEMS}")
-            return [self._ack(key, mi.NO_SPACE, mtype)]
+            return [self._ack(key, mav.MAV_MISSION_UNSUPPORTED, mtype)]
+        if msg.count > MAX_ITEMS:
+            self._log(f"mission count {msg.count} exceeds {MAX_ITEMS}")
+            return [self._ack(key, mav.MAV_MISSION_NO_SPACE, mtype)]
         # a repeated COUNT (the client's retry) restarts the transfer
         self._uploads[key] = _Upload(msg.count, mtype, last_s=wall_s)
         return [self._request(key, 0, mtype)]
@@ -97,7 +96,7 @@ class MissionProtocol:
         if up is None:
             done = self._done.get(key)
             if done is not None and done[1] == mtype and msg.seq == done[0] - 1:
-                return [self._ack(key, mi.ACCEPTED, mtype)]  # our ACK was lost: say it again
+                return [self._ack(key, mav.MAV_MISSION_ACCEPTED, mtype)]  # our ACK was lost: say it again
             return []
         expected = len(up.received)
         if msg.seq != expected:
@@ -105,21 +104,11 @@ class MissionProtocol:
             up.last_s = wall_s
             return [self._request(key, expected, up.mission_type)]
         item = MissionItem(
-            msg.seq,
-            msg.frame,
-            msg.command,
-            msg.current,
-            msg.autocontinue,
-            msg.param1,
-            msg.param2,
-            msg.param3,
-            msg.param4,
-            x,
-            y,
-            msg.z,
-        )
-        result, reason = mi.check_item(item)
-        if result != mi.ACCEPTED:
+            msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
+            msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z,
+        )  # fmt: skip
+        result, reason = check_item(item)
+        if result != mav.MAV_MISSION_ACCEPTED:
             del self._uploads[key]
             self._log(f"mission upload refused: {reason}; stored mission kept")
             return [self._ack(key, result, up.mission_type)]
@@ -128,14 +117,14 @@ class MissionProtocol:
         if len(up.received) < up.count:
             return [self._request(key, len(up.received), up.mission_type)]
         del self._uploads[key]
-        result, reason = mi.check_mission(up.received)
-        if result != mi.ACCEPTED:
+        result, reason = check_mission(up.received)
+        if result != mav.MAV_MISSION_ACCEPTED:
             self._log(f"mission upload refused: {reason}; stored mission kept")
             return [self._ack(key, result, up.mission_type)]
         self.store.replace(up.received)
         self._done[key] = (up.count, up.mission_type)
         self._log(f"mission accepted: {up.count} items")
-        return [self._ack(key, mi.ACCEPTED, up.mission_type)]
+        return [self._ack(key, mav.MAV_MISSION_ACCEPTED, up.mission_type)]
 
     def _on_mission_request_list(self, msg, key, wall_s):
         mtype = getattr(msg, "mission_type", 0)
@@ -152,26 +141,10 @@ class MissionProtocol:
         mtype = getattr(msg, "mission_type", 0)
         stored = self.store.items if mtype == MISSION else ()
         if not 0 <= msg.seq < len(stored):
-            return [self._ack(key, mi.INVALID_SEQUENCE, mtype)]
+            return [self._ack(key, mav.MAV_MISSION_INVALID_SEQUENCE, mtype)]
         it = stored[msg.seq]
         if as_int:
-            out = mav.MAVLink_mission_item_int_message(
-                key[1],
-                key[2],
-                it.seq,
-                it.frame,
-                it.command,
-                it.current,
-                it.autocontinue,
-                it.param1,
-                it.param2,
-                it.param3,
-                it.param4,
-                it.x,
-                it.y,
-                it.z,
-                mtype,
-            )
+            out = it.to_message(key[1], key[2], mtype)
         else:
             out = mav.MAVLink_mission_item_message(
                 key[1],
@@ -195,7 +168,7 @@ class MissionProtocol:
     def _on_mission_ack(self, msg, key, wall_s):
         # the end of a download (or a GCS cancelling our upload)
         up = self._uploads.get(key)
-        if up is not None and msg.type != mi.ACCEPTED:
+        if up is not None and msg.type != mav.MAV_MISSION_ACCEPTED:
             del self._uploads[key]
         return []
 
@@ -204,7 +177,7 @@ class MissionProtocol:
         self._uploads.pop(key, None)
         if mtype == MISSION:
             self.store.replace([])
-        return [self._ack(key, mi.ACCEPTED, mtype)]
+        return [self._ack(key, mav.MAV_MISSION_ACCEPTED, mtype)]
 
     def _on_mission_set_current(self, msg, key, wall_s):
         if not 0 <= msg.seq < len(self.store.items):
@@ -222,7 +195,7 @@ class MissionProtocol:
             if up.tries >= RESEND_TRIES:
                 del self._uploads[key]
                 self._log(f"mission upload timed out at item {len(up.received)}; stored mission kept")
-                out.append(self._ack(key, mi.ERROR, up.mission_type))
+                out.append(self._ack(key, mav.MAV_MISSION_ERROR, up.mission_type))
                 continue
             up.tries += 1
             up.last_s = wall_s

@@ -1,6 +1,7 @@
 """The plant link (docs/hil-link.md): TCP client to the simulator's HIL server (or a serial port).
 
-Assembles each board tick (HIL_GPS when due, HIL_STATE_QUATERNION, then HIL_SENSOR closing it) and
+:class:`TickAssembler` (pure) turns the link's bytes into board ticks (HIL_GPS when due,
+HIL_STATE_QUATERNION, then HIL_SENSOR closing it); :class:`PlantLink` is the socket around it, which
 sends exactly one HIL_ACTUATOR_CONTROLS per tick, lockstep flag set. The autopilot's clock is the
 tick's time_usec. Reconnects when the connection drops.
 """
@@ -8,23 +9,23 @@ tick's time_usec. Reconnects when the connection drops.
 from __future__ import annotations
 
 import errno
-import math
 import socket
-
-from pymavlink.dialects.v20 import ardupilotmega as mav
+from dataclasses import dataclass
 
 from autopilot.control.api import ActuatorCommand
 from autopilot.estimator import TruthSample
 from autopilot.link.hilcodec import FrameReader
 from autopilot.link.mavconn import TlogFile, new_codec
 from autopilot.link.transport import Serial
-from autopilot.link.url import LinkUrl
+from mavwire.dialect import mav
+from mavwire.hil import ELEVON_LEFT, ELEVON_RIGHT, SURFACE_FULL_SCALE_RAD, THROTTLE
+from mavwire.links import LinkUrl
 
-SURFACE_FULL_RAD = math.radians(25.0)
 RECONNECT_S = 0.5
 
-
-MSG_HEARTBEAT, MSG_HIL_SENSOR, MSG_HIL_GPS, MSG_HIL_STATE_QUATERNION = 0, 107, 113, 115
+MSG_HIL_SENSOR = mav.MAVLINK_MSG_ID_HIL_SENSOR
+MSG_HIL_GPS = mav.MAVLINK_MSG_ID_HIL_GPS
+MSG_HIL_STATE_QUATERNION = mav.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
 
 
 def truth_from_fields(f: tuple) -> TruthSample:
@@ -47,14 +48,57 @@ def truth_from_fields(f: tuple) -> TruthSample:
 def actuator_msg(cmd: ActuatorCommand, time_usec: int, base_mode: int):
     """HIL_ACTUATOR_CONTROLS for ``cmd`` (channels per docs/hil-link.md)."""
     controls = [0.0] * 16
-    controls[0] = max(-1.0, min(1.0, cmd.elevon_right_rad / SURFACE_FULL_RAD))
-    controls[1] = max(-1.0, min(1.0, cmd.elevon_left_rad / SURFACE_FULL_RAD))
-    controls[3] = max(0.0, min(1.0, cmd.throttle))
+    controls[ELEVON_RIGHT] = max(-1.0, min(1.0, cmd.elevon_right_rad / SURFACE_FULL_SCALE_RAD))
+    controls[ELEVON_LEFT] = max(-1.0, min(1.0, cmd.elevon_left_rad / SURFACE_FULL_SCALE_RAD))
+    controls[THROTTLE] = max(0.0, min(1.0, cmd.throttle))
     return mav.MAVLink_hil_actuator_controls_message(time_usec, controls, base_mode, 1)
 
 
-def _new_reader() -> FrameReader:
-    return FrameReader((MSG_HEARTBEAT, MSG_HIL_SENSOR, MSG_HIL_GPS, MSG_HIL_STATE_QUATERNION))
+@dataclass(frozen=True, slots=True)
+class PlantTick:
+    """One closed board tick: its time (us), the ground truth, and the HIL_GPS fix info (fix_type,
+    eph, epv, satellites) when the tick carried one."""
+
+    time_usec: int
+    truth: TruthSample
+    gps: tuple[int, int, int, int] | None
+
+
+class TickAssembler:
+    """Bytes of the plant link in, closed ticks out (pure; both the plant link and the in-process SIL
+    use it). ``unexpected`` counts ticks that closed without ground truth (skipped)."""
+
+    def __init__(self) -> None:
+        self.restart()
+        self._gps: tuple[int, int, int, int] | None = None
+        self._truth: TruthSample | None = None
+        self.unexpected = 0
+
+    def restart(self) -> None:
+        """A new connection: drop any partial frame (the last truth and fix info stay)."""
+        self._reader = FrameReader(
+            (mav.MAVLINK_MSG_ID_HEARTBEAT, MSG_HIL_SENSOR, MSG_HIL_GPS, MSG_HIL_STATE_QUATERNION)
+        )
+
+    def feed(self, data: bytes, on_frame=None) -> list[PlantTick]:
+        """The ticks ``data`` closes; ``on_frame(raw)`` sees every frame read (for a recording)."""
+        ticks = []
+        for msgid, f, raw in self._reader.feed(data):
+            if on_frame is not None:
+                on_frame(raw)
+            if msgid == MSG_HIL_STATE_QUATERNION:
+                self._truth = truth_from_fields(f)
+            elif msgid == MSG_HIL_GPS:
+                self._gps = (f[11], f[4], f[5], f[12])  # fix_type, eph, epv, satellites
+            elif msgid == MSG_HIL_SENSOR:
+                if f[15] != 0:
+                    continue  # only the primary IMU paces lockstep
+                if self._truth is None:
+                    self.unexpected += 1  # a tick without ground truth cannot be flown; skip it
+                    continue
+                ticks.append(PlantTick(f[0], self._truth, self._gps))
+                self._gps = None
+        return ticks
 
 
 class PlantLink:
@@ -68,16 +112,8 @@ class PlantLink:
         self.connected = False
         self._connecting = False
         self._next_try = 0.0
-        self._reader = _new_reader()
+        self._ticks = TickAssembler()
         self._encoder = new_codec()
-        self._gps: tuple[int, int, int, int] | None = None
-        self._truth: TruthSample | None = None
-        self.unexpected = 0
-        self.ticks = 0
-        self.last_rx_wall = 0.0
-        self.connected_at = 0.0
-        self.ticks_at_connect = 0
-        self.pending_usec: int | None = None  # tick received, not yet answered
 
     def fileno(self) -> int:
         if self._serial is not None:
@@ -132,11 +168,7 @@ class PlantLink:
 
     def _up(self, wall_s: float) -> bool:
         self.connected = True
-        self.connected_at = wall_s
-        self.ticks_at_connect = self.ticks
-        self.last_rx_wall = wall_s
-        self._reader = _new_reader()
-        self.pending_usec = None
+        self._ticks.restart()
         return True
 
     def _drop(self) -> None:
@@ -165,43 +197,25 @@ class PlantLink:
         except OSError:
             self._drop()
 
-    def recv(self, wall_s: float, wall_us: int = 0) -> tuple[list[tuple[int, TruthSample, object]], bool]:
-        """Read what is available. Returns ([(time_usec, truth, gps or None)] per closed tick,
-        lost) where lost is True if the connection just dropped."""
+    def recv(self, wall_s: float, wall_us: int = 0) -> tuple[bytes, list[PlantTick], bool]:
+        """Read what is available. Returns (the bytes read, the ticks they closed, lost) where lost
+        is True if the connection just dropped."""
         if not self.connected:
-            return [], False
+            return b"", [], False
         try:
             if self._serial is not None:
-                chunks = [d for _, d in self._serial.recv(wall_s)]
-                data = b"".join(chunks)
+                data = b"".join(d for _, d in self._serial.recv(wall_s))
             else:
                 data = self.sock.recv(1 << 16)
                 if not data:
                     self._drop()
-                    return [], True
+                    return b"", [], True
         except (BlockingIOError, InterruptedError):
-            return [], False
+            return b"", [], False
         except OSError:
             self._drop()
-            return [], True
+            return b"", [], True
         if not data:
-            return [], False
-        self.last_rx_wall = wall_s
-        ticks = []
-        for msgid, f, raw in self._reader.feed(data):
-            if self.tlog is not None:
-                self.tlog.write(wall_us, raw)
-            if msgid == MSG_HIL_STATE_QUATERNION:
-                self._truth = truth_from_fields(f)
-            elif msgid == MSG_HIL_GPS:
-                self._gps = (f[11], f[4], f[5], f[12])  # fix_type, eph, epv, satellites
-            elif msgid == MSG_HIL_SENSOR:
-                if f[15] != 0:
-                    continue  # only the primary IMU paces lockstep
-                if self._truth is None:
-                    self.unexpected += 1  # a tick without ground truth cannot be flown; skip it
-                    continue
-                ticks.append((f[0], self._truth, self._gps))
-                self._gps = None
-                self.ticks += 1
-        return ticks, False
+            return b"", [], False
+        record = None if self.tlog is None else (lambda raw: self.tlog.write(wall_us, raw))
+        return data, self._ticks.feed(data, record), False

@@ -1,4 +1,4 @@
-"""Path following: course reference from a straight line or an orbit (vector-field law).
+"""The vector-field guidance law: course reference from a straight line or an orbit.
 
 Beard & McLain's vector field: far from a line the commanded course approaches the path course
 offset by chi_inf; the offset shrinks smoothly as the cross-track error goes to zero, so the
@@ -10,31 +10,15 @@ Positions are (north, east) metres in the home NED frame; courses in radians, no
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
-G = 9.80665
+from scipy.constants import g as G
+
+from autopilot.guidance.base import GuidanceOutput
+from autopilot.guidance.paths import Line, Orbit, cross_track, path_profile, wrap_pi
+
 FF_FADE_START_M, FF_FADE_END_M = 15.0, 45.0
-
-
-@dataclass(frozen=True, slots=True)
-class Line:
-    """Follow the straight line from ``a`` to ``b`` (and beyond b); ``ahead``: the waypoints that
-    follow b, so turns can be anticipated."""
-
-    a: tuple[float, float]
-    b: tuple[float, float]
-    ahead: tuple[tuple[float, float], ...] = ()
-
-
-@dataclass(frozen=True, slots=True)
-class Orbit:
-    """Circle ``center`` at ``radius`` (m); ``ccw`` counter-clockwise seen from above."""
-
-    center: tuple[float, float]
-    radius: float
-    ccw: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,74 +36,6 @@ class GuidanceGains:
     ff_gain: float
     lead_s: float = 0.0
     rate_gain: float = 0.0
-
-
-@dataclass(frozen=True, slots=True)
-class GuidanceOutput:
-    course_rad: float
-    roll_ff_rad: float
-    xtrack_m: float  # signed, + right of the path (outside an orbit)
-    dist_to_target_m: float  # to the line's end b, or to the orbit's circle
-    target_bearing_rad: float
-
-
-def wrap_pi(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def cross_track(
-    a: tuple[float, float], b: tuple[float, float], p: tuple[float, float]
-) -> tuple[float, float]:
-    """Signed cross-track error (m, + right of a->b) and along-track distance from a (m).
-
-    The cross-product form of the paper's eq. (cte): it is defined for legs in any direction,
-    east-west ones included, where the paper's division by N_{n+1} - N_n is not.
-    """
-    dn, de = b[0] - a[0], b[1] - a[1]
-    length = math.hypot(dn, de)
-    pn, pe = p[0] - a[0], p[1] - a[1]
-    if length < 1e-9:
-        return 0.0, 0.0
-    return (dn * pe - de * pn) / length, (dn * pn + de * pe) / length
-
-
-@functools.lru_cache(maxsize=64)
-def _segments(points: tuple[tuple[float, float], ...]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """Courses (rad) and lengths (m) of a polyline's non-degenerate segments (cached: a leg's
-    polyline is the same for every guidance step along it)."""
-    courses, lengths = [], []
-    for (n0, e0), (n1, e1) in zip(points[:-1], points[1:], strict=True):
-        length = math.hypot(n1 - n0, e1 - e0)
-        if length > 1e-6:
-            courses.append(math.atan2(e1 - e0, n1 - n0))
-            lengths.append(length)
-    return tuple(courses), tuple(lengths)
-
-
-def path_profile(points: tuple[tuple[float, float], ...], s: float) -> tuple[float, float]:
-    """Course (rad) and curvature (1/m, + turning right) at arc length ``s`` along a polyline.
-
-    The polyline stands for a smooth path: each vertex's turn is spread over the half-segments on
-    either side of it, with constant curvature there (for a circle sampled at equal chords this is
-    exactly 1/R), and the course turns linearly across that stretch. Before the first point or past
-    the last, the end segment's course with zero curvature.
-    """
-    courses, lengths = _segments(points)
-    if not courses:
-        return 0.0, 0.0
-    start = 0.0  # arc length at the start of segment i
-    for i in range(len(courses)):
-        end = start + lengths[i]
-        if i + 1 < len(courses):
-            turn = wrap_pi(courses[i + 1] - courses[i])
-            lo, hi = end - lengths[i] / 2.0, end + lengths[i + 1] / 2.0
-            if lo <= s < hi:
-                f = (s - lo) / (hi - lo)
-                return wrap_pi(courses[i] + f * turn), turn / (hi - lo)
-        if s < end or i + 1 == len(courses):
-            return courses[i], 0.0
-        start = end
-    return courses[-1], 0.0
 
 
 def follow_line(
@@ -194,3 +110,30 @@ def follow_orbit(
     roll_ff = gains.ff_gain * math.atan(speed_mps * rate / G)
     bearing = math.atan2(-de, -dn)
     return GuidanceOutput(course, roll_ff, error, abs(error), bearing)
+
+
+def gains_from_params(params) -> GuidanceGains:
+    """The GUID_* parameters (angles in degrees there) as vector-field gains."""
+    return GuidanceGains(
+        math.radians(params["GUID_CHI_INF"]),
+        params["GUID_K_PATH"],
+        params["GUID_K_ORBIT"],
+        params["GUID_FF_GAIN"],
+        params["GUID_LEAD"],
+        params["GUID_RATE_FF"],
+    )
+
+
+class VectorField:
+    """The vector-field law on the parameter store ``params`` (GUID_* read at every step)."""
+
+    def __init__(self, params) -> None:
+        self._params = params
+
+    def follow(
+        self, path: Line | Orbit, p: tuple[float, float], speed_mps: float, course_rad: float
+    ) -> GuidanceOutput:
+        gains = gains_from_params(self._params)
+        if isinstance(path, Orbit):
+            return follow_orbit(path, p, speed_mps, gains, course_rad)
+        return follow_line(path, p, gains, speed_mps, course_rad)
