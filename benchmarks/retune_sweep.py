@@ -30,9 +30,9 @@ def main(argv: list[str]) -> int:
     from autopilot.control.artifact import save
     from autopilot.control.design.build import design
     from gcs import mission_source
-    from gcs.compare import discrepancy, lane_roll_rms_deg, on_lane_at
     from gcs.delay import ticks_for
     from gcs.report import analyse, extract
+    from gcs.report.discrepancy import discrepancy, lane_roll_rms_deg, on_lane_at
     from gcs.sil import run_sil
 
     try:

@@ -27,7 +27,7 @@ from shapely.geometry import Polygon
 from gcs.planning import default_scenario, dubins, plan_survey
 from gcs.planning import order as order_mod
 from gcs.planning.lanes import lanes_at
-from gcs.planning.planner import _states
+from gcs.planning.planner import lane_states
 
 LAT0, LON0, H0 = 45.3728333, 8.2928611, 130.0
 
@@ -65,7 +65,7 @@ def _fixed_order_length(plan, pieces: list[int]) -> float:
         plan.footprint_m[0],
         band + plan.turn_radius_m,
     )
-    entries, exits = _states(lanes, band)
+    entries, exits = lane_states(lanes, band)
     cost = dubins.lengths(exits[:, None, :], entries[None, :, :], plan.turn_radius_m)
     idx = np.arange(len(entries))
     cost[idx, idx] = cost[idx, idx ^ 1] = np.inf
@@ -84,7 +84,7 @@ def bench(name: str, geometry, runs: int, target_ms: float) -> dict:
     def baseline():
         band = scenario.band_m
         lanes = lanes_at(plan.field.polygon, plan.angle_deg, plan.lane_spacing_m, plan.footprint_m[0], band)
-        entries, exits = _states(lanes, band)
+        entries, exits = lane_states(lanes, band)
         for k in range(len(lanes) - 1):
             node_a, node_b = 2 * k + (k % 2), 2 * (k + 1) + ((k + 1) % 2)
             dubins.shortest(exits[node_a], entries[node_b], plan.turn_radius_m).sample(2.0)

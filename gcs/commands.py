@@ -15,13 +15,11 @@ from pathlib import Path
 
 from gcs.client import BadUrl, CommandRejected, TransferFailed, UnknownMode, VehicleError, connect
 from gcs.client.urls import parse_url
+from gcs.inputs import BadInput
+from mavwire.dialect import mav
 
 DEFAULT_URL = "udpin:0.0.0.0:14550"
 DEFAULT_MAVSDK_URL = "udpin://0.0.0.0:14540"
-
-
-class BadInput(ValueError):
-    """A command-line value that cannot be used; the message names it."""
 
 
 def _common(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -201,27 +199,10 @@ def download_main(argv: list[str]) -> int:
 
     def body(vehicle) -> int:
         from gcs.planning import formats
-        from gcs.planning.items import MissionItem
+        from mavwire.mission import MissionItem
 
         vehicle.wait_ready(args.timeout, need_gps=False)
-        wire = vehicle.download_mission()
-        items = [
-            MissionItem(
-                m.seq,
-                m.frame,
-                m.command,
-                m.current,
-                m.autocontinue,
-                m.param1,
-                m.param2,
-                m.param3,
-                m.param4,
-                m.x,
-                m.y,
-                m.z,
-            )
-            for m in wire
-        ]
+        items = [MissionItem.from_message(m) for m in vehicle.download_mission()]
         h = vehicle.home
         home = (h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3)
         if suffix == ".plan":
@@ -236,7 +217,7 @@ def download_main(argv: list[str]) -> int:
 
 
 def _cruise_speed(items: list) -> float:
-    speeds = [it.param2 for it in items if it.command == 178 and it.param2 > 0]
+    speeds = [it.param2 for it in items if it.command == mav.MAV_CMD_DO_CHANGE_SPEED and it.param2 > 0]
     return speeds[0] if speeds else 0.0
 
 

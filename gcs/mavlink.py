@@ -1,6 +1,6 @@
 """The one place the ground side imports pymavlink.
 
-MAVLink 2 throughout (DESIGN.md section 2): pymavlink picks its wire version from the ``MAVLINK20``
+MAVLink 2 throughout (docs/hil-link.md): pymavlink picks its wire version from the ``MAVLINK20``
 environment variable at import time, so it is set here before ``mavutil`` is first imported, and every
 module of ``gcs`` takes ``mavutil`` and ``mavlink`` (the message classes and constants) from here.
 """

@@ -1,8 +1,7 @@
 """Upload (and optionally start and follow) a mission through MAVSDK-Python, the `mavsdk` package.
 
 Items go verbatim through the MissionRaw plugin; arming uses the Action plugin; progress comes from
-MissionRaw's mission_progress, as a MAVSDK user's script would do it (specs/mavlink-vehicle.md
-section 1).
+MissionRaw's mission_progress, as a MAVSDK user's script would do it.
 """
 
 from __future__ import annotations

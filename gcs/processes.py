@@ -1,4 +1,5 @@
-"""Child processes that end with their parent (used by `cropwing fly`, `compare`, `campaign`).
+"""Child processes that end with their parent: the one process helper of the flight commands, the
+tests and the benchmarks.
 
 Three layers make sure no child outlives the ground tool, whatever way it ends:
 - on Linux each child asks the kernel for SIGTERM when its parent dies (``PR_SET_PDEATHSIG``), which
@@ -101,7 +102,13 @@ class Child:
                 self._cond.wait(min(left, 0.2))
 
     def tail(self, lines: int = 5) -> str:
+        """The last ``lines`` stderr lines joined on one line (for error messages)."""
         return " | ".join(line.strip() for line in self._lines[-lines:]) or "(no output)"
+
+    def stderr_text(self) -> str:
+        """Everything the child wrote to stderr so far (all of it once :meth:`stop` returned)."""
+        with self._cond:
+            return "".join(self._lines)
 
     def alive(self) -> bool:
         return self.proc.poll() is None

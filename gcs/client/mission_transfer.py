@@ -17,25 +17,11 @@ from dataclasses import dataclass
 
 from gcs.mavlink import mavlink
 
-MAV_MISSION_ACCEPTED = 0
-MISSION_RESULT_NAMES = {
-    0: "ACCEPTED",
-    1: "ERROR",
-    2: "UNSUPPORTED_FRAME",
-    3: "UNSUPPORTED",
-    4: "NO_SPACE",
-    5: "INVALID",
-    6: "INVALID_PARAM1",
-    7: "INVALID_PARAM2",
-    8: "INVALID_PARAM3",
-    9: "INVALID_PARAM4",
-    10: "INVALID_PARAM5_X",
-    11: "INVALID_PARAM6_Y",
-    12: "INVALID_PARAM7",
-    13: "INVALID_SEQUENCE",
-    14: "DENIED",
-    15: "OPERATION_CANCELLED",
-}
+
+def mission_result_name(code: int) -> str:
+    """MAV_MISSION_RESULT ``code`` as its enum name without the prefix (ACCEPTED, NO_SPACE, ...)."""
+    entry = mavlink.enums["MAV_MISSION_RESULT"].get(code)
+    return entry.name.removeprefix("MAV_MISSION_") if entry is not None else str(code)
 
 
 @dataclass(frozen=True)
@@ -186,8 +172,8 @@ class MissionUpload(_Transfer):
             return self._send([item_message(self.items[seq], seq, self.target, self.mission_type)], now)
         if kind == "MISSION_ACK":
             self.result = msg.type
-            if msg.type != MAV_MISSION_ACCEPTED:
-                name = MISSION_RESULT_NAMES.get(msg.type, msg.type)
+            if msg.type != mavlink.MAV_MISSION_ACCEPTED:
+                name = mission_result_name(msg.type)
                 return self._fail(f"vehicle rejected the mission: {name}")
             if len(self.requested) < len(self.items):
                 return self._fail(
@@ -220,7 +206,7 @@ class MissionDownload(_Transfer):
     def _ack(self) -> list:
         return [
             mavlink.MAVLink_mission_ack_message(
-                self.target.system, self.target.component, MAV_MISSION_ACCEPTED, self.mission_type
+                self.target.system, self.target.component, mavlink.MAV_MISSION_ACCEPTED, self.mission_type
             )
         ]
 
@@ -242,6 +228,6 @@ class MissionDownload(_Transfer):
             if len(self.items) == self.count:
                 return self._succeed(self._ack())
             return self._request(len(self.items), now)
-        if kind == "MISSION_ACK" and msg.type != MAV_MISSION_ACCEPTED:
-            return self._fail(f"vehicle refused the download: {MISSION_RESULT_NAMES.get(msg.type, msg.type)}")
+        if kind == "MISSION_ACK" and msg.type != mavlink.MAV_MISSION_ACCEPTED:
+            return self._fail(f"vehicle refused the download: {mission_result_name(msg.type)}")
         return []

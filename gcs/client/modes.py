@@ -1,14 +1,13 @@
 """Flight-mode names <-> HEARTBEAT custom_mode numbers, per autopilot identity (pure).
 
 ArduPilot Plane numbers (autopilot = 3) and the PX4 main/sub-mode layout (autopilot = 12), as
-specs/mavlink-vehicle.md section 2.1 lists them. Names are upper case; PX4 modes also answer to the
-Plane-style names a user is likely to type (AUTO = MISSION, LOITER = HOLD).
+ArduPlane's mode numbers and PX4's px4_custom_mode.h define them. Names are upper case; PX4 modes
+also answer to the Plane-style names a user is likely to type (AUTO = MISSION, LOITER = HOLD).
 """
 
 from __future__ import annotations
 
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
-MAV_AUTOPILOT_PX4 = 12
+from gcs.mavlink import mavlink
 
 ARDUPLANE_MODES: dict[str, int] = {
     "MANUAL": 0,
@@ -54,14 +53,14 @@ class UnknownMode(ValueError):
 
 def mode_table(autopilot: int) -> dict[str, int]:
     """The name -> custom_mode table for a HEARTBEAT ``autopilot`` value."""
-    return PX4_MODES if autopilot == MAV_AUTOPILOT_PX4 else ARDUPLANE_MODES
+    return PX4_MODES if autopilot == mavlink.MAV_AUTOPILOT_PX4 else ARDUPLANE_MODES
 
 
 def mode_number(name: str, autopilot: int) -> int:
     """custom_mode for ``name`` under identity ``autopilot``; raises :class:`UnknownMode`."""
     key = name.upper()
     table = mode_table(autopilot)
-    if autopilot == MAV_AUTOPILOT_PX4:
+    if autopilot == mavlink.MAV_AUTOPILOT_PX4:
         key = _PX4_ALIASES.get(key, key)
     if key not in table:
         raise UnknownMode(f"unknown mode {name!r}; this vehicle knows {', '.join(table)}")

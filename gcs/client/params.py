@@ -1,8 +1,9 @@
 """Parameter values and the list download (pure).
 
 PARAM_VALUE carries every value in a float field. Integer parameters are encoded two ways
-(specs/mavlink-vehicle.md section 2.9): ArduPilot casts (the float's value is the integer), PX4 copies
-the bytes (the float's bits are the integer). :func:`decode` and :func:`encode` undo and apply that.
+(MAVLink's MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST and _BYTEWISE): ArduPilot casts (the float's
+value is the integer), PX4 copies the bytes (the float's bits are the integer). :func:`decode` and
+:func:`encode` undo and apply that.
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ INT_TYPES = {
     mavlink.MAV_PARAM_TYPE_UINT32,
     mavlink.MAV_PARAM_TYPE_INT32,
 }
-MAV_AUTOPILOT_PX4 = 12
 
 
 def param_id(raw) -> str:
@@ -34,7 +34,7 @@ def decode(value: float, param_type: int, autopilot: int) -> float | int:
     """The parameter's value: an int for integer types, else the float."""
     if param_type not in INT_TYPES:
         return float(value)
-    if autopilot == MAV_AUTOPILOT_PX4:
+    if autopilot == mavlink.MAV_AUTOPILOT_PX4:
         return struct.unpack("<i", struct.pack("<f", value))[0]
     return int(round(value))
 
@@ -45,7 +45,7 @@ def encode(value: float | int, param_type: int, autopilot: int) -> float:
         return float(value)
     if isinstance(value, float) and not value.is_integer():
         raise ValueError(f"parameter value {value!r} is not an integer")
-    if autopilot == MAV_AUTOPILOT_PX4:
+    if autopilot == mavlink.MAV_AUTOPILOT_PX4:
         return struct.unpack("<f", struct.pack("<i", int(value)))[0]
     return float(int(value))
 

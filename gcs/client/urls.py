@@ -1,4 +1,4 @@
-"""Connection URLs -> pymavlink device strings (pure).
+"""Connection URLs -> pymavlink device strings (pure), on :func:`mavwire.links.parse_link`.
 
 Accepted forms, the MAVSDK style and the MAVProxy/pymavlink style alike:
 
@@ -12,8 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from mavwire.links import BadLink, parse_link
 
-class BadUrl(ValueError):
+#: baud pymavlink assumes when a link is not serial (it ignores it then)
+DEFAULT_BAUD = 115200
+
+
+class BadUrl(BadLink):
     """A connection URL that cannot be understood; the message names it."""
 
 
@@ -22,40 +27,13 @@ class Device:
     """A pymavlink device string and, for serial links, the baud rate."""
 
     device: str
-    baud: int = 115200
-
-
-_SCHEMES = {
-    "udpin": "udpin",
-    "udpout": "udpout",
-    "udp": "udpin",
-    "tcp": "tcp",
-    "tcpout": "tcp",
-    "tcpin": "tcpin",
-    "serial": "serial",
-}
+    baud: int = DEFAULT_BAUD
 
 
 def parse_url(url: str) -> Device:
-    """Translate ``url`` into the device string `mavutil.mavlink_connection` expects."""
-    if ":" not in url:
-        raise BadUrl(f"bad connection URL {url!r}: expected SCHEME:HOST:PORT, e.g. udpin:0.0.0.0:14550")
-    scheme, rest = url.split(":", 1)
-    scheme = scheme.lower()
-    if scheme not in _SCHEMES:
-        raise BadUrl(
-            f"bad connection URL {url!r}: unknown scheme {scheme!r} "
-            f"(use one of {', '.join(sorted(_SCHEMES))})"
-        )
-    rest = rest[2:] if rest.startswith("//") else rest
-    if scheme == "serial":
-        path, sep, baud = rest.rpartition(":")
-        if not sep or not path or not baud.isdigit():
-            raise BadUrl(f"bad connection URL {url!r}: expected serial:DEVICE:BAUD")
-        return Device(path, int(baud))
-    host, sep, port = rest.rpartition(":")
-    if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
-        raise BadUrl(f"bad connection URL {url!r}: expected {scheme}:HOST:PORT with a port 0..65535")
-    if not host:
-        host = "0.0.0.0" if _SCHEMES[scheme] in ("udpin", "tcpin") else "127.0.0.1"
-    return Device(f"{_SCHEMES[scheme]}:{host}:{int(port)}")
+    """Translate ``url`` into the device string `mavutil.mavlink_connection` expects; BadUrl if not."""
+    try:
+        link = parse_link(url)
+    except BadLink as exc:
+        raise BadUrl(str(exc)) from None
+    return Device(link.pymavlink_device, link.port if link.kind == "serial" else DEFAULT_BAUD)

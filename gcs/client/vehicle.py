@@ -28,19 +28,14 @@ from gcs.client.urls import parse_url
 from gcs.mavlink import mavlink, mavutil
 from gcs.tlog import TlogWriter
 
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
-SENSOR_GPS = 32
-MISSION_STATE_COMPLETE = 5
-RESULT_NAMES = {
-    0: "ACCEPTED",
-    1: "TEMPORARILY_REJECTED",
-    2: "DENIED",
-    3: "UNSUPPORTED",
-    4: "FAILED",
-    5: "IN_PROGRESS",
-    6: "CANCELLED",
-}
+#: MAV_CMD_COMPONENT_ARM_DISARM param2 that asks the vehicle to skip its pre-arm checks (MAVLink common)
+FORCE_ARM_MAGIC = 21196
+
+
+def result_name(code: int) -> str:
+    """MAV_RESULT ``code`` as its enum name without the prefix (ACCEPTED, DENIED, ...)."""
+    entry = mavlink.enums["MAV_RESULT"].get(code)
+    return entry.name.removeprefix("MAV_RESULT_") if entry is not None else str(code)
 
 
 class VehicleError(RuntimeError):
@@ -50,7 +45,7 @@ class VehicleError(RuntimeError):
 class CommandRejected(VehicleError):
     def __init__(self, command: int, result: int):
         self.command, self.result = command, result
-        super().__init__(f"vehicle answered command {command} with {RESULT_NAMES.get(result, result)}")
+        super().__init__(f"vehicle answered command {command} with {result_name(result)}")
 
 
 @dataclass
@@ -64,7 +59,7 @@ class MissionProgress:
 
     @property
     def finished(self) -> bool:
-        return self.state == MISSION_STATE_COMPLETE
+        return self.state == mavlink.MISSION_STATE_COMPLETE
 
 
 class Vehicle:
@@ -98,7 +93,7 @@ class Vehicle:
         self._stop = threading.Event()
         self.target_system: int | None = None
         self.target_component = 1
-        self.autopilot = modes.MAV_AUTOPILOT_ARDUPILOTMEGA
+        self.autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
         self.heartbeat = None
         self.home = None
         self.sys_status = None
@@ -159,7 +154,7 @@ class Vehicle:
             try:
                 self.send(
                     mavlink.MAVLink_heartbeat_message(
-                        MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3
+                        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3
                     )
                 )
             except OSError:
@@ -187,8 +182,8 @@ class Vehicle:
         if (
             kind == "HEARTBEAT"
             and self.target_system is None
-            and msg.type != MAV_TYPE_GCS
-            and msg.autopilot != MAV_AUTOPILOT_INVALID
+            and msg.type != mavlink.MAV_TYPE_GCS
+            and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID
             and src != 0
         ):
             self.target_system, self.target_component = src, msg.get_srcComponent()
@@ -274,7 +269,7 @@ class Vehicle:
         if status is None:
             return False
         bits = status.onboard_control_sensors_present & status.onboard_control_sensors_health
-        return bool(bits & SENSOR_GPS)
+        return bool(bits & mavlink.MAV_SYS_STATUS_SENSOR_GPS)
 
     # ----------------------------------------------------------------- vehicle state
     @property
@@ -327,16 +322,16 @@ class Vehicle:
             remove()
 
     def arm(self, force: bool = False) -> None:
-        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1, 21196 if force else 0])
+        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1, FORCE_ARM_MAGIC if force else 0])
 
     def disarm(self, force: bool = False) -> None:
-        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [0, 21196 if force else 0])
+        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [0, FORCE_ARM_MAGIC if force else 0])
 
     def set_mode(self, name: str) -> None:
         """Switch to mode ``name`` with DO_SET_MODE (raises UnknownMode for a name it lacks)."""
         number = modes.mode_number(name, self.autopilot)
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        if self.autopilot == modes.MAV_AUTOPILOT_PX4:
+        if self.autopilot == mavlink.MAV_AUTOPILOT_PX4:
             self.command(mavlink.MAV_CMD_DO_SET_MODE, [base, (number >> 16) & 0xFF, (number >> 24) & 0xFF])
         else:
             self.command(mavlink.MAV_CMD_DO_SET_MODE, [base, number])

@@ -16,12 +16,12 @@ from pathlib import Path
 
 from gcs.planning import items as it
 from gcs.planning.errors import PlanningError, read_input
+from mavwire.dialect import mav
+from mavwire.mission import POSITIONAL
 
 WPL_HEADER = "QGC WPL 110"
 PLAN_VERSION = 1
 MISSION_VERSION = 2
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
-MAV_TYPE_FIXED_WING = 1
 
 
 @dataclass
@@ -59,8 +59,8 @@ def waypoints_text(mission: list[it.MissionItem], home: tuple[float, float, floa
             [
                 "0",
                 "1",
-                str(it.MAV_FRAME_GLOBAL),
-                str(it.MAV_CMD_NAV_WAYPOINT),
+                str(mav.MAV_FRAME_GLOBAL),
+                str(mav.MAV_CMD_NAV_WAYPOINT),
                 "0",
                 "0",
                 "0",
@@ -124,7 +124,7 @@ def read_waypoints(path: str | Path) -> MissionFile:
         except ValueError as exc:
             raise PlanningError(f"{path}: line {no}: {exc}") from None
         if seq == 0 and command == 0:
-            command = it.MAV_CMD_NAV_WAYPOINT
+            command = mav.MAV_CMD_NAV_WAYPOINT
         rows.append(
             it.MissionItem(
                 seq,
@@ -142,8 +142,8 @@ def read_waypoints(path: str | Path) -> MissionFile:
     if (
         rows
         and rows[0].seq == 0
-        and rows[0].frame == it.MAV_FRAME_GLOBAL
-        and rows[0].command == it.MAV_CMD_NAV_WAYPOINT
+        and rows[0].frame == mav.MAV_FRAME_GLOBAL
+        and rows[0].command == mav.MAV_CMD_NAV_WAYPOINT
     ):
         first = rows.pop(0)
         home = (first.lat_deg, first.lon_deg, first.z)
@@ -155,7 +155,7 @@ def read_waypoints(path: str | Path) -> MissionFile:
 
 def _params(item: it.MissionItem) -> list:
     vals = [item.param1, item.param2, item.param3, item.param4]
-    vals += [item.x * 1e-7, item.y * 1e-7] if item.command in it.POSITION_COMMANDS else [0, 0]
+    vals += [item.x * 1e-7, item.y * 1e-7] if item.command in POSITIONAL else [0, 0]
     vals.append(item.z)
     return [None if isinstance(v, float) and math.isnan(v) else v for v in vals]
 
@@ -201,8 +201,8 @@ def plan_document(
         "groundStation": "cropwing",
         "mission": {
             "version": MISSION_VERSION,
-            "firmwareType": MAV_AUTOPILOT_ARDUPILOTMEGA,
-            "vehicleType": MAV_TYPE_FIXED_WING,
+            "firmwareType": mav.MAV_AUTOPILOT_ARDUPILOTMEGA,
+            "vehicleType": mav.MAV_TYPE_FIXED_WING,
             "cruiseSpeed": cruise_speed_mps,
             "hoverSpeed": 5,
             "globalPlanAltitudeMode": 1,

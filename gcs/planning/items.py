@@ -1,64 +1,29 @@
-"""MAVLink mission items as plain data, with exactly MISSION_ITEM_INT's fields.
+"""Builders of the mission items the survey planner emits (pure).
 
-Positions follow MISSION_ITEM_INT: ``x`` latitude and ``y`` longitude in degrees * 1e7 (int), ``z``
-altitude in metres in the item's frame (frame 3: above home). Command and frame numbers are the
-MAVLink common-dialect values, named here so the planner and the file formats share them.
+Items are :class:`mavwire.mission.MissionItem`, MISSION_ITEM_INT's own fields: ``x`` latitude and
+``y`` longitude in degrees * 1e7 (int), ``z`` altitude in metres in the item's frame (the planner
+uses MAV_FRAME_GLOBAL_RELATIVE_ALT: above home). Command and frame numbers are pymavlink's enums.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
-MAV_FRAME_GLOBAL = 0
-MAV_FRAME_MISSION = 2
-MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+from mavwire.dialect import mav
+from mavwire.mission import MissionItem
 
-MAV_CMD_NAV_WAYPOINT = 16
-MAV_CMD_NAV_LOITER_UNLIM = 17
-MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
-MAV_CMD_NAV_TAKEOFF = 22
-MAV_CMD_DO_CHANGE_SPEED = 178
-MAV_CMD_DO_SET_CAM_TRIGG_DIST = 206
-
-#: commands whose x/y/z are a position (the rest carry zeros there)
-POSITION_COMMANDS = frozenset({MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_TAKEOFF})
-
-
-@dataclass(frozen=True, slots=True)
-class MissionItem:
-    """One MISSION_ITEM_INT. Angles in degrees and distances in metres as MAVLink defines each param."""
-
-    seq: int
-    frame: int
-    command: int
-    current: int
-    autocontinue: int
-    param1: float
-    param2: float
-    param3: float
-    param4: float
-    x: int
-    y: int
-    z: float
-
-    @property
-    def lat_deg(self) -> float:
-        return self.x * 1e-7
-
-    @property
-    def lon_deg(self) -> float:
-        return self.y * 1e-7
-
-    def same_as(self, other: MissionItem) -> bool:
-        """Equal field by field, NaN equal to NaN (a NaN yaw means 'unchanged' and must survive files)."""
-        for name in self.__slots__:
-            a, b = getattr(self, name), getattr(other, name)
-            if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-                continue
-            if a != b:
-                return False
-        return True
+__all__ = [
+    "MissionItem",
+    "camera_trigger_distance",
+    "change_speed",
+    "deg_to_e7",
+    "loiter_unlimited",
+    "renumber",
+    "return_to_launch",
+    "takeoff",
+    "waypoint",
+]
 
 
 def deg_to_e7(value_deg: float) -> int:
@@ -74,8 +39,8 @@ def waypoint(lat_deg: float, lon_deg: float, alt_m: float, acceptance_m: float) 
     """Pass-through NAV_WAYPOINT (hold 0, pass radius 0, yaw NaN = unchanged), altitude above home."""
     return MissionItem(
         0,
-        MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        MAV_CMD_NAV_WAYPOINT,
+        mav.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        mav.MAV_CMD_NAV_WAYPOINT,
         0,
         1,
         0.0,
@@ -97,8 +62,8 @@ def camera_trigger_distance(distance_m: float) -> MissionItem:
     """
     return MissionItem(
         0,
-        MAV_FRAME_MISSION,
-        MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+        mav.MAV_FRAME_MISSION,
+        mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
         0,
         1,
         float(distance_m),
@@ -115,8 +80,8 @@ def change_speed(speed_mps: float, speed_type: int) -> MissionItem:
     """DO_CHANGE_SPEED with throttle unchanged (-1); speed_type 0 airspeed, 1 ground speed."""
     return MissionItem(
         0,
-        MAV_FRAME_MISSION,
-        MAV_CMD_DO_CHANGE_SPEED,
+        mav.MAV_FRAME_MISSION,
+        mav.MAV_CMD_DO_CHANGE_SPEED,
         0,
         1,
         float(speed_type),
@@ -133,8 +98,8 @@ def takeoff(lat_deg: float, lon_deg: float, alt_m: float, pitch_deg: float) -> M
     """NAV_TAKEOFF climbing at ``pitch_deg`` to ``alt_m`` above home."""
     return MissionItem(
         0,
-        MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        MAV_CMD_NAV_TAKEOFF,
+        mav.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        mav.MAV_CMD_NAV_TAKEOFF,
         0,
         1,
         float(pitch_deg),
@@ -149,7 +114,7 @@ def takeoff(lat_deg: float, lon_deg: float, alt_m: float, pitch_deg: float) -> M
 
 def return_to_launch() -> MissionItem:
     return MissionItem(
-        0, MAV_FRAME_MISSION, MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0
+        0, mav.MAV_FRAME_MISSION, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0
     )
 
 
@@ -157,8 +122,8 @@ def loiter_unlimited(lat_deg: float, lon_deg: float, alt_m: float, radius_m: flo
     """NAV_LOITER_UNLIM: circle clockwise (positive radius) at ``radius_m`` until told otherwise."""
     return MissionItem(
         0,
-        MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        MAV_CMD_NAV_LOITER_UNLIM,
+        mav.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        mav.MAV_CMD_NAV_LOITER_UNLIM,
         0,
         1,
         0.0,

@@ -14,6 +14,7 @@ from gcs.planning import items as it
 from gcs.planning.camera import Camera
 from gcs.planning.lanes import swath
 from gcs.planning.planner import SurveyPlan
+from mavwire.dialect import mav
 
 
 def _camera_calc(plan: SurveyPlan) -> dict:
@@ -48,7 +49,7 @@ def _camera_calc(plan: SurveyPlan) -> dict:
 
 def _survey_span(mission: list[it.MissionItem]) -> tuple[int, int]:
     """First and last seq of the survey proper: the first trigger's lead-in waypoint to the last run-out."""
-    triggers = [m.seq for m in mission if m.command == it.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
+    triggers = [m.seq for m in mission if m.command == mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
     first_on = triggers[0]
     # lead-in waypoint, then lane-start waypoint, then the trigger
     first = first_on - 2
@@ -66,7 +67,7 @@ def plan_json(plan: SurveyPlan) -> dict:
     visual = [
         [round(m.lat_deg, 7), round(m.lon_deg, 7)]
         for m in plan.items[first : last + 1]
-        if m.command == it.MAV_CMD_NAV_WAYPOINT
+        if m.command == mav.MAV_CMD_NAV_WAYPOINT
     ]
     s = plan.scenario
     survey = {

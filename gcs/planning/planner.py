@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+from scipy.constants import g
 from shapely.geometry import LineString, MultiPolygon, Polygon
 
 from gcs.planning import dubins, items
@@ -22,7 +23,6 @@ from gcs.planning.errors import PlanningError
 from gcs.planning.fields import Field, min_width_m, project, read_field
 from gcs.planning.scenario import SPEED_TYPES, Scenario
 
-G = 9.80665
 #: heading change between two waypoints on a turn arc
 ARC_STEP_RAD = math.radians(30.0)
 #: homes farther than this from the field are a mistake (often swapped lat/lon)
@@ -69,7 +69,7 @@ class SurveyPlan:
 
 def turn_radius_m(airspeed_mps: float, wind_mps: float, max_bank_deg: float) -> float:
     """Ground-track turn radius (m) at the bank limit with the worst tailwind: (V+W)^2 / (g tan phi)."""
-    return (airspeed_mps + wind_mps) ** 2 / (G * math.tan(math.radians(max_bank_deg)))
+    return (airspeed_mps + wind_mps) ** 2 / (g * math.tan(math.radians(max_bank_deg)))
 
 
 @dataclass
@@ -90,7 +90,7 @@ class _Route:
         )
 
 
-def _states(lanes: list[lanes_mod.Lane], band_m: float) -> tuple[np.ndarray, np.ndarray]:
+def lane_states(lanes: list[lanes_mod.Lane], band_m: float) -> tuple[np.ndarray, np.ndarray]:
     """Entry (lead-in start) and exit (run-out end) states of every node 2*i + d."""
     entries, exits = [], []
     for lane in lanes:
@@ -145,7 +145,7 @@ def _route(
     holes,
     entry_point,
 ) -> _Route:
-    entries, exits = _states(lanes, band)
+    entries, exits = lane_states(lanes, band)
     n = len(entries)
     cost = dubins.lengths(exits[:, None, :], entries[None, :, :], radius)
     idx = np.arange(n)
@@ -377,7 +377,7 @@ def _summary(scenario, fld, flown, path, mission, cov, radius, bearing, lengths,
     photos = sum(int(math.floor(lane.length_m / cov.trigger_distance_m + 1e-6)) + 1 for lane in flown)
     lat, lon = fld.to_geodetic(path[:, 0], path[:, 1])
     outside = shapely.distance(shapely.points(path), poly)
-    bank_wind = math.degrees(math.atan((v + scenario.max_wind_mps) ** 2 / (G * radius)))
+    bank_wind = math.degrees(math.atan((v + scenario.max_wind_mps) ** 2 / (g * radius)))
     gsd = cov.gsd_cm
     return {
         "field": {

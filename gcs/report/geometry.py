@@ -1,7 +1,7 @@
 """Local-frame geometry for the report (pure): lat/lon -> east/north metres, legs, cross-track error.
 
 The local frame is the east-north-up tangent plane at home (pymap3d, WGS84); heights come from the
-messages, never from the ENU up component (specs/survey-planning.md section 6, pitfall 1).
+messages, never from the ENU up component (which drops away from the plane with distance).
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ def to_en(lat, lon, origin: tuple[float, float, float]) -> tuple[np.ndarray, np.
 
 def cross_track(e, n, a: tuple[float, float], b: tuple[float, float]) -> np.ndarray:
     """Signed distance (m) of points (e, n) from the line a -> b, positive right of the direction of
-    travel; the cross-product form of the paper's CTE (DESIGN.md section 4), defined for every leg
-    direction."""
+    travel (the cross-product form of the paper's CTE, defined for every leg direction); for a
+    zero-length leg, the unsigned distance to the point a."""
     de, dn = b[0] - a[0], b[1] - a[1]
     length = np.hypot(de, dn)
     if length == 0.0:

@@ -4,8 +4,8 @@ cross-track error (Fig. 6), per-lane tracking, camera triggers and coverage (Fig
 Definitions (SI units; time in s of vehicle time):
 - the mission window runs from the first MISSION_CURRENT in state ACTIVE to the first in state
   COMPLETE (the whole log when those are missing);
-- CTE: signed distance from the active leg (cross-product form, DESIGN.md section 4); lane figures use
-  only samples on lanes (camera legs);
+- CTE: signed distance from the active leg (cross-product form, :func:`gcs.report.geometry.cross_track`);
+  lane figures use only samples on lanes (camera legs);
 - err_h = altitude above home - the active leg's altitude; err_V = airspeed - the mission's airspeed
   (DO_CHANGE_SPEED) or ``v_ref`` (the paper: V_ref = V_0, h_ref = h_0).
 """

@@ -1,8 +1,9 @@
 """The flown mission's legs and lanes from its MAVLink items (pure).
 
-A leg joins two consecutive positional NAV items (waypoints and the like). A lane is a leg flown with
-the camera triggering: the last DO_SET_CAM_TRIGG_DIST (206) before the leg's end item has a distance
-> 0, as the survey planner emits them (206(d) after each lane start, 206(0) after its end).
+A leg joins two consecutive items that name a place (:data:`mavwire.mission.POSITIONAL` commands with
+a position). A lane is a leg flown with the camera triggering: the last DO_SET_CAM_TRIGG_DIST before
+the leg's end item has a distance > 0, as the survey planner emits them (trigger distance d after
+each lane start, 0 after its end).
 A leg is active while MISSION_CURRENT points at its end item or at a DO item before it.
 """
 
@@ -12,15 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs.planning.items import MissionItem
 from gcs.report.geometry import to_en
-
-MAV_CMD_NAV_WAYPOINT = 16
-NAV_POSITIONAL = {16, 17, 18, 19, 21, 22, 31, 82}
-MAV_CMD_DO_CHANGE_SPEED = 178
-MAV_CMD_DO_SET_CAM_TRIGG_DIST = 206
-MAV_FRAME_GLOBAL = 0
-MAV_FRAME_GLOBAL_INT = 5
+from mavwire.dialect import mav
+from mavwire.mission import FRAME_GLOBAL, MissionItem
 
 
 @dataclass(frozen=True)
@@ -43,7 +38,7 @@ class Leg:
 
 def item_altitude(item: MissionItem, home_alt_amsl: float) -> float:
     """Item altitude above home (m) from its frame (absolute frames are converted)."""
-    if item.frame in (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT):
+    if item.frame in FRAME_GLOBAL:
         return item.z - home_alt_amsl
     return item.z
 
@@ -59,13 +54,13 @@ def legs(
     for item in items:
         if skip_home_item and item.seq == 0:
             continue
-        if item.command == MAV_CMD_DO_SET_CAM_TRIGG_DIST:
+        if item.command == mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST:
             trigger = max(item.param1, 0.0)
             continue
-        if item.command == MAV_CMD_DO_CHANGE_SPEED and item.param2 > 0 and int(item.param1) == 0:
+        if item.command == mav.MAV_CMD_DO_CHANGE_SPEED and item.param2 > 0 and int(item.param1) == 0:
             speed = item.param2
             continue
-        if item.command not in NAV_POSITIONAL or (item.x == 0 and item.y == 0):
+        if not item.has_position:
             continue
         e, n = to_en(item.x * 1e-7, item.y * 1e-7, home)
         point = (float(e), float(n))

@@ -5,10 +5,13 @@
 - ``errors.png``: err_V, err_h and cross-track error against time, lanes shaded (Fig. 6);
 - ``commands.png``: elevon and throttle commands (when the log has them);
 - ``coverage.png``: images per field cell against the planned multiplicity.
+
+Maps are east/north metres from home; time axes are vehicle (sim) seconds.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -21,6 +24,7 @@ from matplotlib.patches import Polygon  # noqa: E402
 
 from gcs.report.metrics import Analysis  # noqa: E402
 from gcs.report.telemetry import Flight  # noqa: E402
+from mavwire.hil import SURFACE_FULL_SCALE_RAD  # noqa: E402
 
 
 def _swath(a, b, width: float) -> np.ndarray:
@@ -32,8 +36,9 @@ def _swath(a, b, width: float) -> np.ndarray:
     return np.array([np.add(a, side), np.add(b, side), np.subtract(b, side), np.subtract(a, side)])
 
 
-def trajectory(an: Analysis, path: Path, title: str, swath_width_m: float | None) -> Path:
-    fig, ax = plt.subplots(figsize=(9, 7.5))
+def draw_field_and_lanes(ax, an: Analysis, swath_width_m: float | None = None) -> None:
+    """The field polygon and the planned lanes (with their swaths when ``swath_width_m`` is given), in
+    east/north metres from home."""
     if an.field_en is not None:
         ax.add_patch(
             Polygon(an.field_en, closed=True, facecolor="#d9ead3", edgecolor="#38761d", lw=1.5, label="field")
@@ -50,14 +55,37 @@ def trajectory(an: Analysis, path: Path, title: str, swath_width_m: float | None
                     label="swath" if i == 0 else None,
                 )
             )
-        ax.plot(
-            [leg.a[0], leg.b[0]],
-            [leg.a[1], leg.b[1]],
-            color="#b45f06",
-            lw=1.0,
-            ls="--",
-            label="lane" if i == 0 else None,
-        )
+    draw_legs(ax, [leg for leg in an.legs if leg.is_lane], "lane", color="#b45f06", lw=1.0, ls="--")
+
+
+def draw_legs(ax, legs: list, label: str, **style) -> None:
+    """Each leg as a straight line from its start to its end, the first one labelled."""
+    for i, leg in enumerate(legs):
+        ax.plot([leg.a[0], leg.b[0]], [leg.a[1], leg.b[1]], label=label if i == 0 else None, **style)
+
+
+def save_map(fig, ax, title: str, path: Path) -> Path:
+    """Label an east/north map (equal axes, legend outside on the right), write it to ``path``, close it."""
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east of home [m]")
+    ax.set_ylabel("north of home [m]")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.85, bbox_to_anchor=(1.01, 1.0))
+    return save(fig, path)
+
+
+def save(fig, path: Path, dpi: int = 120) -> Path:
+    """Write ``fig`` to ``path`` (PNG) and close it."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def trajectory(an: Analysis, path: Path, title: str, swath_width_m: float | None) -> Path:
+    fig, ax = plt.subplots(figsize=(9, 7.5))
+    draw_field_and_lanes(ax, an, swath_width_m)
     for i, quad in enumerate(an.footprints):
         ax.add_patch(
             Polygon(
@@ -70,29 +98,11 @@ def trajectory(an: Analysis, path: Path, title: str, swath_width_m: float | None
                 label="camera footprint" if i == 0 else None,
             )
         )
-    others = [leg for leg in an.legs if not leg.is_lane]
-    for i, leg in enumerate(others):
-        ax.plot(
-            [leg.a[0], leg.b[0]],
-            [leg.a[1], leg.b[1]],
-            color="0.6",
-            lw=0.7,
-            ls=":",
-            label="other legs" if i == 0 else None,
-        )
+    draw_legs(ax, [leg for leg in an.legs if not leg.is_lane], "other legs", color="0.6", lw=0.7, ls=":")
     ax.plot(an.east, an.north, color="#cc0000", lw=1.2, label="flown path")
     if len(an.trigger_en):
         ax.plot(an.trigger_en[:, 0], an.trigger_en[:, 1], "o", ms=2.5, color="#073763", label="camera shots")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("east of home [m]")
-    ax.set_ylabel("north of home [m]")
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8, framealpha=0.85, bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_map(fig, ax, title, path)
 
 
 def _shade_lanes(ax, an: Analysis) -> None:
@@ -120,10 +130,7 @@ def errors(an: Analysis, path: Path, title: str) -> Path:
         ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("vehicle time [s]")
     axes[0].set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def commands(flight: Flight, path: Path, title: str) -> Path | None:
@@ -137,8 +144,11 @@ def commands(flight: Flight, path: Path, title: str) -> Path | None:
         ax2.plot(act["t"], 100 * act["throttle"], lw=0.8, label="throttle command")
     elif len(hud.get("t", [])):
         ax2.plot(hud["t"], 100 * hud["throttle"], lw=0.8, label="throttle (VFR_HUD)")
-    for limit in (-25, 25):
-        ax1.axhline(limit, color="r", lw=0.6, ls="--", label="limit +-25 deg" if limit > 0 else None)
+    limit_deg = math.degrees(SURFACE_FULL_SCALE_RAD)
+    for limit in (-limit_deg, limit_deg):
+        ax1.axhline(
+            limit, color="r", lw=0.6, ls="--", label=f"limit +-{limit_deg:g} deg" if limit > 0 else None
+        )
     ax1.set_ylabel("surface [deg]")
     ax2.set_ylabel("throttle [%]")
     ax2.set_xlabel("vehicle time [s]")
@@ -146,10 +156,7 @@ def commands(flight: Flight, path: Path, title: str) -> Path | None:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)
     ax1.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def coverage_map(an: Analysis, path: Path, title: str) -> Path | None:
@@ -175,7 +182,4 @@ def coverage_map(an: Analysis, path: Path, title: str) -> Path | None:
     )
     ax.legend(loc="upper right", fontsize=8)
     ax.set_aspect("equal")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)

@@ -40,3 +40,31 @@ def print_summary(
     for label, value in (extra or {}).items():
         table.add_row(label, str(value), "")
     console.print(table)
+
+
+def print_comparison(console: Console, title: str, sil_summary: dict, sil_roll, runs: list) -> None:
+    """The SIL column and one column per compared HIL run (:class:`gcs.report.discrepancy.ComparedRun`):
+    the summary rows, the lane roll RMS and the gap to SIL."""
+    table = Table(title=title)
+    table.add_column("figure")
+    for name in ["SIL", *(r.key.replace("hil", "HIL").replace("_", " ") for r in runs)]:
+        table.add_column(name, justify="right")
+    table.add_column("unit")
+
+    def cell(value):
+        return "-" if value is None else str(value)
+
+    for key, label, unit in ROWS:
+        table.add_row(label, *(cell(x.get(key)) for x in [sil_summary, *(r.summary for r in runs)]), unit)
+    table.add_row("roll on lanes, RMS", cell(sil_roll), *(cell(r.roll_deg) for r in runs), "deg")
+    for key, label, unit in (
+        ("max_m", "gap to SIL, same tick, max", "m"),
+        ("rms_m", "gap to SIL, same tick, RMS", "m"),
+        ("path_max_m", "gap to SIL path, max", "m"),
+        ("path_rms_m", "gap to SIL path, RMS", "m"),
+        ("at_time_s", "largest gap at sim time", "s"),
+    ):
+        table.add_row(label, "", *(cell(r.d_summary.get(key)) for r in runs), unit)
+    where = [f"E {r.d_summary.get('at_east_m')} N {r.d_summary.get('at_north_m')}" for r in runs]
+    table.add_row("largest gap at (SIL)", "", *where, "m")
+    console.print(table)

@@ -20,15 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gcs.planning.items import MissionItem
+from mavwire.dialect import mav
+from mavwire.hil import ELEVON_LEFT, ELEVON_RIGHT, SURFACE_FULL_SCALE_RAD, THROTTLE
+from mavwire.mission import MissionItem
 
-MAV_TYPE_GCS = 6
-MAV_AUTOPILOT_INVALID = 8
-MISSION_STATE_ACTIVE = 3
-MISSION_STATE_COMPLETE = 5
 #: PWM range of SERVO_OUTPUT_RAW mapped to -1..1 (surfaces) and 0..1 (throttle)
 PWM_MIN, PWM_MID, PWM_MAX = 1000.0, 1500.0, 2000.0
-SURFACE_FULL_SCALE_RAD = math.radians(25.0)
 
 
 @dataclass
@@ -84,7 +81,11 @@ class Flight:
 
 
 def _is_vehicle_heartbeat(msg) -> bool:
-    return msg.type != MAV_TYPE_GCS and msg.autopilot != MAV_AUTOPILOT_INVALID and msg.get_srcSystem() != 0
+    return (
+        msg.type != mav.MAV_TYPE_GCS
+        and msg.autopilot != mav.MAV_AUTOPILOT_INVALID
+        and msg.get_srcSystem() != 0
+    )
 
 
 class _MissionTraffic:
@@ -101,21 +102,8 @@ class _MissionTraffic:
         if kind == "MISSION_COUNT":
             self.count, self.pending = msg.count, {}
         elif kind == "MISSION_ITEM_INT" and self.count is not None:
-            self.pending[msg.seq] = MissionItem(
-                msg.seq,
-                msg.frame,
-                msg.command,
-                msg.current,
-                msg.autocontinue,
-                msg.param1,
-                msg.param2,
-                msg.param3,
-                msg.param4,
-                msg.x,
-                msg.y,
-                msg.z,
-            )
-        elif kind == "MISSION_ACK" and msg.type == 0 and self.count is not None:
+            self.pending[msg.seq] = MissionItem.from_message(msg)
+        elif kind == "MISSION_ACK" and msg.type == mav.MAV_MISSION_ACCEPTED and self.count is not None:
             if len(self.pending) == self.count:
                 self.complete = [self.pending[i] for i in range(self.count)]
             self.count = None
@@ -177,9 +165,13 @@ def extract(messages) -> Flight:
             state = getattr(msg, "mission_state", 0)
             seq = msg.seq
             cur.add(now, seq=msg.seq, state=state)
-            if state == MISSION_STATE_ACTIVE and start_t is None:
+            if state == mav.MISSION_STATE_ACTIVE and start_t is None:
                 start_t = now
-            if state == MISSION_STATE_COMPLETE and last_state != MISSION_STATE_COMPLETE and end_t is None:
+            if (
+                state == mav.MISSION_STATE_COMPLETE
+                and last_state != mav.MISSION_STATE_COMPLETE
+                and end_t is None
+            ):
                 end_t = now
             last_state = state
         elif kind == "HOME_POSITION":
@@ -208,9 +200,9 @@ def extract(messages) -> Flight:
         elif kind == "HIL_ACTUATOR_CONTROLS":
             act.add(
                 msg.time_usec * 1e-6,
-                right=msg.controls[0] * SURFACE_FULL_SCALE_RAD,
-                left=msg.controls[1] * SURFACE_FULL_SCALE_RAD,
-                throttle=msg.controls[3],
+                right=msg.controls[ELEVON_RIGHT] * SURFACE_FULL_SCALE_RAD,
+                left=msg.controls[ELEVON_LEFT] * SURFACE_FULL_SCALE_RAD,
+                throttle=msg.controls[THROTTLE],
             )
     position, attitude = pos.arrays(), att.arrays()
     triggers = feedback or _interpolate_triggers(trigger_times, position, attitude)

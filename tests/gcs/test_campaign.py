@@ -6,7 +6,7 @@ import sys
 
 from distributed import LocalCluster
 
-from gcs.campaign import aggregate
+from gcs.report.campaign import aggregate
 
 
 def test_aggregate_statistics():

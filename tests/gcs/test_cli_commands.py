@@ -5,11 +5,11 @@ import subprocess
 import sys
 
 import pytest
-from sitl import sitl
 
 from gcs.mission_source import load
 from gcs.planning.formats import read_mission
-from gcs.planning.items import MissionItem
+from mavwire.mission import MissionItem
+from tests.gcs.sitl import sitl
 
 
 def cropwing(*args, timeout=120):

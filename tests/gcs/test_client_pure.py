@@ -3,13 +3,13 @@
 import math
 
 import pytest
-from gcs_testutil import received
 
 from gcs.client.mission_transfer import MissionDownload, MissionUpload, Target
 from gcs.client.modes import UnknownMode, mode_name, mode_number
 from gcs.client.params import ParamListCollector, decode, encode
 from gcs.client.urls import BadUrl, parse_url
 from gcs.mavlink import mavlink
+from tests.gcs.gcs_testutil import received
 
 TARGET = Target(1, 1, 255, 190)
 

@@ -5,10 +5,10 @@ import math
 import time
 
 import pytest
-from sitl import sitl
 
 from gcs.client import CommandRejected, UnknownMode, connect
 from gcs.mission_source import load
+from tests.gcs.sitl import sitl
 
 ITEMS = load(None, None).items
 

@@ -8,10 +8,10 @@ import socket
 import threading
 
 import pytest
-from sitl import sitl
 
 from gcs.client import connect
 from gcs.mission_source import load
+from tests.gcs.sitl import sitl
 
 
 class LossyRelay:

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pymap3d
 import pytest
-from gcs_testutil import received
 
 from gcs.mavlink import mavlink
 from gcs.report.coverage import FieldOfView, footprint, required_multiplicity
 from gcs.report.metrics import Survey, analyse
 from gcs.report.telemetry import extract
+from tests.gcs.gcs_testutil import received
 
 HOME = (45.372833, 8.292861, 130.0)
 ALT = 100.0

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString, Polygon
 
-from gcs.planning import default_scenario, items, plan_survey
+from gcs.planning import default_scenario, plan_survey
 from gcs.planning.planner import turn_radius_m
+from mavwire.dialect import mav
 
 R = turn_radius_m(13.5, 0.0, 30.0)
 
@@ -56,5 +57,5 @@ def test_invariants_on_random_fields(seed, shapes):
     assert plan.summary["coverage_pct"] >= (85.0 if holes else 95.0)
     for hole_poly in (Polygon(r) for r in field.interiors):
         assert not LineString(plan.path).intersects(hole_poly.buffer(-0.05))
-    trig = [m.param1 for m in plan.items if m.command == items.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
+    trig = [m.param1 for m in plan.items if m.command == mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
     assert trig == [plan.coverage.trigger_distance_m, 0.0] * len(plan.lanes)

@@ -6,7 +6,7 @@ import pytest
 from gcs.planning import dubins
 from gcs.planning import order as order_mod
 from gcs.planning.lanes import Lane
-from gcs.planning.planner import _states, turn_radius_m
+from gcs.planning.planner import lane_states, turn_radius_m
 
 R = turn_radius_m(13.5, 0.0, 30.0)
 
@@ -21,7 +21,7 @@ def _problem(n, spacing=20.0, length=300.0, jitter=0.0, seed=0):
         )
         for k in range(n)
     ]
-    entries, exits = _states(lanes, 10.0)
+    entries, exits = lane_states(lanes, 10.0)
     cost = dubins.lengths(exits[:, None, :], entries[None, :, :], R)
     idx = np.arange(2 * n)
     cost[idx, idx] = cost[idx, idx ^ 1] = np.inf

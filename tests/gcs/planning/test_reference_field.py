@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString
 
-from gcs.planning import default_scenario, dubins, items, plan_survey
+from gcs.planning import default_scenario, dubins, plan_survey
 from gcs.planning import order as order_mod
 from gcs.planning.lanes import Lane, coverage_fraction
-from gcs.planning.planner import _states, turn_radius_m
+from gcs.planning.planner import lane_states, turn_radius_m
+from mavwire.dialect import mav
 
 R = turn_radius_m(13.5, 0.0, 30.0)
 
@@ -20,7 +21,7 @@ def plan():
 
 
 def _turn_costs(lanes, band):
-    entries, exits = _states(lanes, band)
+    entries, exits = lane_states(lanes, band)
     n = len(entries)
     cost = dubins.lengths(exits[:, None, :], entries[None, :, :], R)
     idx = np.arange(n)
@@ -105,13 +106,13 @@ def test_mission_items(plan):
     its = plan.items
     assert [m.seq for m in its] == list(range(len(its)))
     assert [m.current for m in its] == [1] + [0] * (len(its) - 1)
-    assert its[0].command == items.MAV_CMD_DO_CHANGE_SPEED and its[0].param2 == 13.5
-    assert its[-1].command == items.MAV_CMD_NAV_RETURN_TO_LAUNCH
-    assert not any(m.command == items.MAV_CMD_NAV_TAKEOFF for m in its)
-    wps = [m for m in its if m.command == items.MAV_CMD_NAV_WAYPOINT]
-    assert all(m.frame == items.MAV_FRAME_GLOBAL_RELATIVE_ALT and m.z == 100.0 for m in wps)
+    assert its[0].command == mav.MAV_CMD_DO_CHANGE_SPEED and its[0].param2 == 13.5
+    assert its[-1].command == mav.MAV_CMD_NAV_RETURN_TO_LAUNCH
+    assert not any(m.command == mav.MAV_CMD_NAV_TAKEOFF for m in its)
+    wps = [m for m in its if m.command == mav.MAV_CMD_NAV_WAYPOINT]
+    assert all(m.frame == mav.MAV_FRAME_GLOBAL_RELATIVE_ALT and m.z == 100.0 for m in wps)
     assert all(m.param1 == 0.0 and 0 < m.param2 <= 10.0 and math.isnan(m.param4) for m in wps)
-    trig = [m for m in its if m.command == items.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
+    trig = [m for m in its if m.command == mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
     assert [m.param1 for m in trig] == pytest.approx([20.0, 0.0] * 8)
     # both shoot once at once: the lane's first image at its start, its last at its end
     assert all(m.param3 == 1.0 for m in trig)
@@ -123,7 +124,7 @@ def test_mission_items(plan):
 
 
 def test_waypoints_follow_the_planned_path(plan):
-    wps = [m for m in plan.items if m.command == items.MAV_CMD_NAV_WAYPOINT]
+    wps = [m for m in plan.items if m.command == mav.MAV_CMD_NAV_WAYPOINT]
     e, n = plan.field.to_enu([m.lat_deg for m in wps], [m.lon_deg for m in wps])
     line = LineString(plan.path)
     assert max(line.distance(LineString([(a, b), (a, b + 1e-9)])) for a, b in zip(e, n, strict=True)) < 0.05

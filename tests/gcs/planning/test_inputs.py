@@ -5,8 +5,9 @@ import json
 
 import pytest
 
-from gcs.planning import PlanningError, default_scenario, items, load_scenario, plan_survey, read_field
+from gcs.planning import PlanningError, default_scenario, load_scenario, plan_survey, read_field
 from gcs.planning.fields import project
+from mavwire.dialect import mav
 
 
 def _ring_text(poly, sep=","):
@@ -75,10 +76,10 @@ def test_near_duplicate_vertices_are_dropped(shapes):
 def test_takeoff_and_loiter_options():
     plan = plan_survey(dataclasses.replace(default_scenario(), takeoff=True, end="loiter"))
     first, last = plan.items[0], plan.items[-1]
-    assert first.command == items.MAV_CMD_NAV_TAKEOFF and first.current == 1 and first.z == 100.0
+    assert first.command == mav.MAV_CMD_NAV_TAKEOFF and first.current == 1 and first.z == 100.0
     assert (first.lat_deg, first.lon_deg) == pytest.approx(plan.home[:2], abs=1e-7)
-    assert last.command == items.MAV_CMD_NAV_LOITER_UNLIM and last.param3 >= plan.turn_radius_m
-    assert last.frame == items.MAV_FRAME_GLOBAL_RELATIVE_ALT
+    assert last.command == mav.MAV_CMD_NAV_LOITER_UNLIM and last.param3 >= plan.turn_radius_m
+    assert last.frame == mav.MAV_FRAME_GLOBAL_RELATIVE_ALT
 
 
 def test_wind_widens_turns_and_flags_the_trigger(tmp_path):

@@ -1,0 +1,27 @@
+"""A flight in one process (:func:`gcs.sil.run_sil`: the plant and the autopilot's core, the HIL
+frames passed in memory), configured from the same :class:`~gcs.runner.settings.Settings` as a flight
+over MAVLink, so the two fly the same thing."""
+
+from __future__ import annotations
+
+from gcs.runner.settings import Settings
+
+
+def fly_in_process(s: Settings, items: list, max_sim_s: float, seed: int | None = None):
+    """Fly ``items`` in-process with ``s`` (``seed`` overrides ``s.seed``) until the mission completes
+    or ``max_sim_s`` sim seconds pass; returns the :class:`gcs.sil.SilResult`."""
+    from gcs.sil import run_sil
+
+    return run_sil(
+        items,
+        seed=s.seed if seed is None else seed,
+        controller=s.controller,
+        sets={**s.choice_params(), **s.params},
+        airframe=s.airframe,
+        disturbance=s.disturbance,
+        spread=s.spread,
+        wind=s.wind,
+        turbulence=s.turbulence,
+        artifact=s.artifact,
+        max_sim_s=max_sim_s,
+    )

@@ -1,0 +1,160 @@
+"""The options every flight command takes (`cropwing fly`, `compare`, `campaign`), checked once.
+
+The autopilot's choices (controllers, TRMPC variants, QP backends, design weight sets) and the numbers
+its parameters use for them come from :mod:`autopilot.control.registry`, the autopilot's public table
+of choices, so a new backend or variant needs no change here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
+from gcs.inputs import BadInput, choice, number, parameter_settings
+
+#: the sim's choices (`cropwing sim --help`)
+AIRFRAMES = ("mh850", "zagi", "aerosonde")
+TURBULENCE = ("none", "light", "moderate", "severe")
+DISTURBANCES = ("none", "paper")
+
+
+@dataclass
+class Settings:
+    """A flight's settings, checked. Units SI: wind m/s NED, spread a fraction, timeout wall seconds;
+    ``speed`` sim seconds per wall second, None = as fast as possible; ``variant``, ``backend`` and
+    ``weights`` None = the autopilot's default; ``params``: autopilot parameters set for the flight."""
+
+    target: str | None
+    scenario: str | None
+    airframe: str
+    controller: str
+    variant: str | None
+    backend: str | None
+    weights: str | None
+    wind: tuple[float, float, float]
+    turbulence: str
+    disturbance: str
+    spread: float
+    seed: int
+    speed: float | None
+    out: Path
+    timeout_s: float
+    json: bool
+    params: dict[str, float] = field(default_factory=dict)
+    #: board delay the HIL link adds (s, a multiple of the 0.05 s board period)
+    hil_delay_s: float = 0.0
+    #: a design artifact file the autopilot flies instead of the shipped one (`cropwing compare`'s retune)
+    artifact: Path | None = None
+
+    def choice_params(self) -> dict[str, int]:
+        """The autopilot parameters that select the chosen variant, backend and weights (by number)."""
+        chosen = (
+            ("CTRL_VARIANT", VARIANTS, self.variant),
+            ("CTRL_BACKEND", BACKENDS, self.backend),
+            ("CTRL_WEIGHTS", WEIGHTS, self.weights),
+        )
+        return {name: table.code(value) for name, table, value in chosen if value is not None}
+
+
+def parser(prog: str, description: str) -> argparse.ArgumentParser:
+    """The flight options; a command adds its own after them."""
+    p = argparse.ArgumentParser(prog=prog, description=description)
+    p.add_argument(
+        "target",
+        nargs="?",
+        metavar="FIELD|PLAN",
+        help="field (GeoJSON/KML/WKT) to plan, or a .plan/.waypoints to fly (default: the paper's)",
+    )
+    p.add_argument(
+        "--scenario", metavar="FILE", help="scenario TOML (sensor, altitude, speeds); default the paper's"
+    )
+    p.add_argument(
+        "--airframe", default="mh850", help=f"{', '.join(AIRFRAMES)} or a .toml path (default mh850)"
+    )
+    p.add_argument("--controller", default="trmpc", help=f"{'|'.join(CONTROLLERS.names)} (default trmpc)")
+    p.add_argument("--variant", help=f"TRMPC variant: {'|'.join(VARIANTS.names)} (default: the autopilot's)")
+    p.add_argument(
+        "--backend", help=f"TRMPC QP solver: {'|'.join(BACKENDS.names)} (default: the autopilot's)"
+    )
+    p.add_argument(
+        "--weights", help=f"design weight set: {'|'.join(WEIGHTS.names)} (default: the autopilot's)"
+    )
+    p.add_argument("--wind", default="0,0,0", metavar="N,E,D", help="steady wind, m/s NED (default 0,0,0)")
+    p.add_argument("--turbulence", default="none", help=f"{'|'.join(TURBULENCE)} (default none)")
+    p.add_argument(
+        "--disturbance", default="paper", help=f"{'|'.join(DISTURBANCES)}: additive W (default paper)"
+    )
+    p.add_argument("--spread", default="0.1", help="uniform +- spread of V0, m, J (default 0.1, the paper's)")
+    p.add_argument("--seed", default="1", help="seed of the sim's and autopilot's random streams (default 1)")
+    p.add_argument("--speed", default="max", help="max, or sim seconds per wall second (default max)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set an autopilot parameter for this flight (repeatable)",
+    )
+    p.add_argument(
+        "--out", metavar="DIR", help=f"report folder (default flights/{prog.split()[-1]}-YYYYmmdd-HHMMSS)"
+    )
+    p.add_argument("--timeout", default="900", metavar="S", help="give up after this many wall seconds (900)")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
+    return p
+
+
+def settings_from(args: argparse.Namespace, now: time.struct_time, command: str = "fly") -> Settings:
+    """Checked settings (the default report folder is flights/COMMAND-YYYYmmdd-HHMMSS at ``now``);
+    raises BadInput naming the first bad value."""
+    parts = args.wind.split(",")
+    if len(parts) != 3:
+        raise BadInput(f"--wind must be N,E,D in m/s, got {args.wind!r}")
+    wind = tuple(number(v, "--wind") for v in parts)
+    spread = number(args.spread, "--spread")
+    if not 0.0 <= spread <= 0.5:
+        raise BadInput(f"--spread {args.spread!r} must be within 0..0.5")
+    try:
+        seed = int(args.seed)
+    except ValueError:
+        raise BadInput(f"--seed must be an integer, got {args.seed!r}") from None
+    if args.speed == "max":
+        speed = None
+    else:
+        speed = number(args.speed, "--speed")
+        if speed <= 0:
+            raise BadInput(f"--speed must be max or a positive factor, got {args.speed!r}")
+    timeout = number(args.timeout, "--timeout")
+    if timeout <= 0:
+        raise BadInput(f"--timeout must be positive seconds, got {args.timeout!r}")
+    if args.airframe not in AIRFRAMES and not (
+        args.airframe.endswith(".toml") and Path(args.airframe).is_file()
+    ):
+        raise BadInput(
+            f"--airframe {args.airframe!r} is neither {', '.join(AIRFRAMES)} nor an existing .toml"
+        )
+    for path, name in ((args.target, "FIELD|PLAN"), (args.scenario, "--scenario")):
+        if path is not None and not Path(path).is_file():
+            raise BadInput(f"{name} file {path!r} does not exist")
+    params = parameter_settings(args.set)
+    out = Path(args.out) if args.out else Path("flights") / time.strftime(f"{command}-%Y%m%d-%H%M%S", now)
+    return Settings(
+        args.target,
+        args.scenario,
+        args.airframe,
+        choice(args.controller, CONTROLLERS, "--controller"),
+        choice(args.variant, VARIANTS, "--variant"),
+        choice(args.backend, BACKENDS, "--backend"),
+        choice(args.weights, WEIGHTS, "--weights"),
+        wind,
+        choice(args.turbulence, TURBULENCE, "--turbulence"),
+        choice(args.disturbance, DISTURBANCES, "--disturbance"),
+        spread,
+        seed,
+        speed,
+        out,
+        timeout,
+        args.json,
+        params,
+    )
