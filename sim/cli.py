@@ -12,6 +12,8 @@ import math
 import signal
 import sys
 
+from mavwire.links import BadLink, parse_link
+
 DEFAULT_LISTEN = "tcp:127.0.0.1:4560"
 
 
@@ -36,27 +38,21 @@ def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
 
 
 def _listen(text: str) -> tuple[str, int]:
-    parts = text.split(":")
-    if len(parts) != 3 or parts[0] != "tcp" or not parts[1]:
-        raise BadInput(f"--listen must be tcp:HOST:PORT, got {text!r}")
+    """--listen tcp:HOST:PORT (the sim is the server, so port 0 asks for any free port)."""
+    kind, _, rest = text.partition(":")
     try:
-        port = int(parts[2])
-    except ValueError:
-        port = -1
-    if not 0 <= port <= 65535:
-        raise BadInput(f"--listen port must be 0..65535, got {parts[2]!r}")
-    return parts[1], port
+        url = parse_link(f"tcpin:{rest}" if kind == "tcp" else text, ("tcpin",))
+    except BadLink:
+        raise BadInput(f"--listen must be tcp:HOST:PORT with a port 0..65535, got {text!r}") from None
+    return url.host, url.port
 
 
 def _serial(text: str) -> tuple[str, int]:
-    dev, sep, baud = text.rpartition(":")
     try:
-        rate = int(baud)
-    except ValueError:
-        rate = 0
-    if not sep or not dev or rate <= 0:
-        raise BadInput(f"--serial must be DEVICE:BAUD, got {text!r}")
-    return dev, rate
+        url = parse_link(f"serial:{text}", ("serial",))
+    except BadLink:
+        raise BadInput(f"--serial must be DEVICE:BAUD, got {text!r}") from None
+    return url.host, url.port
 
 
 def _speed(text: str) -> float | None:
