@@ -72,17 +72,20 @@ async def _run(
         if not wait:
             return result
 
-        async def follow():
+        async def follow() -> bool:
+            """True once MAVSDK says the mission is finished, by its progress or by its own query."""
             async for progress in mission.subscribe_mission_progress():
                 if on_progress:
                     on_progress(progress.current, progress.total)
+                # MissionProgress: "current equal to total: the mission is finished"; is_mission_finished
+                # also needs the last MISSION_ITEM_REACHED, a single datagram that a starved client can miss
                 if progress.total and progress.current >= progress.total:
-                    return
+                    return True
                 if await mission.is_mission_finished():
-                    return
+                    return True
+            return False
 
-        await asyncio.wait_for(follow(), timeout=timeout_s)
-        result["finished"] = bool(await mission.is_mission_finished())
+        result["finished"] = await asyncio.wait_for(follow(), timeout=timeout_s)
         return result
 
 
