@@ -7,22 +7,23 @@ scenario (``--scenario``, by default the paper's).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pymap3d
 
 from gcs.planning.errors import PlanningError
-from gcs.planning.fields import read_field
-from gcs.planning.formats import read_mission, write_files
+from gcs.planning.field_files import read_fields, select
+from gcs.planning.formats import is_waypoints_file, read_mission, write_files
 from gcs.planning.outputs import output_files
 from gcs.planning.planner import plan_survey
 from gcs.planning.scenario import default_scenario, load_scenario
 from gcs.report.coverage import FieldOfView
 from gcs.report.metrics import Survey
 
-MISSION_SUFFIXES = (".plan", ".waypoints")
+#: mission files by suffix; any file starting "QGC WPL 110" is one too (ArduPilot's .txt missions)
+MISSION_SUFFIXES = (".plan", ".waypoints", ".txt")
 
 
 @dataclass
@@ -44,13 +45,14 @@ def _fov(scenario, altitude_m: float) -> tuple[FieldOfView, float]:
     return FieldOfView.from_footprint(side, front, altitude_m), side
 
 
-def load(target: str | None, scenario_path: str | None) -> MissionSource:
+def load(target: str | None, scenario_path: str | None, field_name: str | None = None) -> MissionSource:
     """Plan ``target`` (a field file; None = the scenario's field) or read it (a mission file).
 
+    field_name: which field of a file holding several (its name or an attribute value).
     Raises PlanningError (a ValueError) with a one-line reason on bad input.
     """
     scenario = load_scenario(scenario_path) if scenario_path else default_scenario()
-    if target is not None and Path(target).suffix.lower() in MISSION_SUFFIXES:
+    if target is not None and (Path(target).suffix.lower() in MISSION_SUFFIXES or is_waypoints_file(target)):
         mission = read_mission(target)
         altitude = scenario.altitude_m or 100.0
         fov, side = _fov(scenario, altitude)
@@ -73,7 +75,11 @@ def load(target: str | None, scenario_path: str | None) -> MissionSource:
         )
     if target is not None and not Path(target).is_file():
         raise PlanningError(f"field file {target!r} does not exist")
-    plan = plan_survey(scenario, read_field(target) if target else None)
+    if target is None:
+        plan = plan_survey(replace(scenario, field_name=field_name or scenario.field_name))
+    else:
+        record = select(read_fields(target), target, field_name)
+        plan = plan_survey(scenario, record.geometry, record.no_fly)
     poly = plan.field.geodetic()
     outer = max(getattr(poly, "geoms", [poly]), key=lambda p: p.area)
     field = [(lat, lon) for lon, lat in list(outer.exterior.coords)[:-1]]

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from gcs.planning.errors import PlanningError
+from gcs.planning.field_files import file_stems, read_fields, select
 from gcs.planning.formats import write_files
 from gcs.planning.outputs import output_files
 from gcs.planning.planner import plan_survey
@@ -28,10 +29,26 @@ def _parser() -> argparse.ArgumentParser:
         description=(
             "Plan a fixed-wing snake survey over a field polygon. With no FIELD and no --scenario it plans "
             "the paper's field (missions/olcenengo.geojson with missions/olcenengo.toml). Writes "
-            "NAME.plan (QGC), NAME.waypoints (QGC WPL 110) and NAME.geojson into --out."
+            "NAME.plan (QGC), NAME.waypoints (QGC WPL 110) and NAME.geojson into --out. A file with "
+            "several fields needs --field or --all."
         ),
     )
-    p.add_argument("field", nargs="?", help="field polygon: .geojson, .kml, .wkt or a QGC .plan survey")
+    p.add_argument(
+        "field",
+        nargs="?",
+        help="field file: .shp (any CRS, with .prj), .gpkg, .geojson, .kml, ISOXML TASKDATA.XML or "
+        ".zip, .wkt or a QGC .plan survey",
+    )
+    pick = p.add_mutually_exclusive_group()
+    pick.add_argument(
+        "--field",
+        dest="field_name",
+        metavar="NAME",
+        help="the field to plan in a file of several: its name, an attribute value, or KEY=VALUE",
+    )
+    pick.add_argument(
+        "--all", action="store_true", help="plan every field of the file, one output set each, named after it"
+    )
     p.add_argument("--scenario", help="scenario TOML (default: missions/olcenengo.toml)")
     alt = p.add_mutually_exclusive_group()
     alt.add_argument("--gsd", type=float, metavar="CM", help="target GSD in cm/px (camera sensors)")
@@ -108,13 +125,30 @@ def _human(summary: dict, files: list[Path]) -> str:
     return "\n".join(lines)
 
 
+def _plans(scenario, args) -> list[tuple[str | None, object, dict]]:
+    """(field name or None, plan, files) for each field to plan."""
+    if not (args.all or args.field_name):
+        plan = plan_survey(scenario)
+        return [(None, plan, output_files(plan, args.out, scenario.name))]
+    if scenario.field_path is None:
+        raise PlanningError("--field and --all need a field file (FIELD or the scenario's [field] path)")
+    records = read_fields(scenario.field_path)
+    if not args.all:
+        records = [select(records, scenario.field_path, args.field_name)]
+    out = []
+    for record, stem in zip(records, file_stems(records), strict=True):
+        plan = plan_survey(dataclasses.replace(scenario, name=stem), record.geometry, record.no_fly)
+        out.append((record.name, plan, output_files(plan, args.out, stem)))
+    return out
+
+
 def main(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
     try:
         base = load_scenario(args.scenario) if args.scenario else default_scenario()
         scenario = dataclasses.replace(base, **_overrides(args))
-        plan = plan_survey(scenario)
-        files = output_files(plan, args.out, scenario.name)
+        plans = _plans(scenario, args)
+        files = {path: text for _, _, each in plans for path, text in each.items()}
         source = scenario.field_path.resolve() if scenario.field_path else None
         if source is not None and any(path.resolve() == source for path in files):
             raise PlanningError(f"--out {str(args.out)!r} would overwrite the field file {str(source)!r}")
@@ -125,11 +159,16 @@ def main(argv: list[str]) -> int:
     except (FileNotFoundError, OSError) as exc:
         print(f"cropwing plan: failed: {exc}", file=sys.stderr)
         return 1
-    for warning in plan.warnings:
-        print(f"cropwing plan: warning: {warning}", file=sys.stderr)
-    summary = dict(plan.summary, files=[str(f) for f in files])
+    summaries = []
+    for name, plan, each in plans:
+        where = "" if name is None else f" (field {name!r})"
+        for warning in plan.warnings:
+            print(f"cropwing plan: warning{where}: {warning}", file=sys.stderr)
+        summary = dict(plan.summary, files=[str(f) for f in each])
+        summaries.append(summary if name is None else {"name": name, **summary})
+        if not args.json:
+            head = [] if name is None else [f"field {name!r}:"]
+            print("\n".join([*head, _human(plan.summary, list(each))]), file=sys.stderr)
     if args.json:
-        print(json.dumps(summary))
-    else:
-        print(_human(plan.summary, list(files)), file=sys.stderr)
+        print(json.dumps({"fields": summaries} if args.all else summaries[0]))
     return 0

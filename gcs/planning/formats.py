@@ -52,7 +52,8 @@ def _num(value: float) -> str:
 
 
 def waypoints_text(mission: list[it.MissionItem], home: tuple[float, float, float]) -> str:
-    """QGC WPL 110 text: line 0 is home (frame 0, AMSL, current 1), then the mission from seq 1."""
+    """QGC WPL 110 text: line 0 is home (frame 0, AMSL, current 1), then the mission from seq 1
+    (a DO_JUMP's target in the file's numbering)."""
     lines = [
         WPL_HEADER,
         "\t".join(
@@ -72,7 +73,7 @@ def waypoints_text(mission: list[it.MissionItem], home: tuple[float, float, floa
             ]
         ),
     ]
-    for item in mission:
+    for item in (it.jump_target_out(m, 1) for m in mission):
         lines.append(
             "\t".join(
                 [
@@ -106,6 +107,8 @@ def read_waypoints(path: str | Path) -> MissionFile:
     """Read a QGC WPL 110 file; a frame-0 waypoint at seq 0 is taken as home."""
     path = Path(path)
     lines = read_input(path, "mission file").splitlines()
+    if lines:
+        lines[0] = lines[0].lstrip("\ufeff")
     if not lines or lines[0].strip() != WPL_HEADER:
         first = lines[0].strip() if lines else ""
         raise PlanningError(f"{path}: first line {first!r} is not {WPL_HEADER!r}")
@@ -147,7 +150,10 @@ def read_waypoints(path: str | Path) -> MissionFile:
     ):
         first = rows.pop(0)
         home = (first.lat_deg, first.lon_deg, first.z)
-    return MissionFile(it.renumber(rows), home)
+    try:
+        return MissionFile(it.renumber(rows), home)
+    except ValueError as exc:
+        raise PlanningError(f"{path}: {exc}") from None
 
 
 # ---------------------------------------------------------------- .plan (QGC JSON)
@@ -161,7 +167,8 @@ def _params(item: it.MissionItem) -> list:
 
 
 def simple_item(item: it.MissionItem) -> dict:
-    """A QGC SimpleItem; doJumpId is seq + 1 as QGC numbers them."""
+    """A QGC SimpleItem; doJumpId is seq + 1 as QGC numbers them (a DO_JUMP's target is a doJumpId)."""
+    item = it.jump_target_out(item, 1)
     return {
         "type": "SimpleItem",
         "autoContinue": bool(item.autocontinue),
@@ -214,8 +221,12 @@ def plan_document(
     }
 
 
-def _item_from_json(d: dict, seq: int, path) -> it.MissionItem:
+def _item_from_json(d: dict, index: int, path) -> it.MissionItem:
+    """The item with seq = its doJumpId (QGC's own numbering, default index + 1), so that
+    renumbering maps DO_JUMP targets."""
+    seq = index
     try:
+        seq = int(d.get("doJumpId", index + 1))
         p = [math.nan if v is None else float(v) for v in d["params"]]
         if len(p) != 7:
             raise ValueError(f"params has {len(p)} values, not 7")
@@ -234,7 +245,7 @@ def _item_from_json(d: dict, seq: int, path) -> it.MissionItem:
             p[6],
         )
     except (KeyError, TypeError, ValueError) as exc:
-        raise PlanningError(f"{path}: mission item {seq}: bad SimpleItem ({exc})") from None
+        raise PlanningError(f"{path}: mission item {index}: bad SimpleItem ({exc})") from None
 
 
 def read_plan(path: str | Path) -> MissionFile:
@@ -267,18 +278,33 @@ def read_plan(path: str | Path) -> MissionFile:
                 polygons.append([(float(a), float(b)) for a, b in entry["polygon"]])
         else:
             raise PlanningError(f"{path}: unknown mission item type {kind!r}")
-    items_ = it.renumber([_item_from_json(d, i, path) for i, d in enumerate(flat)])
+    try:
+        items_ = it.renumber([_item_from_json(d, i, path) for i, d in enumerate(flat)])
+    except ValueError as exc:
+        raise PlanningError(f"{path}: {exc}") from None
     home = mission.get("plannedHomePosition")
     return MissionFile(items_, tuple(float(v) for v in home) if home else None, polygons or None)
 
 
+def is_waypoints_file(path: str | Path) -> bool:
+    """Whether a file starts with the ``QGC WPL 110`` header (ArduPilot keeps these in ``.txt`` files)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(WPL_HEADER) + 8)
+    except OSError:
+        return False
+    return head.lstrip(b"\xef\xbb\xbf").split(b"\n", 1)[0].strip() == WPL_HEADER.encode()
+
+
 def read_mission(path: str | Path) -> MissionFile:
-    """Read a ``.plan`` or ``.waypoints`` file by its suffix."""
+    """Read a ``.plan``, or a QGC WPL 110 file (``.waypoints``, or any file with that header)."""
     suffix = Path(path).suffix.lower()
     if suffix == ".plan":
         return read_plan(path)
-    if suffix in (".waypoints", ".txt", ".mission"):
+    if suffix in (".waypoints", ".mission") or is_waypoints_file(path):
         return read_waypoints(path)
+    if suffix == ".txt":
+        raise PlanningError(f"mission file {str(path)!r} does not start with {WPL_HEADER!r}")
     raise PlanningError(f"mission file {str(path)!r}: unknown format {suffix!r} (use .plan or .waypoints)")
 
 

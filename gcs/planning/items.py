@@ -31,8 +31,28 @@ def deg_to_e7(value_deg: float) -> int:
 
 
 def renumber(items: list[MissionItem]) -> list[MissionItem]:
-    """Items with seq 0..n-1 in list order and exactly the first one current (MAVLink's rule)."""
-    return [replace(item, seq=i, current=1 if i == 0 else 0) for i, item in enumerate(items)]
+    """Items with seq 0..n-1 in list order and exactly the first one current (MAVLink's rule).
+
+    A DO_JUMP's target (param1) names an item by its seq before renumbering and is renumbered with
+    it; a target no item had raises ValueError naming it.
+    """
+    new_seq = {item.seq: i for i, item in reversed(list(enumerate(items)))}
+    out = []
+    for i, item in enumerate(items):
+        if item.command == mav.MAV_CMD_DO_JUMP:
+            target = item.param1
+            if not (math.isfinite(target) and target.is_integer() and int(target) in new_seq):
+                raise ValueError(f"item {item.seq}: DO_JUMP target {target:g} is not an item of the mission")
+            item = replace(item, param1=float(new_seq[int(target)]))
+        out.append(replace(item, seq=i, current=1 if i == 0 else 0))
+    return out
+
+
+def jump_target_out(item: MissionItem, offset: int) -> MissionItem:
+    """The item as a file numbers it, ``offset`` added to seq-valued params (a DO_JUMP's target)."""
+    if item.command == mav.MAV_CMD_DO_JUMP:
+        return replace(item, param1=item.param1 + offset)
+    return item
 
 
 def waypoint(lat_deg: float, lon_deg: float, alt_m: float, acceptance_m: float) -> MissionItem:

@@ -1,10 +1,12 @@
-"""Survey lanes over a field: parallel, centred across the field, split at notches and holes.
+"""Survey lanes over a field: parallel, centred across the field, split at notches and no-fly zones.
 
 Works in local ENU metres. A lane bearing b (degrees clockwise from north, QGC's convention) gives
 the lane direction u = (sin b, cos b) in (east, north). The field is rotated so that lanes run along
 +x; lane centres sit symmetrically about the middle of the field's extent across the lanes, and there
 are just enough of them for the footprints (width ``swath_m``, spacing ``spacing_m``) to reach both
-edges, so no strip is left uncovered at either side.
+edges, so no strip is left uncovered at either side. Holes in the field (ground without crop) are
+overflown: lanes run straight across them. No-fly zones split lanes, which stop a run-out plus a turn
+short of them.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ class Lane:
     """One straight survey lane piece in ENU metres, oriented along +u (the planner may fly it backwards).
 
     strip: index of the lane line across the field (0 = lowest offset); several pieces can share a strip
-    where the line crosses a notch or a hole.
+    where the line crosses a notch or a no-fly zone.
     """
 
     strip: int
@@ -44,19 +46,20 @@ class Lane:
         return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
 
 
-def lane_region(field: Polygon | MultiPolygon, hole_clearance_m: float, direction: tuple[float, float]):
-    """Where lanes may lie: the field with each hole swept +-clearance along the lane direction.
+def outline(field: Polygon | MultiPolygon):
+    """The field with its holes filled: lanes run straight over ground without crop."""
+    return shapely.union_all([Polygon(p.exterior) for p in getattr(field, "geoms", [field])])
 
-    A lane that ends at a hole needs that much room (run-out plus the turn's forward reach) before
-    it; lanes passing beside a hole need none, so the sweep is along the lanes only.
+
+def swept(obstacles, clearance_m: float, direction: tuple[float, float]):
+    """Obstacles swept +-clearance along the lane direction (their Minkowski sum with that segment).
+
+    A lane that ends at an obstacle needs that much room (run-out plus the turn's forward reach)
+    before it; lanes passing beside one need none, so the sweep is along the lanes only.
     """
-    parts = getattr(field, "geoms", [field])
-    region = shapely.union_all([Polygon(p.exterior) for p in parts])
-    ux, uy = direction[0] * hole_clearance_m, direction[1] * hole_clearance_m
+    ux, uy = direction[0] * clearance_m, direction[1] * clearance_m
     grown = []
-    for ring in (r for p in parts for r in p.interiors):
-        xy = np.asarray(ring.coords)
-        # Minkowski sum of the hole with the segment [-c u, +c u]: the hole plus each edge swept
+    for poly in getattr(obstacles, "geoms", [obstacles]):
         quads = [
             shapely.MultiPoint(
                 [
@@ -66,12 +69,11 @@ def lane_region(field: Polygon | MultiPolygon, hole_clearance_m: float, directio
                     (b[0] + ux, b[1] + uy),
                 ]
             ).convex_hull
-            for a, b in zip(xy[:-1], xy[1:], strict=True)
+            for ring in (poly.exterior, *poly.interiors)
+            for a, b in zip(np.asarray(ring.coords)[:-1], np.asarray(ring.coords)[1:], strict=True)
         ]
-        grown.append(shapely.union_all([Polygon(ring), *quads]))
-    if grown:
-        region = region.difference(shapely.union_all(grown))
-    return region
+        grown.append(shapely.union_all([poly, *quads]))
+    return shapely.union_all(grown)
 
 
 def _intervals(geom) -> list[tuple[float, float]]:
@@ -141,13 +143,23 @@ def lanes_at(
     bearing_deg: float,
     spacing_m: float,
     swath_m: float,
-    hole_clearance_m: float,
+    no_fly=None,
+    clearance_m: float = 0.0,
 ) -> list[Lane]:
-    """Lane pieces for one bearing (see the module docstring), strips in order of offset."""
+    """Lane pieces for one bearing (see the module docstring), strips in order of offset.
+
+    field: ENU (Multi)Polygon; its holes are filled (lanes fly over them).
+    no_fly: ENU (Multi)Polygon the lanes must stay out of, and ``clearance_m`` short of it along them.
+    """
     theta = math.pi / 2.0 - math.radians(bearing_deg)
-    region = lane_region(field, hole_clearance_m, (math.cos(theta), math.sin(theta)))
+    region = outline(field)
+    full = affinity.rotate(region, -theta, origin=(0.0, 0.0), use_radians=True)
+    blocked = None
+    if no_fly is not None:
+        zone = swept(no_fly, clearance_m, (math.cos(theta), math.sin(theta)))
+        region = region.difference(zone)
+        blocked = affinity.rotate(zone, -theta, origin=(0.0, 0.0), use_radians=True)
     rot = affinity.rotate(region, -theta, origin=(0.0, 0.0), use_radians=True)
-    full = affinity.rotate(field, -theta, origin=(0.0, 0.0), use_radians=True)
     minx, miny, maxx, maxy = full.bounds
     width = maxy - miny
     count = 1 if width <= swath_m else math.ceil((width - swath_m) / spacing_m - 1e-9) + 1
@@ -179,11 +191,20 @@ def lanes_at(
             others = [iv for iv in centre if iv not in inside]
             pieces += [(a, b, y) for a, b in _strip_pieces(part, inside, others)]
             pieces += _fill_pieces(part, inside, spacing_m)
+        if blocked is not None:
+            # a piece grown to its strip's extent can reach past a zone that blocks only part of the strip
+            pieces = [
+                (a, b, yy)
+                for x0, x1, yy in pieces
+                for a, b in _intervals(LineString([(x0, yy), (x1, yy)]).difference(blocked))
+            ]
         for a, b, yy in sorted(pieces):
             if b - a >= MIN_PIECE_M:
                 out.append(Lane(k, enu(a, yy), enu(b, yy)))
     if not out:
-        raise PlanningError("no lane fits in the field (is it smaller than the turn clearance around holes?)")
+        raise PlanningError(
+            "no lane fits in the field (is it smaller than the turn clearance around no-fly zones?)"
+        )
     return out
 
 

@@ -1,5 +1,9 @@
 """The survey planner's core: scenario in, lanes + flight path + MAVLink items + summary out (no I/O).
 
+Holes in the field are ground without crop: lanes fly straight over them and the coverage counts the
+crop around them. No-fly zones (the scenario's, or a field file's obstacles) are kept out of by
+lanes, turns and the transit in, by ``no_fly_margin_m``; a plan that cannot do so is refused.
+
 Frames: local ENU metres at the field centroid (x east, y north); headings counter-clockwise from
 east inside, lane angles as compass bearings (degrees clockwise from north) at the edges. Altitudes
 are metres above home (MAVLink frame 3), never taken from ENU up.
@@ -8,10 +12,12 @@ are metres above home (MAVLink frame 3), never taken from ENU up.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+import shapely.ops
 from scipy.constants import g
 from shapely.geometry import LineString, MultiPolygon, Polygon
 
@@ -20,15 +26,18 @@ from gcs.planning import lanes as lanes_mod
 from gcs.planning import order as order_mod
 from gcs.planning.camera import Camera, Coverage, coverage, trigger_check
 from gcs.planning.errors import PlanningError
-from gcs.planning.fields import Field, min_width_m, project, read_field
+from gcs.planning.field_files import read_fields, select
+from gcs.planning.fields import Field, min_width_m, project
 from gcs.planning.scenario import SPEED_TYPES, Scenario
 
 #: heading change between two waypoints on a turn arc
 ARC_STEP_RAD = math.radians(30.0)
 #: homes farther than this from the field are a mistake (often swapped lat/lon)
 MAX_HOME_DISTANCE_M = 50_000.0
-#: cost added to a turn that crosses a hole, so the order avoids it whenever any order can
-HOLE_PENALTY_M = 1e6
+#: cost added to a turn that enters a no-fly zone, so the order avoids it whenever any order can
+NO_FLY_PENALTY_M = 1e6
+#: extra room (m) before a no-fly zone beyond run-out + turn radius, so a U-turn does not graze it
+TURN_SLACK_M = 1.0
 #: angle candidates fully planned after the quick estimate, besides the hull's edges
 ANGLE_CANDIDATES = 2
 #: pieces up to this many are ordered exactly while ranking angle candidates
@@ -40,6 +49,7 @@ class SurveyPlan:
     """A planned survey. ENU metres in the field's frame; see the package docstring.
 
     lanes: lane pieces in flown order, each oriented in its flown direction.
+    no_fly: ENU (Multi)Polygon of the no-fly zones (None without any); the path keeps out of it.
     path: (N, 2) ENU points of the flown path from the start state to the last lane's run-out.
     items: the MAVLink mission (seq 0 first; no home item).
     home: (lat_deg, lon_deg, alt_m AMSL).
@@ -56,6 +66,7 @@ class SurveyPlan:
     angle_deg: float
     summary: dict
     warnings: list[str] = field(default_factory=list)
+    no_fly: Polygon | MultiPolygon | None = None
 
     @property
     def footprint_m(self) -> tuple[float, float]:
@@ -103,36 +114,35 @@ def lane_states(lanes: list[lanes_mod.Lane], band_m: float) -> tuple[np.ndarray,
     return np.asarray(entries), np.asarray(exits)
 
 
-def _hole_union(poly: Polygon | MultiPolygon):
-    holes = [Polygon(r) for p in getattr(poly, "geoms", [poly]) for r in p.interiors]
-    return shapely.union_all(holes) if holes else None
-
-
-def _crosses(path: dubins.DubinsPath, holes) -> bool:
-    """Whether a path enters a hole; arcs as chords every 10 deg (at most 0.4 % of R inside an arc)."""
+def _enters(path: dubins.DubinsPath, keep_out) -> bool:
+    """Whether a path enters the keep-out area; arcs as chords every 10 deg (at most 0.4 % of R
+    inside an arc)."""
     pts = [path.start[:2]] + [w[:2] for w in path.waypoints(math.radians(10.0))]
-    return LineString(pts).intersects(holes)
+    return LineString(pts).intersects(keep_out)
 
 
-def _penalise_hole_crossings(cost, start, start_state, entries, exits, radius, holes) -> None:
-    """Add HOLE_PENALTY_M to every turn (and start transit) whose path enters a hole.
+def _penalise_no_fly(cost, start, end, start_state, entries, exits, home_xy, radius, keep_out) -> None:
+    """Add NO_FLY_PENALTY_M to every turn, start transit and way home that enters the keep-out area.
 
-    A path of length L from p to q stays inside the ellipse |x-p| + |x-q| <= L, so it cannot reach a
-    hole when dist(p, hole) + dist(q, hole) > L; only the remaining pairs are sampled.
+    A path of length L from p to q stays inside the ellipse |x-p| + |x-q| <= L, so it cannot reach
+    the area when dist(p, area) + dist(q, area) > L; only the remaining pairs are sampled.
     """
-    shapely.prepare(holes)
-    d_exit = shapely.distance(shapely.points(exits[:, :2]), holes)
-    d_entry = shapely.distance(shapely.points(entries[:, :2]), holes)
+    shapely.prepare(keep_out)
+    d_exit = shapely.distance(shapely.points(exits[:, :2]), keep_out)
+    d_entry = shapely.distance(shapely.points(entries[:, :2]), keep_out)
     ks, ms = np.nonzero(np.isfinite(cost) & (d_exit[:, None] + d_entry[None, :] <= cost))
     for k, m, path in zip(ks, ms, dubins.shortest_many(exits[ks], entries[ms], radius), strict=True):
-        if _crosses(path, holes):
-            cost[k, m] += HOLE_PENALTY_M
-    d_start = float(shapely.distance(shapely.points(start_state[:2]), holes))
+        if _enters(path, keep_out):
+            cost[k, m] += NO_FLY_PENALTY_M
+    d_start = float(shapely.distance(shapely.points(start_state[:2]), keep_out))
     ms = np.flatnonzero(d_start + d_entry <= start)
     firsts = np.repeat(np.asarray(start_state, float)[None, :], len(ms), axis=0)
     for m, path in zip(ms, dubins.shortest_many(firsts, entries[ms], radius), strict=True):
-        if _crosses(path, holes):
-            start[m] += HOLE_PENALTY_M
+        if _enters(path, keep_out):
+            start[m] += NO_FLY_PENALTY_M
+    # the way home is flown straight (RTL)
+    homeward = shapely.linestrings([[(x[0], x[1]), (home_xy[0], home_xy[1])] for x in exits])
+    end[shapely.intersects(homeward, keep_out)] += NO_FLY_PENALTY_M
 
 
 def _route(
@@ -142,7 +152,7 @@ def _route(
     home_xy,
     radius: float,
     band: float,
-    holes,
+    keep_out,
     entry_point,
 ) -> _Route:
     entries, exits = lane_states(lanes, band)
@@ -153,8 +163,8 @@ def _route(
     cost[idx, idx ^ 1] = np.inf
     start = dubins.lengths(np.asarray(start_state)[None, :], entries, radius)
     end = np.hypot(exits[:, 0] - home_xy[0], exits[:, 1] - home_xy[1])
-    if holes is not None:
-        _penalise_hole_crossings(cost, start, start_state, entries, exits, radius, holes)
+    if keep_out is not None:
+        _penalise_no_fly(cost, start, end, start_state, entries, exits, home_xy, radius, keep_out)
     if entry_point is not None:
         d = np.hypot(entries[:, 0] - entry_point[0], entries[:, 1] - entry_point[1])
         start = np.where(np.isclose(d, d.min(), atol=1e-6), start, np.inf)
@@ -207,16 +217,23 @@ def _entry_point(entry: str, poly) -> tuple[float, float] | None:
     return (minx if entry[1] == "w" else maxx, miny if entry[0] == "s" else maxy)
 
 
-def plan_survey(scenario: Scenario, geometry: Polygon | MultiPolygon | None = None) -> SurveyPlan:
-    """Plan a survey. ``geometry`` (lon, lat) overrides the scenario's field file when given."""
+def plan_survey(
+    scenario: Scenario, geometry: Polygon | MultiPolygon | None = None, no_fly: Sequence[Polygon] = ()
+) -> SurveyPlan:
+    """Plan a survey. ``geometry`` (lon, lat) overrides the scenario's field file when given;
+    ``no_fly`` (lon, lat polygons, e.g. a field file's obstacles) adds to the scenario's zones.
+    Without ``geometry`` the scenario's field file is read (its field ``field_name`` if it holds
+    several), with the file's own no-fly zones."""
     warnings: list[str] = []
     if geometry is None:
         if scenario.field_path is None:
             raise PlanningError("the scenario names no field (set [field] path or give FIELD)")
-        geometry = read_field(scenario.field_path)
+        record = select(read_fields(scenario.field_path), scenario.field_path, scenario.field_name)
+        geometry, no_fly = record.geometry, (*no_fly, *record.no_fly)
     fld, more = project(geometry, scenario.ground_altitude_m, scenario.repair)
     warnings += more
     poly = fld.polygon
+    zones = fld.local_zones([*scenario.no_fly, *no_fly])
 
     sensor = scenario.sensor
     if scenario.gsd_cm is not None:
@@ -258,26 +275,40 @@ def plan_survey(scenario: Scenario, geometry: Polygon | MultiPolygon | None = No
         )
     start_state = (hx, hy, math.pi / 2.0)  # airborne over home heading north (the sim's start)
 
-    holes = _hole_union(poly)
-    clearance = band + radius
+    keep_out = None if zones is None else zones.buffer(scenario.no_fly_margin_m)
+    clearance = band + radius + TURN_SLACK_M
     entry = _entry_point(scenario.entry, poly)
-    if scenario.angle_deg is not None:
-        bearings = [float(np.mod(scenario.angle_deg, 180.0))]
-    else:
-        bearings = _candidate_bearings(poly, spacing, swath, radius, band)
-    routes = []
-    for b in bearings:
-        pieces = lanes_mod.lanes_at(poly, b, spacing, swath, clearance)
-        routes.append(_route(pieces, b, start_state, (hx, hy), radius, band, holes, entry))
-    best = min(routes, key=lambda r: r.length_m)
-    strips = [lane.strip for lane in best.lanes]
-    best.nodes = order_mod.order(best.cost, best.start_cost, best.end_cost, strips)
-    if holes is not None and best.length_m >= HOLE_PENALTY_M:
-        warnings.append("no lane order avoids every hole; a turn crosses an exclusion zone")
-
+    # a field in several parts: each part planned on its own (its own bearing), parts in transit order
+    parts = _part_order(poly, (hx, hy))
+    state, routes = start_state, []
+    for i, part in enumerate(parts):
+        end_xy = (hx, hy) if i == len(parts) - 1 else _nearest_xy(parts[i + 1], part)
+        lane_set = (spacing, swath, radius, band, clearance)
+        route = _best_route(part, scenario, lane_set, state, end_xy, keep_out, entry if i == 0 else None)
+        routes.append(route)
+        state = tuple(route.exits[route.nodes[-1]])
+    best = routes[0] if len(routes) == 1 else _joined(routes)
     flown, path, mission, lengths = _assemble(
         best, fld, start_state, radius, band, altitude, cov, scenario, home
     )
+    no_fly_summary = None
+    if keep_out is not None:
+        if LineString(path).intersects(keep_out):
+            raise PlanningError(
+                f"no lane order keeps the path {scenario.no_fly_margin_m:g} m out of the no-fly zones "
+                f"(turn radius {radius:.0f} m); try another --angle, home or no_fly_margin_m"
+            )
+        if best.end_cost[best.nodes[-1]] >= NO_FLY_PENALTY_M:
+            lengths["return"] -= NO_FLY_PENALTY_M
+            warnings.append(
+                "the straight way home (RTL) crosses a no-fly zone; set a rally point or --end loiter"
+            )
+        free = [
+            lane
+            for part, r in zip(parts, routes, strict=True)
+            for lane in lanes_mod.lanes_at(part, r.bearing_deg, spacing, swath)
+        ]
+        no_fly_summary = _no_fly_summary(poly, zones, flown, free, swath)
     trig = trigger_check(cov, scenario.airspeed_mps + scenario.max_wind_mps, scenario.min_trigger_interval_s)
     if not trig["ok"]:
         warnings.append(
@@ -301,8 +332,94 @@ def plan_survey(scenario: Scenario, geometry: Polygon | MultiPolygon | None = No
         warnings,
         swath,
     )
+    if no_fly_summary is not None:
+        summary["no_fly"] = no_fly_summary
+    if len(routes) > 1:
+        summary["parts"] = [
+            {
+                "lanes": len(r.nodes),
+                "lane_bearing_deg": round(r.bearing_deg, 3),
+                "area_m2": round(part.area, 1),
+            }
+            for part, r in zip(parts, routes, strict=True)
+        ]
     return SurveyPlan(
-        scenario, fld, flown, path, mission, home, cov, radius, best.bearing_deg, summary, warnings
+        scenario, fld, flown, path, mission, home, cov, radius, best.bearing_deg, summary, warnings, zones
+    )
+
+
+def _no_fly_summary(poly, zones, flown, free, swath) -> dict:
+    """What the no-fly zones cost: the crop inside them and the coverage lost against the same lanes
+    planned without any zone."""
+    with_zones = lanes_mod.coverage_fraction(poly, flown, swath)
+    without = lanes_mod.coverage_fraction(poly, free, swath)
+    return {
+        "zones": len(getattr(zones, "geoms", [zones])),
+        "crop_inside_m2": round(poly.intersection(zones).area, 1),
+        "coverage_without_zones_pct": round(100.0 * without, 3),
+        "coverage_cost_pct": round(100.0 * (without - with_zones), 3),
+    }
+
+
+def _best_route(part, scenario: Scenario, lane_set, start_state, end_xy, keep_out, entry) -> _Route:
+    """The ordered route over one connected part of the field at its best bearing.
+
+    lane_set: (spacing, swath, turn radius, band, no-fly clearance), metres.
+    """
+    spacing, swath, radius, band, clearance = lane_set
+    if scenario.angle_deg is not None:
+        bearings = [float(np.mod(scenario.angle_deg, 180.0))]
+    else:
+        bearings = _candidate_bearings(part, spacing, swath, radius, band)
+    routes = []
+    for b in bearings:
+        pieces = lanes_mod.lanes_at(part, b, spacing, swath, keep_out, clearance)
+        routes.append(_route(pieces, b, start_state, end_xy, radius, band, keep_out, entry))
+    best = min(routes, key=lambda r: r.length_m)
+    strips = [lane.strip for lane in best.lanes]
+    best.nodes = order_mod.order(best.cost, best.start_cost, best.end_cost, strips)
+    return best
+
+
+def _part_order(poly, home_xy) -> list[Polygon]:
+    """The field's connected parts, nearest first from home, then each nearest to the one before."""
+    remaining = list(getattr(poly, "geoms", [poly]))
+    if len(remaining) == 1:
+        return remaining
+    here = shapely.Point(home_xy)
+    out = []
+    while remaining:
+        k = min(range(len(remaining)), key=lambda i: remaining[i].distance(here))
+        here = remaining.pop(k)
+        out.append(here)
+    return out
+
+
+def _nearest_xy(target, source) -> tuple[float, float]:
+    """The point of ``target`` nearest to ``source`` (where the transit to the next part aims)."""
+    p = shapely.ops.nearest_points(target, source)[0]
+    return (p.x, p.y)
+
+
+def _joined(routes: list[_Route]) -> _Route:
+    """Ordered routes of several parts as one route: lanes and states concatenated, strips numbered on.
+
+    Only the fields _assemble reads are kept: turn and start costs of a joined route are not defined.
+    """
+    lanes, nodes, entries, exits = [], [], [], []
+    strip0 = 0
+    for r in routes:
+        offset = 2 * len(lanes)
+        lanes += [lanes_mod.Lane(lane.strip + strip0, lane.start, lane.end) for lane in r.lanes]
+        strip0 = max(lane.strip for lane in lanes) + 1
+        nodes += [offset + k for k in r.nodes]
+        entries.append(r.entries)
+        exits.append(r.exits)
+    end = np.full(2 * len(lanes), np.inf)
+    end[nodes[-1]] = routes[-1].end_cost[routes[-1].nodes[-1]]
+    empty = np.empty((0, 0))
+    return _Route(
+        routes[0].bearing_deg, lanes, nodes, np.vstack(entries), np.vstack(exits), empty, empty, end
     )
 
 

@@ -2,7 +2,8 @@
 
 A scenario file has three tables (see ``missions/olcenengo.toml`` for the paper's)::
 
-    [field]   path (relative to the TOML file), ground_altitude_m (home ground, m AMSL)
+    [field]   path (relative to the TOML file), ground_altitude_m (home ground, m AMSL),
+              name (which field of a file holding several: its name or an attribute value)
     [sensor]  kind = "footprint": side_m, front_m, reference_altitude_m
               kind = "camera": sensor_width_mm, sensor_height_mm, image_width_px, image_height_px,
                                focal_length_mm, landscape
@@ -10,7 +11,9 @@ A scenario file has three tables (see ``missions/olcenengo.toml`` for the paper'
     [flight]  altitude_m or gsd_cm, max_altitude_m, airspeed_mps, max_bank_deg, max_wind_mps, band_m,
               angle_deg ("auto" or a lane bearing, degrees clockwise from north), entry
               ("auto", "sw", "se", "nw", "ne"), home = [lat, lon, alt_amsl], takeoff, end ("rtl" or
-              "loiter"), speed_type ("groundspeed" or "airspeed")
+              "loiter"), speed_type ("groundspeed" or "airspeed"), no_fly_margin_m
+    [[no_fly]] name (optional), points = [[lat, lon], ...] (>= 3, degrees): a polygon the aircraft
+              must not enter, lanes and turns alike (any number of these tables)
 
 Degrees and percent live only here, at the edge; :class:`Scenario` holds them as given and the
 planner converts.
@@ -22,6 +25,8 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from shapely.geometry import Polygon
 
 from gcs.planning.camera import Camera, FootprintSensor
 from gcs.planning.errors import PlanningError, read_input
@@ -57,6 +62,11 @@ class Scenario:
     speed_type: str = "groundspeed"
     repair: bool = False
     name: str = field(default="survey")
+    #: no-fly zones, shapely Polygons in (lon, lat) degrees
+    no_fly: tuple = ()
+    no_fly_margin_m: float = 5.0
+    #: which field of a file holding several (see gcs.planning.field_files.select)
+    field_name: str | None = None
 
     def __post_init__(self):
         _check(self)
@@ -83,6 +93,8 @@ def _check(s: Scenario) -> None:
         raise PlanningError(f"max_wind_mps {s.max_wind_mps!r} must be >= 0 and below the airspeed")
     if s.band_m < 0:
         raise PlanningError(f"band_m {s.band_m!r} must be >= 0")
+    if not (isinstance(s.no_fly_margin_m, int | float) and s.no_fly_margin_m >= 0):
+        raise PlanningError(f"no_fly_margin_m {s.no_fly_margin_m!r} must be a number >= 0")
     if s.min_trigger_interval_s < 0:
         raise PlanningError(f"min_trigger_interval_s {s.min_trigger_interval_s!r} must be >= 0")
     if (s.altitude_m is None) == (s.gsd_cm is None):
@@ -157,12 +169,37 @@ _FLIGHT_KEYS = (
     "takeoff_pitch_deg",
     "end",
     "speed_type",
+    "no_fly_margin_m",
 )
+
+
+def _no_fly(tables) -> tuple:
+    """[[no_fly]] tables -> (lon, lat) polygons; each needs >= 3 [lat, lon] points."""
+    if not isinstance(tables, list):
+        raise PlanningError("no_fly must be an array of tables ([[no_fly]])")
+    zones = []
+    for i, table in enumerate(tables):
+        label = f"no_fly zone {table.get('name', i + 1)!r}" if isinstance(table, dict) else f"no_fly {i + 1}"
+        points = table.get("points") if isinstance(table, dict) else None
+        if not isinstance(points, list) or len(points) < 3:
+            raise PlanningError(f"{label} needs points = [[lat, lon], ...] with at least 3 points")
+        ring = []
+        for point in points:
+            if not (
+                isinstance(point, list) and len(point) == 2 and all(isinstance(v, int | float) for v in point)
+            ):
+                raise PlanningError(f"{label}: point {point!r} is not [lat, lon]")
+            lat, lon = (float(v) for v in point)
+            if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+                raise PlanningError(f"{label}: point {point!r} is outside lat [-90, 90], lon [-180, 180]")
+            ring.append((lon, lat))
+        zones.append(Polygon(ring))
+    return tuple(zones)
 
 
 def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML tables; relative field paths resolve from ``base_dir``."""
-    known = {"field", "sensor", "flight", "name"}
+    known = {"field", "sensor", "flight", "name", "no_fly"}
     extra = set(data) - known
     if extra:
         raise PlanningError(
@@ -194,6 +231,8 @@ def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
         front_overlap_pct=float(sensor_t.get("front_overlap_pct", 10.0)),
         min_trigger_interval_s=float(sensor_t.get("min_trigger_interval_s", 0.0)),
         name=str(data.get("name", Path(path).stem if path else "survey")),
+        no_fly=_no_fly(data.get("no_fly", [])),
+        field_name=None if field_t.get("name") is None else str(field_t["name"]),
         **kwargs,
     )
 

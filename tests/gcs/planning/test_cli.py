@@ -120,7 +120,8 @@ def test_field_narrower_than_one_lane(tmp_path, capsys, write_geojson, shapes):
 
 def test_unknown_crs(tmp_path, capsys, write_geojson, shapes):
     utm = write_geojson(shapes.polygon([(0, 0), (300, 0), (300, 200), (0, 200)]), crs="EPSG:32632")
-    _bad(tmp_path, capsys, [str(utm)], "unknown CRS 'EPSG:32632'")
+    # degrees labelled as UTM metres: refused, not reprojected to the middle of nowhere
+    _bad(tmp_path, capsys, [str(utm)], "coordinates look like degrees but the CRS 'WGS 84 / UTM zone 32N'")
 
 
 def test_latitude_out_of_range_suggests_a_swap(tmp_path, capsys):

@@ -140,3 +140,56 @@ def test_readers_refuse_bad_files(tmp_path):
     plan.write_text(json.dumps({"fileType": "Plan", "version": 1, "mission": {"version": 1, "items": []}}))
     with pytest.raises(formats.PlanningError, match="mission version 1"):
         read_mission(plan)
+
+
+ARDUPILOT_TXT = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t45.3721585\t8.2915846\t130.0\t1
+1\t0\t3\t16\t0\t0\t0\t0\t45.3722713\t8.2915521\t100.0\t1
+2\t0\t3\t16\t0\t0\t0\t0\t45.3730607\t8.2910784\t100.0\t1
+3\t0\t3\t16\t0\t0\t0\t0\t45.3735000\t8.2920000\t100.0\t1
+4\t0\t0\t177\t2\t3\t0\t0\t0\t0\t0\t1
+5\t0\t0\t20\t0\t0\t0\t0\t0\t0\t0\t1
+"""
+
+
+def test_ardupilot_txt_missions_read_like_waypoints_with_jumps_renumbered(tmp_path):
+    """ArduPilot's own mission files: QGC WPL 110 in a .txt, home at seq 0, DO_JUMP to file seq 2."""
+    path = tmp_path / "mission.txt"
+    path.write_text(ARDUPILOT_TXT)
+    mission = read_mission(path)
+    assert mission.home == pytest.approx((45.3721585, 8.2915846, 130.0))
+    assert [m.seq for m in mission.items] == [0, 1, 2, 3, 4]
+    jump = mission.items[3]
+    assert jump.command == 177 and jump.param2 == 3.0
+    # the file's item 2 is the mission's item 1 once home is taken off
+    assert jump.param1 == 1.0 and mission.items[1].lat_deg == pytest.approx(45.3730607)
+    # written back, the jump names the file's numbering again, and pymavlink's reader agrees
+    again = tmp_path / "again.waypoints"
+    again.write_text(formats.waypoints_text(mission.items, mission.home))
+    assert again.read_text().splitlines()[5].split("\t")[4] == "2.0"
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(again)) == 6 and loader.wp(4).command == 177 and loader.wp(4).param1 == 2.0
+    assert read_mission(again).items == mission.items
+
+
+def test_jump_targets_survive_a_plan_round_trip(tmp_path):
+    mission = read_mission(_write(tmp_path / "m.txt", ARDUPILOT_TXT))
+    doc = formats.plan_document(mission.items, mission.home, 13.5)
+    jump = doc["mission"]["items"][3]
+    target = doc["mission"]["items"][1]
+    assert jump["params"][0] == target["doJumpId"]  # QGC names the target by doJumpId
+    path = tmp_path / "m.plan"
+    path.write_text(json.dumps(doc))
+    assert read_mission(path).items == mission.items
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+def test_txt_files_that_are_not_waypoints_and_jumps_to_nowhere_are_refused(tmp_path):
+    with pytest.raises(formats.PlanningError, match="does not start with 'QGC WPL 110'"):
+        read_mission(_write(tmp_path / "notes.txt", "hello\n"))
+    with pytest.raises(formats.PlanningError, match="DO_JUMP target 9 is not an item"):
+        read_mission(_write(tmp_path / "bad.txt", ARDUPILOT_TXT.replace("177\t2\t3", "177\t9\t3")))

@@ -61,9 +61,9 @@ def test_wkt_in_another_crs_is_refused(tmp_path, shapes):
 
 
 def test_unknown_field_suffix(tmp_path):
-    path = tmp_path / "f.shp"
+    path = tmp_path / "f.dxf"
     path.write_text("x")
-    with pytest.raises(PlanningError, match="unknown format '.shp'"):
+    with pytest.raises(PlanningError, match="unknown format '.dxf'"):
         read_field(path)
 
 

@@ -1,4 +1,4 @@
-"""Concave fields, holes, lane angles: lanes stay in the field, paths stay out of holes."""
+"""Concave fields, holes, lane angles: lanes stay in the field and fly straight over holes."""
 
 import dataclasses
 import math
@@ -34,20 +34,15 @@ def test_no_lane_crosses_the_notch_of_a_u_shaped_field(scenario, angle, shapes):
     assert plan.summary["coverage_pct"] >= 99.99
 
 
-def test_no_path_point_inside_a_hole(scenario, shapes):
+def test_lanes_run_straight_over_a_hole(scenario, shapes):
     field = shapes.polygon(shapes.HOLE_OUTER, [shapes.HOLE_RING])
     plan = plan_survey(dataclasses.replace(scenario, angle_deg=90.0), field)
-    hole = _enu(plan, shapes.HOLE_RING, shapes).buffer(-0.01)
-    assert not LineString(plan.path).intersects(hole)
-    # the aircraft flies chords between waypoints: they stay out too
-    wps = [(m.lat_deg, m.lon_deg) for m in plan.items if m.command == 16]
-    e, n = plan.field.to_enu([w[0] for w in wps], [w[1] for w in wps])
-    assert not LineString(np.column_stack([e, n])).intersects(hole)
-    assert plan.summary["field"]["holes"] == 1
-    assert not plan.warnings
-    # lanes on both sides of the hole survive
-    strips_split = {lane.strip for lane in plan.lanes if sum(o.strip == lane.strip for o in plan.lanes) > 1}
-    assert strips_split
+    hole = _enu(plan, shapes.HOLE_RING, shapes)
+    assert plan.summary["field"]["holes"] == 1 and not plan.warnings
+    # one piece per strip: no lane stops at the hole, the ones in line with it fly across it
+    assert len({lane.strip for lane in plan.lanes}) == len(plan.lanes)
+    assert any(LineString([lane.start, lane.end]).crosses(hole) for lane in plan.lanes)
+    assert plan.summary["coverage_pct"] == pytest.approx(100.0, abs=1e-6)
 
 
 def test_auto_angle_follows_a_rotated_rectangle(scenario, shapes):
