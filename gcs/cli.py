@@ -27,8 +27,10 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "params": ("gcs.commands", "params_main", "list, get or set a vehicle's parameters"),
     "monitor": ("gcs.monitor", "main", "live view of position, mode, mission progress and cross-track error"),
     "replay": ("gcs.replay", "main", "metrics and plots from a .tlog"),
+    "photos": ("gcs.photos", "main", "photo geotags (csv, ODM geo.txt, GeoJSON, KML) from a .tlog"),
     "compare": ("gcs.compare", "main", "fly the same mission SIL and HIL and compare the trajectories"),
     "campaign": ("gcs.campaign", "main", "Monte Carlo campaign of flights"),
+    "season": ("gcs.season", "main", "a season of flights over fields and dates from a TOML list, one table"),
 }
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pymap3d
 
+from gcs.planning.camera import Camera
 from gcs.planning.errors import PlanningError
 from gcs.planning.field_files import read_fields, select
 from gcs.planning.formats import is_waypoints_file, read_mission, write_files
@@ -40,6 +41,11 @@ class MissionSource:
     estimated_time_s: float
 
 
+def _camera(scenario) -> Camera | None:
+    """The imaging camera, when the scenario's sensor is one (the report's GSD needs it)."""
+    return scenario.sensor if isinstance(scenario.sensor, Camera) else None
+
+
 def _fov(scenario, altitude_m: float) -> tuple[FieldOfView, float]:
     side, front = scenario.sensor.footprint_m(altitude_m)
     return FieldOfView.from_footprint(side, front, altitude_m), side
@@ -63,6 +69,7 @@ def load(target: str | None, scenario_path: str | None, field_name: str | None =
             scenario.front_overlap_pct / 100,
             scenario.side_overlap_pct / 100,
             scenario.airspeed_mps,
+            _camera(scenario),
         )
         return MissionSource(
             mission.items,
@@ -85,7 +92,12 @@ def load(target: str | None, scenario_path: str | None, field_name: str | None =
     field = [(lat, lon) for lon, lat in list(outer.exterior.coords)[:-1]]
     fov, side = _fov(scenario, plan.coverage.altitude_m)
     survey = Survey(
-        field, fov, scenario.front_overlap_pct / 100, scenario.side_overlap_pct / 100, scenario.airspeed_mps
+        field,
+        fov,
+        scenario.front_overlap_pct / 100,
+        scenario.side_overlap_pct / 100,
+        scenario.airspeed_mps,
+        _camera(scenario),
     )
     files = {path.name: text for path, text in output_files(plan, Path("."), "mission").items()}
     return MissionSource(

@@ -43,18 +43,34 @@ def load_mission_file(path: Path) -> list:
     return read_mission(path).items
 
 
+def read_messages(tlog: Path) -> list:
+    """Every message of ``tlog``; ValueError naming the file when pymavlink cannot parse it (it raises
+    assorted errors on bytes that are no tlog) and OSError when it cannot be read."""
+    try:
+        return list(read_tlog(tlog))
+    except OSError:
+        raise
+    except Exception as exc:  # noqa: BLE001 (pymavlink's parser fails in many ways on junk)
+        raise ValueError(f"{tlog} is not a readable tlog ({type(exc).__name__}: {exc})") from None
+
+
+def load_survey(tlog: Path, survey_path: Path | None):
+    """(Survey, swath width) from ``survey_path`` or the survey.json beside ``tlog``; (None, None)
+    when neither exists. Raises BadSurveyFile for a file that cannot be used."""
+    candidate = survey_path or (tlog.parent / survey_file.NAME)
+    if survey_path is not None or candidate.is_file():
+        return survey_file.read(candidate)
+    return None, None
+
+
 def replay(
     tlog: Path, mission: Path | None = None, survey_path: Path | None = None, vref: float | None = None
 ):
     """(flight, analysis, swath width) of a tlog; raises FileNotFoundError / ValueError on bad input."""
-    messages = list(read_tlog(tlog))
-    flight = extract(messages)
+    flight = extract(read_messages(tlog))
     if mission is not None:
         flight.mission = load_mission_file(mission)
-    candidate = survey_path or (tlog.parent / survey_file.NAME)
-    survey, swath = (None, None)
-    if survey_path is not None or candidate.is_file():
-        survey, swath = survey_file.read(candidate)
+    survey, swath = load_survey(tlog, survey_path)
     return flight, analyse(flight, survey, v_ref=vref), swath
 
 
@@ -72,17 +88,14 @@ def main(argv: list[str]) -> int:
         print(f"cropwing replay: --vref {args.vref!r} must be a positive airspeed in m/s", file=sys.stderr)
         return 2
     try:
-        flight, an, swath = replay(
-            tlog,
-            Path(args.mission) if args.mission else None,
-            Path(args.survey) if args.survey else None,
-            args.vref,
-        )
-    except (ValueError, survey_file.BadSurveyFile) as exc:
+        survey_path = Path(args.survey) if args.survey else None
+        flight, an, swath = replay(tlog, Path(args.mission) if args.mission else None, survey_path, args.vref)
+        survey = load_survey(tlog, survey_path)[0]
+    except (OSError, ValueError, survey_file.BadSurveyFile) as exc:
         print(f"cropwing replay: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else tlog.parent / f"{tlog.stem}-replay"
-    files = write_report(out, flight, an, f"replay of {tlog.name}", swath)
+    files = write_report(out, flight, an, f"replay of {tlog.name}", swath, survey)
     if args.json:
         print(json.dumps({**an.summary, "report": files}))
     else:

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gcs.planning.camera import Camera
 from gcs.report import mission_geometry as mg
 from gcs.report.coverage import CoverageResult, FieldOfView, coverage, footprint, required_multiplicity
 from gcs.report.geometry import cross_track, to_en
@@ -26,14 +27,15 @@ from gcs.report.telemetry import Flight
 @dataclass(frozen=True)
 class Survey:
     """What the plan knows beyond its items: the field (lat, lon deg pairs), the sensor's field of
-    view, overlaps (fractions) and the cruise airspeed (m/s) used when the mission has no airspeed
-    item."""
+    view, overlaps (fractions), the cruise airspeed (m/s) used when the mission has no airspeed
+    item, and the imaging camera when the sensor is one (for the GSD; None for a footprint sensor)."""
 
     field_latlon: list[tuple[float, float]] | None = None
     fov: FieldOfView | None = None
     frontal_overlap: float = 0.0
     side_overlap: float = 0.0
     cruise_speed_mps: float | None = None
+    camera: Camera | None = None
 
 
 @dataclass

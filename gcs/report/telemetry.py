@@ -51,7 +51,8 @@ class Series:
 
 @dataclass
 class Trigger:
-    """A camera shot: time (s), position (deg, m above home) and attitude (rad)."""
+    """A camera shot: time (s), position (deg, m above home) and attitude (rad); from CAMERA_FEEDBACK
+    also its time_usec (µs, as the vehicle stamped it), image index and altitude (m AMSL)."""
 
     t: float
     lat: float
@@ -60,6 +61,9 @@ class Trigger:
     roll: float
     pitch: float
     yaw: float
+    time_usec: int | None = None
+    index: int | None = None
+    alt_amsl: float | None = None
 
 
 @dataclass
@@ -186,6 +190,9 @@ def extract(messages) -> Flight:
                     math.radians(msg.roll),
                     math.radians(msg.pitch),
                     math.radians(msg.yaw),
+                    int(msg.time_usec),
+                    int(msg.img_idx),
+                    float(msg.alt_msl),
                 )
             )
         elif kind == "CAMERA_TRIGGER":
