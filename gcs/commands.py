@@ -17,6 +17,7 @@ from gcs.client import BadUrl, CommandRejected, TransferFailed, UnknownMode, Veh
 from gcs.client.urls import parse_url
 from gcs.inputs import BadInput
 from mavwire.dialect import mav
+from mavwire.signing import read_key_file
 
 DEFAULT_URL = "udpin:0.0.0.0:14550"
 DEFAULT_MAVSDK_URL = "udpin://0.0.0.0:14540"
@@ -28,7 +29,22 @@ def _common(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--timeout", type=float, default=30.0, metavar="S", help="seconds to wait for the vehicle (30)"
     )
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
+    p.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="sign the link with this MAVLink 2 key (the autopilot's --signing-key file)",
+    )
     return p
+
+
+def signing_key(path: str | None) -> bytes | None:
+    """The secret of ``--signing-key`` (None without one); BadInput naming the file if unusable."""
+    if path is None:
+        return None
+    try:
+        return read_key_file(path)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
 
 
 def _emit(args, result: dict, human: str) -> None:
@@ -45,11 +61,12 @@ def _run(prog: str, args, body) -> int:
         parse_url(url)
         if not (math.isfinite(args.timeout) and args.timeout > 0):
             raise BadInput(f"--timeout {args.timeout!r} must be positive seconds")
+        key = signing_key(args.signing_key)
     except (BadUrl, BadInput) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
     try:
-        vehicle = connect(url, timeout=args.timeout)
+        vehicle = connect(url, timeout=args.timeout, signing_key=key)
     except VehicleError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 1
@@ -158,7 +175,9 @@ def _upload_mavsdk(args, items: list) -> int:
     url = args.connect or DEFAULT_MAVSDK_URL
     try:
         parse_url(url)
-    except BadUrl as exc:
+        if args.signing_key:
+            raise BadInput("--signing-key: MAVSDK-Python cannot sign a link; use --via pymavlink")
+    except (BadUrl, BadInput) as exc:
         print(f"cropwing upload: {exc}", file=sys.stderr)
         return 2
 

@@ -19,6 +19,8 @@ from rich.table import Table
 from gcs.client import BadUrl, VehicleError, connect
 from gcs.client.modes import mode_name
 from gcs.client.urls import parse_url
+from gcs.commands import signing_key
+from gcs.inputs import BadInput
 
 MISSION_STATES = {0: "unknown", 1: "no mission", 2: "not started", 3: "active", 4: "paused", 5: "complete"}
 
@@ -116,10 +118,12 @@ def main(argv: list[str]) -> int:
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--rate", type=float, default=4.0, metavar="HZ", help="redraws per second (4)")
     p.add_argument("--json", action="store_true", help="no live view; print the last snapshot as JSON")
+    p.add_argument("--signing-key", metavar="FILE", help="sign the link with this MAVLink 2 key")
     args = p.parse_args(argv)
     try:
         parse_url(args.connect)
-    except BadUrl as exc:
+        key = signing_key(args.signing_key)
+    except (BadUrl, BadInput) as exc:
         print(f"cropwing monitor: {exc}", file=sys.stderr)
         return 2
     for name, value in (("--timeout", args.timeout), ("--duration", args.duration), ("--rate", args.rate)):
@@ -127,7 +131,7 @@ def main(argv: list[str]) -> int:
             print(f"cropwing monitor: {name} {value!r} must be a positive number", file=sys.stderr)
             return 2
     try:
-        vehicle = connect(args.connect, timeout=args.timeout)
+        vehicle = connect(args.connect, timeout=args.timeout, signing_key=key)
     except VehicleError as exc:
         print(f"cropwing monitor: {exc}", file=sys.stderr)
         return 1

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 KINDS = ("udpout", "udpin", "tcpin", "tcp", "serial")
 _ALIASES = {"udp": "udpin", "tcpout": "tcp"}
-_LISTENING = ("udpin", "tcpin")
 _PORT_REQUIRED = ("udpout", "tcp", "serial")  # port 0 ("any free port") only where we listen
 MAX_BAUD = 4_000_000
 
@@ -46,7 +45,8 @@ def _forms(allowed: tuple[str, ...]) -> str:
 def parse_link(text: str, allowed: tuple[str, ...] = KINDS) -> LinkUrl:
     """Parse ``text`` into a :class:`LinkUrl` of one of the ``allowed`` kinds; :class:`BadLink` if not.
 
-    An empty host means every interface for a listening kind and this machine otherwise.
+    An empty host means this machine (127.0.0.1), for a listening kind too: a link listens on every
+    interface (0.0.0.0) only when told so.
     """
     scheme, sep, rest = text.partition(":")
     kind = _ALIASES.get(scheme.lower(), scheme.lower())
@@ -64,5 +64,5 @@ def parse_link(text: str, allowed: tuple[str, ...] = KINDS) -> LinkUrl:
     if not 0 <= port <= limit or (kind in _PORT_REQUIRED and port == 0):
         raise BadLink(f"link {text!r}: port/baud {port} out of range")
     if not host:
-        host = "0.0.0.0" if kind in _LISTENING else "127.0.0.1"
+        host = "127.0.0.1"
     return LinkUrl(kind, host, port)

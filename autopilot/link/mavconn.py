@@ -1,16 +1,18 @@
 """MAVLink framing over a transport: one parser per peer, one sequence counter per link.
 
-Frames that fail to parse are counted and dropped (a malformed frame never stops the process).
+Frames that fail to parse are counted and dropped (a malformed frame never stops the process). With a
+signing key every frame is checked by the link's one :class:`~autopilot.link.signing.LinkSigning`
+(shared by all peers, so a replay from another socket is still a replay) before anyone sees it, and a
+peer becomes known to its transport only by a frame that passed.
 """
 
 from __future__ import annotations
 
 import struct
 
-from pymavlink.dialects.v20 import ardupilotmega as mav
-
-from autopilot.link.signing import SigningKey
+from autopilot.link.signing import LinkSigning, SigningKey
 from autopilot.link.signing import apply as apply_signing
+from mavwire.dialect import mav
 
 
 def new_codec(src_system: int = 1, src_component: int = 1) -> mav.MAVLink:
@@ -25,8 +27,7 @@ class MavConn:
     def __init__(self, transport, name: str, signing: SigningKey | None = None, link_id: int = 0) -> None:
         self.transport = transport
         self.name = name
-        self._signing = signing
-        self._link_id = link_id
+        self.signing = LinkSigning(signing, link_id) if signing is not None else None
         self._encoder = self._codec()
         self._parsers: dict[object, mav.MAVLink] = {}
         self.bad_frames = 0
@@ -34,14 +35,17 @@ class MavConn:
 
     def _codec(self) -> mav.MAVLink:
         codec = new_codec()
-        apply_signing(codec, self._signing, self._link_id)
+        apply_signing(codec, self.signing)
         return codec
 
     def fileno(self) -> int:
         return self.transport.fileno()
 
     def recv(self, wall_s: float) -> list[tuple[object, object, bytes]]:
-        """[(peer, message, raw bytes)] of every complete, valid frame now readable."""
+        """[(peer, message, raw bytes)] of every complete, valid (and, with a key, signed) frame now
+        readable."""
+        if self.signing is not None:
+            self.signing.advance(wall_s)
         out = []
         for peer, data in self.transport.recv(wall_s):
             parser = self._parsers.get(peer)
@@ -61,11 +65,22 @@ class MavConn:
                 if msg.get_type() == "BAD_DATA":
                     self.bad_frames += 1
                     continue
-                out.append((peer, msg, bytes(msg.get_msgbuf())))
+                raw = bytes(msg.get_msgbuf())
+                if self.signing is not None and not self.signing.accept(
+                    raw, msg.get_srcSystem(), msg.get_srcComponent()
+                ):
+                    continue
+                self.transport.heard(peer, wall_s)
+                out.append((peer, msg, raw))
         return out
 
     def encode(self, msg) -> bytes:
-        return bytes(msg.pack(self._encoder))
+        if self.signing is None:
+            return bytes(msg.pack(self._encoder))
+        self._encoder.signing.timestamp = max(self._encoder.signing.timestamp, self.signing.timestamp)
+        data = bytes(msg.pack(self._encoder))
+        self.signing.timestamp = self._encoder.signing.timestamp  # pymavlink stepped it for this frame
+        return data
 
     def send(self, peer, data: bytes) -> None:
         self.transport.send(peer, data)

@@ -26,8 +26,8 @@ class _Udp:
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def _heard(self, addr: tuple[str, int], wall_s: float) -> None:
-        raise NotImplementedError
+    def heard(self, peer, wall_s: float) -> None:
+        """``peer`` sent a valid (and, with a key, signed) frame at ``wall_s``."""
 
     def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
         out = []
@@ -36,7 +36,6 @@ class _Udp:
                 data, addr = self.sock.recvfrom(65535)
             except OSError:  # nothing waiting, or ICMP port unreachable from a peer not listening yet
                 return out
-            self._heard(addr, wall_s)
             out.append((addr, data))
 
     def send(self, peer, data: bytes) -> None:
@@ -50,21 +49,27 @@ class _Udp:
 
 
 class UdpOut(_Udp):
-    """Pushes to a fixed address (PX4 SITL style); the peer becomes whoever last sent to us."""
+    """Pushes to one fixed address (PX4 SITL style) and hears only that address: the socket is
+    connected to it, so the kernel binds the interface that reaches it and drops datagrams from
+    anyone else (no other socket can redirect the telemetry)."""
 
-    def __init__(self, host: str, port: int, bind: tuple[str, int] = ("0.0.0.0", 0)) -> None:
-        super().__init__(bind)
+    def __init__(self, host: str, port: int) -> None:
+        super().__init__(("0.0.0.0", 0))
         self.peer = (socket.gethostbyname(host), port)
+        self.sock.connect(self.peer)
 
-    def _heard(self, addr: tuple[str, int], wall_s: float) -> None:
-        self.peer = addr
+    def send(self, peer, data: bytes) -> None:
+        try:
+            self.sock.send(data)  # replies too go to the configured address only
+        except OSError:
+            pass
 
     def broadcast(self, data: bytes, wall_s: float) -> None:
         self.send(self.peer, data)
 
 
 class UdpIn(_Udp):
-    """Listens; every address heard within PEER_SILENT_S is a peer."""
+    """Listens; every address that sent a valid frame within PEER_SILENT_S is a peer."""
 
     def __init__(self, host: str, port: int) -> None:
         super().__init__((host, port))
@@ -74,8 +79,8 @@ class UdpIn(_Udp):
     def port(self) -> int:
         return self.sock.getsockname()[1]
 
-    def _heard(self, addr: tuple[str, int], wall_s: float) -> None:
-        self.peers[addr] = wall_s
+    def heard(self, peer, wall_s: float) -> None:
+        self.peers[peer] = wall_s
 
     def broadcast(self, data: bytes, wall_s: float) -> None:
         for addr, heard in list(self.peers.items()):
@@ -105,6 +110,9 @@ class TcpIn:
 
     def sockets(self) -> list[socket.socket]:
         return [self.sock, *self.conns]
+
+    def heard(self, peer, wall_s: float) -> None:
+        """A connection is a peer from its accept on (TCP has no spoofed sources)."""
 
     def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
         out = []
@@ -173,6 +181,9 @@ class Serial:
 
     def fileno(self) -> int:
         return self.fd
+
+    def heard(self, peer, wall_s: float) -> None:
+        """The device is the one peer."""
 
     def recv(self, wall_s: float) -> list[tuple[object, bytes]]:
         try:

@@ -73,14 +73,19 @@ class Vehicle:
         source_component: int = 190,
         heartbeat_hz: float = 1.0,
         record: list | None = None,
+        signing_key: bytes | None = None,
     ):
         """``record``: a list that receives every message of the link in both directions, in the
-        tlog's order (sent ones parsed back from their bytes, so they equal what a tlog reader sees)."""
+        tlog's order (sent ones parsed back from their bytes, so they equal what a tlog reader sees).
+        ``signing_key``: a 32-byte MAVLink 2 secret (:func:`mavwire.signing.read_key_file`): every frame
+        sent is signed, and unsigned or badly signed frames from the vehicle are dropped."""
         device = parse_url(url)
         self.url = url
         self._conn = mavutil.mavlink_connection(
             device.device, baud=device.baud, source_system=source_system, source_component=source_component
         )
+        if signing_key is not None:
+            self._conn.setup_signing(signing_key, sign_outgoing=True)
         self.own_system, self.own_component = source_system, source_component
         _widen_receive_buffer(self._conn)
         self._tlog = TlogWriter(tlog) if tlog else None

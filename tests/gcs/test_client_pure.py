@@ -21,8 +21,8 @@ TARGET = Target(1, 1, 255, 190)
         ("udpin:127.0.0.1:0", "udpin:127.0.0.1:0"),
         ("udpout://127.0.0.1:14580", "udpout:127.0.0.1:14580"),
         ("tcp://localhost:5760", "tcp:localhost:5760"),
-        ("tcpin://:5760", "tcpin:0.0.0.0:5760"),
-        ("udp://:14540", "udpin:0.0.0.0:14540"),
+        ("tcpin://:5760", "tcpin:127.0.0.1:5760"),
+        ("udp://:14540", "udpin:127.0.0.1:14540"),
     ],
 )
 def test_urls(url, device):
