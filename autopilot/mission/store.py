@@ -8,11 +8,10 @@ upload never touches what is stored or on disk.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 from autopilot.mission.checks import check_mission
+from autopilot.state_files import read_state, write_atomic
 from mavwire.dialect import mav
 from mavwire.mission import MissionItem
 
@@ -28,12 +27,15 @@ class MissionStore:
 
     def load(self) -> str:
         """Read the persisted mission; returns '' or a one-line reason it was not loaded."""
-        if self.path is None or not self.path.exists():
+        if self.path is None:
             return ""
+        text, problem = read_state(self.path)
+        if text is None:
+            return f"mission file {problem}" if problem else ""
         try:
-            data = json.loads(self.path.read_text())
+            data = json.loads(text)
             items = [MissionItem.from_dict(d) for d in data["items"]]
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
             return f"mission file {self.path}: unreadable ({exc})"
         result, reason = check_mission(items)
         if result != mav.MAV_MISSION_ACCEPTED:
@@ -43,14 +45,9 @@ class MissionStore:
         return ""
 
     def replace(self, items: list[MissionItem]) -> None:
-        """Install an already validated list and persist it (atomically: write then rename)."""
+        """Install an already validated list and persist it (:func:`write_atomic`)."""
         self.items = tuple(items)
         self.version += 1
-        if self.path is None:
-            return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        text = json.dumps({"format": "cropwing-mission-1", "items": [i.to_dict() for i in items]}, indent=1)
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=".mission-")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, self.path)
+        if self.path is not None:
+            record = {"format": "cropwing-mission-1", "items": [i.to_dict() for i in items]}
+            write_atomic(self.path, json.dumps(record, indent=1))
