@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from gcs.client import BadUrl, CommandRejected, TransferFailed, UnknownMode, VehicleError, connect
+from gcs.client.modes import check_mode_name
 from gcs.client.urls import parse_url
 from gcs.inputs import BadInput
 from mavwire.dialect import mav
@@ -54,15 +55,17 @@ def _emit(args, result: dict, human: str) -> None:
         print(human, file=sys.stderr)
 
 
-def _run(prog: str, args, body) -> int:
-    """Run ``body(vehicle)`` on a connected vehicle, mapping errors to exit codes."""
+def _run(prog: str, args, body, check=lambda: None) -> int:
+    """Run ``body(vehicle)`` on a connected vehicle, mapping errors to exit codes; ``check()`` runs
+    first and raises BadInput / UnknownMode for bad input, so that is refused before any wait."""
     url = args.connect or DEFAULT_URL
     try:
+        check()
         parse_url(url)
         if not (math.isfinite(args.timeout) and args.timeout > 0):
             raise BadInput(f"--timeout {args.timeout!r} must be positive seconds")
         key = signing_key(args.signing_key)
-    except (BadUrl, BadInput) as exc:
+    except (BadUrl, BadInput, UnknownMode) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
     try:
@@ -275,7 +278,7 @@ def mode_main(argv: list[str]) -> int:
         _emit(args, {"mode": args.name.upper()}, f"mode {args.name.upper()} accepted")
         return 0
 
-    return _run("cropwing mode", args, body)
+    return _run("cropwing mode", args, body, lambda: check_mode_name(args.name))
 
 
 # ----------------------------------------------------------------------------------------- params
@@ -304,15 +307,19 @@ def params_main(argv: list[str]) -> int:
             value = vehicle.get_param(args.name)
             print(json.dumps({args.name: value}) if args.json else f"{args.name} {value}")
             return 0
-        try:
-            number = float(args.value)
-        except ValueError:
-            raise BadInput(f"parameter value {args.value!r} is not a number") from None
-        if not math.isfinite(number):
-            raise BadInput(f"parameter value {args.value!r} is not finite")
-        value = int(number) if number.is_integer() else number
-        echoed = vehicle.set_param(args.name, value)
+        echoed = vehicle.set_param(args.name, _param_value(args.value))
         _emit(args, {args.name: echoed}, f"{args.name} = {echoed}")
         return 0
 
-    return _run("cropwing params", args, body)
+    return _run("cropwing params", args, body, lambda: args.action == "set" and _param_value(args.value))
+
+
+def _param_value(text: str) -> int | float:
+    """A parameter value typed on the command line; BadInput unless it is a finite number."""
+    try:
+        number = float(text)
+    except ValueError:
+        raise BadInput(f"parameter value {text!r} is not a number") from None
+    if not math.isfinite(number):
+        raise BadInput(f"parameter value {text!r} is not finite")
+    return int(number) if number.is_integer() else number

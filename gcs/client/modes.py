@@ -56,6 +56,15 @@ def mode_table(autopilot: int) -> dict[str, int]:
     return PX4_MODES if autopilot == mavlink.MAV_AUTOPILOT_PX4 else ARDUPLANE_MODES
 
 
+def check_mode_name(name: str) -> None:
+    """UnknownMode unless ``name`` is a mode of some identity (checked before connecting; the
+    vehicle's own identity is checked by :func:`mode_number` once it is known)."""
+    key = name.upper()
+    if key not in ARDUPLANE_MODES and _PX4_ALIASES.get(key, key) not in PX4_MODES:
+        known = sorted(set(ARDUPLANE_MODES) | set(PX4_MODES) | set(_PX4_ALIASES))
+        raise UnknownMode(f"unknown mode {name!r}; modes are {', '.join(known)}")
+
+
 def mode_number(name: str, autopilot: int) -> int:
     """custom_mode for ``name`` under identity ``autopilot``; raises :class:`UnknownMode`."""
     key = name.upper()

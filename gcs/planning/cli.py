@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -92,6 +93,8 @@ def _overrides(args) -> dict:
             except ValueError:
                 raise PlanningError(f"--angle {args.angle!r} is not 'auto' or a number of degrees") from None
     if args.wind is not None:
+        if not (math.isfinite(args.wind) and args.wind >= 0):
+            raise PlanningError(f"--wind {args.wind!r} must be a wind speed of 0 m/s or more")
         out["max_wind_mps"] = args.wind
     if args.home is not None:
         try:

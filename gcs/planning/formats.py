@@ -96,10 +96,13 @@ def waypoints_text(mission: list[it.MissionItem], home: tuple[float, float, floa
 
 
 def _e7(text: str, what: str, line_no: int, path) -> int:
+    """A latitude/longitude column (deg) as degrees * 1e7; PlanningError unless a finite number."""
     try:
         value = float(text)
     except ValueError:
         raise PlanningError(f"{path}: line {line_no}: {what} {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise PlanningError(f"{path}: line {line_no}: {what} {text!r} is not a finite number")
     return it.deg_to_e7(value)
 
 

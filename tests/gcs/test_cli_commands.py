@@ -67,7 +67,8 @@ def test_params_and_mode_and_arm(link):
         (("upload", "--connect", "carrier:1:2"), "carrier"),
         (("upload", "nowhere.plan"), "nowhere.plan"),
         (("download", "out.kml"), "out.kml"),
-        (("params", "set", "X", "abc", "--connect", "udpin:127.0.0.1:0", "--timeout", "0.5"), "heartbeat"),
+        (("params", "set", "X", "abc", "--connect", "udpin:127.0.0.1:0", "--timeout", "0.5"), "'abc'"),
+        (("params", "get", "X", "--connect", "udpin:127.0.0.1:0", "--timeout", "0.5"), "heartbeat"),
     ],
 )
 def test_bad_input_exit_codes(argv, needle):
