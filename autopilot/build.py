@@ -5,7 +5,6 @@ build their vehicle here, so they cannot drift apart.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -15,6 +14,7 @@ from autopilot.estimator import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.modes import Identity
 from autopilot.params import PID_GAIN_PARAMS, Params, pid_specs
+from autopilot.state_files import read_state, write_atomic
 from autopilot.vehicle import Vehicle
 
 
@@ -83,11 +83,11 @@ def load_artifact(path: Path):
     return art
 
 
-def pid_defaults(artifact=None, airframe: str = "mh850") -> dict[str, float]:
-    """The PID gain parameters' defaults: the gains of ``artifact``, else of the shipped design."""
+def design_of(artifact=None, airframe: str = "mh850"):
+    """``artifact``, else the shipped default design of ``airframe`` (ArtifactError if none ships)."""
     from autopilot.control.artifact import load
 
-    return asdict((artifact or load(None, airframe=airframe, weights="default")).pid)
+    return artifact or load(None, airframe=airframe, weights="default")
 
 
 def controller_factory(airframe: str = "mh850", artifact=None) -> Callable[[Params], object]:
@@ -111,15 +111,22 @@ def controller_factory(airframe: str = "mh850", artifact=None) -> Callable[[Para
 
 
 def build_params(config: VehicleConfig, artifact, warn: Callable[[str], None]) -> Params:
-    """The parameter store: defaults, the persisted file, ``config.sets``, the control names."""
+    """The parameter store: defaults (the cruise airspeed is the design's trim airspeed), the persisted
+    file, ``config.sets``, the control names."""
     try:
-        params = Params(pid_specs(pid_defaults(artifact, config.airframe)))
+        design = design_of(artifact, config.airframe)
+        params = Params(pid_specs(asdict(design.pid)))
+        params.set("AIRSPEED_CRUISE", design.trim.airspeed_mps)
     except (OSError, ValueError) as exc:
+        if artifact is None:
+            raise BuildError(f"airframe {config.airframe!r}: no usable design ({exc})") from exc
         raise BuildError(f"cannot load the control design artifact: {exc}", 1) from exc
     path = config.param_path
-    if path is not None and path.exists():
-        for problem in params.load(path.read_text()):
-            warn(f"{path}: {problem} (default kept)")
+    text, unreadable = read_state(path) if path is not None else (None, "")
+    if unreadable:
+        warn(f"parameter file {unreadable}; defaults kept")
+    for problem in params.load(text) if text is not None else ():
+        warn(f"{path}: {problem} (default kept)")
     try:
         for name, value in config.sets.items():
             params.set(name, value)
@@ -153,10 +160,7 @@ def build_vehicle(config: VehicleConfig, warn: Callable[[str], None] = lambda te
         path = config.param_path
         if path is None:
             return
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(params.dump())
-        os.replace(tmp, path)
+        write_atomic(path, params.dump())
 
     try:
         return Vehicle(

@@ -45,6 +45,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--identity", choices=[i.value for i in Identity], default="ardupilot")
     p.add_argument("--controller", choices=CONTROLLERS.names, help="controller (sets CTRL_TYPE for this run)")
     p.add_argument(
+        "--airframe",
+        default="mh850",
+        help="the airframe flown (default mh850): the controller flies that airframe's shipped design "
+        "and cruises at its design airspeed",
+    )
+    p.add_argument(
         "--artifact",
         type=Path,
         metavar="FILE",
@@ -99,6 +105,7 @@ def main(argv: list[str]) -> int:
         identity=Identity(args.identity),
         controller=args.controller,
         artifact=args.artifact,
+        airframe=args.airframe,
         seed=args.seed,
         sets=sets,
         param_path=args.params or state_dir / "params.parm",
@@ -137,7 +144,8 @@ def main(argv: list[str]) -> int:
     print(
         f"cropwing autopilot: ready identity={args.identity} "
         f"controller={CONTROLLERS.name_of(vehicle.params['CTRL_TYPE'])} "
-        f"artifact={args.artifact or 'shipped'} sim={sim_url} links={','.join(described)} "
+        f"airframe={args.airframe} artifact={args.artifact or 'shipped'} "
+        f"sim={sim_url} links={','.join(described)} "
         f"mission={len(vehicle.store.items)} items signing={'on' if key else 'off'}",
         file=sys.stderr,
         flush=True,

@@ -11,7 +11,7 @@ body frame FRD. Altitude is metres above home, positive up.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 
@@ -87,16 +87,47 @@ class ActuatorCommand:
 
 
 @dataclass(slots=True)
+class AxisFigures:
+    """What one MPC axis measured, counted at every MPC tick (not at board ticks).
+
+    ticks: MPC ticks. tube_ticks: ticks at which a nominal prediction for this tick existed (every tick
+    but the first and those right after a fallback); contained: those of them with x - z inside the
+    variant's own error set, per state (the box hull of F for ``mayne`` and ``paper``, F_1 = W for
+    ``chisci``, whose z0 = x makes the one-step error the quantity its stage-wise tightening bounds);
+    worst_tube_ratio: the largest max_j |x_j - z_j| / f_j seen. x_violations: ticks with the measured
+    deviation outside X (|x_j| > x_max_j for some j). u_violations: ticks whose demanded input (before
+    the actuator clip) was outside U. fallbacks: ticks whose QP failed and the fallback law flew.
+    resets: ticks at which ``mayne``'s nominal state was reset to the measurement.
+    """
+
+    ticks: int = 0
+    tube_ticks: int = 0
+    contained: int = 0
+    worst_tube_ratio: float = 0.0
+    x_violations: int = 0
+    u_violations: int = 0
+    fallbacks: int = 0
+    resets: int = 0
+
+    @property
+    def containment(self) -> float | None:
+        """contained / tube_ticks, None before anything was measured."""
+        return self.contained / self.tube_ticks if self.tube_ticks else None
+
+
+@dataclass(slots=True)
 class ControllerStatus:
     """Counters the autopilot reports in telemetry.
 
-    qp_solves: QPs attempted; qp_fallbacks: QPs that failed or were infeasible and fell back to the tube
-    feedback / LQR law; last_solve_s: duration of the last QP solve as reported by the solver (s).
+    qp_solves: QPs attempted; qp_fallbacks: QPs that failed or were infeasible (the TRMPC then flies
+    its shifted previous plan); last_solve_s: duration of the last QP solve as reported by the solver (s).
+    axes: per-axis figures of an MPC ("lon", "lat"); empty for a controller without a tube.
     """
 
     qp_solves: int = 0
     qp_fallbacks: int = 0
     last_solve_s: float = 0.0
+    axes: dict[str, AxisFigures] = field(default_factory=dict)
 
 
 class Controller(Protocol):

@@ -16,9 +16,11 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="cropwing design",
         description=(
-            "Offline TRMPC design: linear models from the plant at 13.5 m/s, 100 m and the 2^3 vertices of "
-            "+-10 %% airspeed, mass and inertia; robust K (LMI), mRPI tube, tightened constraints, DARE "
-            "terminal cost and terminal set. Writes the design artifact the autopilot loads."
+            "Offline TRMPC design: linear models from the plant at the airframe's design airspeed (13.5 m/s; "
+            "Aerosonde 22 m/s) and the default flight's altitude (home 130 m + 100 m AMSL), and the 2^3 "
+            "vertices of +-10 %% airspeed, mass and inertia; robust K (LMI), mRPI tube, tightened "
+            "constraints, DARE terminal cost and terminal set. Reports the spread per parameter that the "
+            "additive W tube certifies. Writes the design artifact the autopilot loads."
         ),
     )
     p.add_argument(
@@ -112,6 +114,8 @@ def main(argv: list[str]) -> int:
                 f"  tightening % of range: {s['tightening_state_pct']} {s['tightening_input_pct']}",
                 file=sys.stderr,
             )
+            spread = ", ".join(f"{k} +-{v:.2g} %" for k, v in s["certified_spread_pct"].items())
+            print(f"  spread the tube certifies (W covers the model error): {spread}", file=sys.stderr)
         print(
             f"{'checked' if args.check else 'wrote'} {target} ({result.get('check', 'written')}) in "
             f"{result['seconds']:.2f} s",

@@ -3,13 +3,23 @@ board tick.
 
 Variants (:class:`TubeVariant`; the registered ones are in registry.py):
 - ``mayne``: a nominal state z runs on its own (z+ = A z + B v0*); the QP starts from z; the
-  applied input is u = v0* + K (x - z). While x - z stays in F this is Mayne et al. 2005 with its
-  guarantees; when it leaves (parametric error the additive W does not cover), z is reset to x and
-  the event is counted (tube containment rate).
-- ``chisci``: z0 = x with stage-wise tightening Z_i = X - F_i, V_i = U - K F_i (Chisci et al. 2001).
-- ``paper``: Algorithm 1 as written: z0 = x, constant tightening Z, V, so K (x - z) vanishes.
-A failed QP falls back to the LQR law about the target, is counted in ``status.qp_fallbacks`` and
-resets the nominal state.
+  applied input is u = v0* + K (x - z). This is the fixed-nominal scheme (Rawlings, Mayne & Diehl
+  3.5), not yet Mayne, Seron & Rakovic 2005 with z0 a decision variable. While x - z stays in F its
+  guarantees hold; when it leaves (parametric error the additive W does not cover), z is reset to x
+  and the reset is counted.
+- ``chisci``: z0 = x with stage-wise tightening Z_i = X - F_i, V_i = U - K F_i (Chisci et al. 2001);
+  the terminal set is not yet the robust one (A_K Z_f + A_K^N W in Z_f).
+- ``paper``: the paper's Algorithm 1 as written, flaw included: z0 = x with the constant
+  tightening Z, V, so K (x - z) vanishes and nothing guarantees recursive feasibility.
+A failed QP is counted (``status.qp_fallbacks``) and flies the shifted previous plan from the predicted
+nominal state with the tube feedback (then the terminal law on the nominal): the candidate whose
+feasibility the previous solve proved, never a law that ignores the constraints. The altitude error
+the QP sees is clipped to the window from which it is feasible at trim (a rate limit on altitude
+steps: the anchor follows the aircraft).
+
+Every variant measures the same figures at every MPC tick (``status.axes``, api.AxisFigures): x - z
+against the error set it claims (z the nominal prediction made at the previous tick), X and U
+violations and fallbacks. Nothing is counted as contained without being compared.
 """
 
 from __future__ import annotations
@@ -18,11 +28,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.control.api import VehicleState
+from autopilot.control.api import AxisFigures, VehicleState
 from autopilot.control.artifact import Artifact, AxisDesign, mpc_axes
 from autopilot.control.base import BaseController, RateGate
 from autopilot.control.qp.problem import MpcProblem, QpBackend, QpData
 from autopilot.control.tracking import Tracking
+
+#: index of h~ in the longitudinal state
+H_INDEX = 4
+#: fraction of the QP's feasible altitude window used as the clip of h~
+ALTITUDE_WINDOW_FRACTION = 0.7
 
 
 @dataclass(frozen=True)
@@ -41,19 +56,6 @@ class TubeVariant:
 MAYNE = TubeVariant(own_nominal=True, stagewise_tightening=False)
 CHISCI = TubeVariant(own_nominal=False, stagewise_tightening=True)
 PAPER = TubeVariant(own_nominal=False, stagewise_tightening=False)
-
-
-@dataclass
-class TubeStats:
-    """Tube bookkeeping: MPC ticks, ticks with x - z inside the box hull of F, nominal resets."""
-
-    ticks: int = 0
-    contained: int = 0
-    resets: int = 0
-
-    @property
-    def containment_rate(self) -> float:
-        return self.contained / self.ticks if self.ticks else 1.0
 
 
 class AxisMpc:
@@ -82,12 +84,55 @@ class AxisMpc:
         # Terminal rows descend from [I; -I; K; -K] (Gilbert-Tan); a target (xs, us) shifts each rhs by
         # the source row evaluated at the target.
         self._src = axis.hf_source
-        self.z: np.ndarray | None = None
-        self.stats = TubeStats()
+        # The error set the variant claims for x - z at the next tick: chisci plans from z0 = x, so its
+        # one-step error is w in F_1 = W; the others claim the mRPI F.
+        self.tube = axis.stage_f_support[1] if variant.stagewise_tightening else axis.f_support
+        self._tube = self.tube.tolist()
+        self._x_max = axis.x_max.tolist()
+        self._u_min, self._u_max = axis.u_min.tolist(), axis.u_max.tolist()
+        self.reset()
 
     def reset(self) -> None:
-        self.z = None
-        self.stats = TubeStats()
+        self.z: np.ndarray | None = None
+        self.z_pred: np.ndarray | None = None
+        #: the last solved plan (scaled dv, all stages), its input target and the next stage to fly
+        self._plan: np.ndarray | None = None
+        self._plan_us = np.zeros(self.prob.m)
+        self._plan_step = 0
+        self.figures = AxisFigures()
+
+    def feasible_offset(self, index: int, limit: float, tol: float = 1e-3) -> float:
+        """The largest |offset| <= limit (physical units) of state ``index`` from which the QP at the
+        zero target is feasible for both signs (bisection, with a solver of its own so the flight
+        solver's warm start is untouched)."""
+        probe = type(self.backend)(self.prob)
+        zero_x, zero_u = np.zeros(self.prob.n), np.zeros(self.prob.m)
+
+        def feasible(offset: float) -> bool:
+            for sign in (1.0, -1.0):
+                dz0 = np.zeros(self.prob.n)
+                dz0[index] = sign * offset / self.dx[index]
+                data = QpData(
+                    dz0,
+                    zero_x,
+                    zero_u,
+                    self.z_lo,
+                    self.z_hi,
+                    self.v_lo,
+                    self.v_hi,
+                    self.terminal_rhs(zero_x, zero_u),
+                )
+                if probe.solve(data).dv0 is None:
+                    return False
+            return True
+
+        if feasible(limit):
+            return limit
+        lo, hi = 0.0, limit
+        while hi - lo > tol * limit:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+        return lo
 
     def terminal_rhs(self, xs: np.ndarray, us: np.ndarray) -> np.ndarray:
         """Right-hand side of the terminal set shifted to the target (xs, us) (physical deviations)."""
@@ -97,20 +142,27 @@ class AxisMpc:
 
     def control(self, x: np.ndarray, xs: np.ndarray, us: np.ndarray) -> tuple[np.ndarray, bool, float]:
         """(u, solved, solve_s): the input deviation for measured deviation x and target (xs, us)."""
-        ax = self.axis
-        self.stats.ticks += 1
+        ax, fig = self.axis, self.figures
+        fig.ticks += 1
+        # element-wise checks on Python floats: numpy's per-call overhead dominates at n = 4..5
+        xl = x.tolist()
+        fig.x_violations += any(abs(a) > b for a, b in zip(xl, self._x_max, strict=True))
+        outside = self.z_pred is None
+        if self.z_pred is not None:
+            zl = self.z_pred.tolist()
+            ratio = max(abs(a - b) / f for a, b, f in zip(xl, zl, self._tube, strict=True))
+            outside = ratio > 1.0 + 1e-9
+            fig.tube_ticks += 1
+            fig.contained += not outside
+            fig.worst_tube_ratio = max(fig.worst_tube_ratio, ratio)
         if self.variant.own_nominal:
-            if self.z is None:
+            # mayne's tube is F, the set it checks: outside it the nominal restarts at the measurement
+            if outside:
+                fig.resets += self.z_pred is not None
                 self.z = x.copy()
-            inside = bool(np.all(np.abs(x - self.z) <= ax.f_support + 1e-12))
-            self.stats.contained += inside
-            if not inside:
-                self.z = x.copy()
-                self.stats.resets += 1
             z0 = self.z
         else:
             z0 = x
-            self.stats.contained += 1
         data = QpData(
             dz0=(z0 - xs) / self.dx,
             xs=xs / self.dx,
@@ -122,22 +174,42 @@ class AxisMpc:
             hf_rhs=self.terminal_rhs(xs, us),
         )
         res = self.backend.solve(data)
-        if res.dv0 is None:
-            self.z = None
-            u = us + ax.k_lqr @ (x - xs)
-            return np.clip(u, ax.u_min, ax.u_max), False, res.solve_s
-        v0 = us + res.dv0 * self.du
-        if self.variant.own_nominal:
+        if res.dv0 is not None:
+            v0 = us + res.dv0 * self.du
+            self._plan, self._plan_us, self._plan_step = res.dv, us, 1
+        else:
+            fig.fallbacks += 1
+            # The shifted previous plan (then the terminal law on the nominal state) keeps the nominal
+            # inside the tightened sets that plan was feasible for; with no plan yet, the tube law
+            # about the measurement holds trim.
+            if not self.variant.own_nominal:
+                z0 = self.z_pred if self.z_pred is not None else x
+            m, i = self.prob.m, self._plan_step
+            if self._plan is not None and i < self.prob.N:
+                v0 = self._plan_us + self._plan[i * m : (i + 1) * m] * self.du
+                self._plan_step += 1
+            else:
+                v0 = us + ax.k_lqr @ (z0 - xs)
+        self.z_pred = ax.ad @ z0 + ax.bd @ v0
+        if self.variant.own_nominal or res.dv0 is None:
             u = v0 + ax.k_tube @ (x - z0)
-            self.z = ax.ad @ z0 + ax.bd @ v0
         else:
             u = v0
-        return np.clip(u, ax.u_min, ax.u_max), True, res.solve_s
+        if self.variant.own_nominal:
+            self.z = self.z_pred
+        ul = u.tolist()
+        fig.u_violations += any(
+            a > hi or a < lo for a, lo, hi in zip(ul, self._u_min, self._u_max, strict=True)
+        )
+        return np.clip(u, ax.u_min, ax.u_max), res.dv0 is not None, res.solve_s
 
-    def shift_h(self, delta_m: float, h_index: int = 4) -> None:
+    def shift_h(self, delta_m: float, h_index: int = H_INDEX) -> None:
         """Move the nominal h~ when its anchor moves by delta_m (m), so x - z keeps its meaning."""
-        if self.z is not None:
-            self.z[h_index] -= delta_m
+        if self.z_pred is not None:
+            self.z_pred = self.z_pred.copy()
+            self.z_pred[h_index] -= delta_m
+            if self.variant.own_nominal:
+                self.z = self.z_pred
 
 
 class TrmpcController(BaseController):
@@ -158,6 +230,10 @@ class TrmpcController(BaseController):
         self.lon = AxisMpc(lon, variant, backend)
         self.lat = AxisMpc(lat, variant, backend)
         self.gate = RateGate(artifact.lon.ts_s)
+        # The altitude error the QP sees stays inside the window it is feasible from at trim, with
+        # room for the other states being off trim while the aircraft climbs.
+        window = self.lon.feasible_offset(H_INDEX, float(min(lon.z_max[H_INDEX], -lon.z_min[H_INDEX])))
+        self.tracking.h_clip = min(self.tracking.h_clip, ALTITUDE_WINDOW_FRACTION * window)
         self._reset_inner()
 
     def _reset_inner(self) -> None:
@@ -165,6 +241,7 @@ class TrmpcController(BaseController):
         self.gate.reset()
         self.lon.reset()
         self.lat.reset()
+        self.status.axes = {"lon": self.lon.figures, "lat": self.lat.figures}
         self._anchor: float | None = None
         trim = self.artifact.trim
         self._held = (trim.throttle, trim.elevator_rad, trim.aileron_rad)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gcs.report import tube
 from gcs.report.plots import plt, save
 
 #: the per-run summary figures aggregated over a campaign
@@ -28,9 +29,12 @@ HISTOGRAMS = (
 
 
 def aggregate(runs: list[dict]) -> dict:
-    """Run and completion counts, and median, 95th percentile, min and max of each of :data:`FIGURES`
-    over the runs that have it (runs: per-run summaries)."""
+    """Run and completion counts, median, 95th percentile, min and max of each of :data:`FIGURES`
+    over the runs that have it (runs: per-run summaries), and the controller's figures pooled over
+    the runs (``controller``: tube containment over every measured tick, violations and fallbacks
+    summed; :func:`gcs.report.tube.pool`)."""
     out: dict = {"runs": len(runs), "completed": sum(1 for r in runs if r["mission_complete"])}
+    out["controller"] = tube.pool(runs)
     for key in FIGURES:
         values = np.array([r[key] for r in runs if r.get(key) is not None], dtype=float)
         if len(values):

@@ -1,8 +1,9 @@
 """The whole offline design of one airframe: trim and linear models from `sim`, PID gains, both
 tube-MPC axes, and the artifact with a hash of its inputs.
 
-The reference condition is 13.5 m/s, 100 m (the paper's); the robust gain sees the 2^3 vertices of
-+-10 % airspeed, mass and inertia.
+The design condition is the one the default flight flies: 13.5 m/s (the paper's airspeed) at the
+air density of the plant's default home altitude plus its default altitude above home (the survey
+altitude), AMSL; the robust gain sees the 2^3 vertices of +-10 % airspeed, mass and inertia.
 """
 
 from __future__ import annotations
@@ -20,10 +21,17 @@ from autopilot.control.artifact import Artifact, Limits, Trim
 from autopilot.control.design import weights as wts
 from autopilot.control.design.axis import design_axis
 from autopilot.control.design.pid_gains import LoopBandwidths, pid_gains
+from autopilot.control.design.spread import certified_spread
 from autopilot.control.registry import WEIGHTS
+from sim.plant import DEFAULT_HOME, PlantConfig
 
 REFERENCE_AIRSPEED_MPS = 13.5
-REFERENCE_ALTITUDE_M = 100.0
+#: design (and cruise) airspeed of an airframe that cannot fly the paper's 13.5 m/s: the Aerosonde
+#: trims nowhere below 17 m/s at 230 m, and 22 m/s is the slowest whole m/s at which every +-10 %
+#: vertex trims within the elevon budget
+DESIGN_AIRSPEED_MPS = {"aerosonde": 22.0}
+#: AMSL altitude (m) of the design's trim and linearisation: where the default flight flies
+REFERENCE_ALTITUDE_M = DEFAULT_HOME[2] + PlantConfig.altitude
 TS_S = 0.1
 HORIZON = 15
 SPREAD = 0.10
@@ -35,14 +43,19 @@ AILERON_BUDGET_RAD = math.radians(7.0)
 #: the elevator budget
 ROLL_LIMIT_RAD = math.radians(35.0)
 #: bump when the design code changes in a way that changes artifacts
-DESIGN_VERSION = 1
+DESIGN_VERSION = 2
 
 
-def _settings(weights: str, q_lat_phi: float = 1.0) -> dict:
+def design_airspeed(airframe_name: str) -> float:
+    """The airspeed (m/s) an airframe's design trims at and its flight cruises at."""
+    return DESIGN_AIRSPEED_MPS.get(airframe_name, REFERENCE_AIRSPEED_MPS)
+
+
+def _settings(weights: str, q_lat_phi: float = 1.0, airspeed: float = REFERENCE_AIRSPEED_MPS) -> dict:
     settings = {
         "version": DESIGN_VERSION,
         "weights": weights,
-        "airspeed": REFERENCE_AIRSPEED_MPS,
+        "airspeed": airspeed,
         "altitude": REFERENCE_ALTITUDE_M,
         "ts": TS_S,
         "horizon": HORIZON,
@@ -61,11 +74,36 @@ def _settings(weights: str, q_lat_phi: float = 1.0) -> dict:
     return settings
 
 
+def _certified_spread_pct(af, airspeed: float, name: str, axis) -> dict[str, float]:
+    """Per parameter (V, m, J), the spread in % that the axis's additive W covers (design/spread.py),
+    from the models at +-SPREAD of that parameter alone."""
+    from sim.linearize import linearize
+
+    def model(sv=1.0, sm=1.0, sj=1.0):
+        lin = getattr(
+            linearize(
+                af.scaled(mass=sm, inertia=sj), airspeed=airspeed * sv, altitude=REFERENCE_ALTITUDE_M, ts=TS_S
+            ),
+            name,
+        )
+        return lin.Ad, lin.Bd
+
+    z_half = 0.5 * (axis.z_max - axis.z_min)
+    v_half = 0.5 * (axis.v_max - axis.v_min)
+    out = {}
+    for label, key in (("V", "sv"), ("m", "sm"), ("J", "sj")):
+        models = {s: model(**{key: 1.0 + s}) for s in (-SPREAD, SPREAD)}
+        out[label] = 100.0 * certified_spread((axis.ad, axis.bd), models, z_half, v_half, axis.w_max)
+    return out
+
+
 def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
     """sha256 over the airframe parameters (not its file path) and every design setting."""
     params = {k: v for k, v in dataclasses.asdict(airframe).items() if k != "source"}
     blob = json.dumps(
-        {"airframe": params, "settings": _settings(weights, q_lat_phi)}, sort_keys=True, default=repr
+        {"airframe": params, "settings": _settings(weights, q_lat_phi, design_airspeed(airframe.name))},
+        sort_keys=True,
+        default=repr,
     )
     return hashlib.sha256(blob.encode()).hexdigest()
 
@@ -83,13 +121,14 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
     weight_set = WEIGHTS[weights]
     t0 = time.perf_counter()
     af = load_airframe(airframe_name)
-    nominal = linearize(af, airspeed=REFERENCE_AIRSPEED_MPS, altitude=REFERENCE_ALTITUDE_M, ts=TS_S)
+    airspeed = design_airspeed(af.name)
+    nominal = linearize(af, airspeed=airspeed, altitude=REFERENCE_ALTITUDE_M, ts=TS_S)
     vertices = []
     for sv, sm, sj in itertools.product((1 - SPREAD, 1 + SPREAD), repeat=3):
         vertices.append(
             linearize(
                 af.scaled(mass=sm, inertia=sj),
-                airspeed=REFERENCE_AIRSPEED_MPS * sv,
+                airspeed=airspeed * sv,
                 altitude=REFERENCE_ALTITUDE_M,
                 ts=TS_S,
             )
@@ -152,6 +191,8 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
             w_max,
             HORIZON,
         )
+    for name in ("lon", "lat"):
+        summary[name]["certified_spread_pct"] = _certified_spread_pct(af, airspeed, name, axes[name])
     summary.update(models_seconds=t_models, seconds=time.perf_counter() - t0)
     return Artifact(
         airframe=af.name,

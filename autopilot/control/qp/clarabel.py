@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from autopilot.control.qp.problem import MpcProblem, QpData, QpResult
+from autopilot.control.qp.problem import FEASIBILITY_TOL, MpcProblem, QpData, QpResult
 
 
 class ClarabelBackend:
@@ -40,7 +40,12 @@ class ClarabelBackend:
         except Exception:  # noqa: BLE001 - a solver failure must never reach the flight loop
             self.solver = None
             return QpResult(None, 0.0)
-        if str(sol.status) not in ("Solved", "SolverStatus.Solved"):
-            return QpResult(None, float(sol.solve_time))
+        status = str(sol.status).removeprefix("SolverStatus.")
         x = np.asarray(sol.x)
+        if "Infeasible" in status or x.size != self.prob.n_vars or not np.all(np.isfinite(x)):
+            return QpResult(None, float(sol.solve_time))
+        # a stalled interior point (InsufficientProgress, AlmostSolved, ...) counts if it meets the
+        # bounds DAQP meets exactly
+        if status != "Solved" and self.prob.violation(data, x) > FEASIBILITY_TOL:
+            return QpResult(None, float(sol.solve_time))
         return QpResult(x[: self.prob.m].copy(), float(sol.solve_time), x)

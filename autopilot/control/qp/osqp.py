@@ -7,10 +7,14 @@ import scipy.sparse as sp
 
 from autopilot.control.qp.problem import MpcProblem, QpData, QpResult
 
+#: solver runs per QP before it counts as failed
+ATTEMPTS = 2
+
 
 class OsqpBackend:
     """OSQP on the sparse QP: variables [dz_0..dz_N, dv_0..dv_{N-1}], constraints [dynamics; state
-    bounds; input bounds; terminal set]. An "inaccurate" solve counts as a failure."""
+    bounds; input bounds; terminal set]. Only a "solved" answer counts; a stalled one gets a second
+    run from its warm start."""
 
     def __init__(self, prob: MpcProblem):
         import osqp
@@ -70,11 +74,23 @@ class OsqpBackend:
         hi = np.concatenate([eq, (data.z_hi - data.xs).ravel(), (data.v_hi - data.us).ravel(), data.hf_rhs])
         try:
             self.solver.update(l=lo, u=hi)
-            res = self.solver.solve(raise_error=False)
         except Exception:  # noqa: BLE001 - a solver failure must never reach the flight loop
             return QpResult(None, 0.0)
-        status = str(res.info.status).lower()
-        if "solved" not in status or "inaccurate" in status:
-            return QpResult(None, float(res.info.solve_time))
-        dv = np.asarray(res.x[self.nz :])
-        return QpResult(dv[: self.prob.m].copy(), float(res.info.solve_time), dv)
+        spent = 0.0
+        # ADMM stalls on a few ill-conditioned QPs; a second run from where the first stopped (the
+        # warm start) usually finishes them
+        for _ in range(ATTEMPTS):
+            try:
+                res = self.solver.solve(raise_error=False)
+            except Exception:  # noqa: BLE001
+                return QpResult(None, spent)
+            spent += float(res.info.solve_time)
+            status = str(res.info.status).lower()
+            if res.x is None or "infeasible" in status or not np.all(np.isfinite(res.x)):
+                return QpResult(None, spent)
+            # only "solved": an inaccurate or iteration-capped ADMM iterate can meet the bounds and still
+            # be far from the optimal move
+            if status == "solved":
+                dv = np.asarray(res.x[self.nz :])
+                return QpResult(dv[: self.prob.m].copy(), spent, dv)
+        return QpResult(None, spent)

@@ -17,6 +17,10 @@ from typing import Protocol
 import numpy as np
 
 BIG = 1e20  # "no bound" for solvers that want finite numbers
+#: largest bound violation (scaled units, where X and U span +-1) of an approximate solution a back end
+#: still accepts: far below any physical meaning, and above the residual an ADMM or interior-point
+#: solver stalls at, so every back end accepts what DAQP's exact active set solves
+FEASIBILITY_TOL = 1e-6
 
 
 @dataclass
@@ -88,6 +92,12 @@ class MpcProblem:
         self.hf_phi = hf @ phi[-n:]
         self.n_vars = horizon * m
         self.n_general = horizon * n + hf.shape[0]
+
+    def violation(self, d: QpData, dv: np.ndarray) -> float:
+        """The largest violation of the condensed bounds by the input sequence dv (scaled)."""
+        _, lo, hi = self.condensed(d)
+        rows = np.concatenate([dv, self.a_general @ dv])
+        return float(max(np.max(lo - rows), np.max(rows - hi), 0.0))
 
     def condensed(self, d: QpData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Condensed data for one solve: min 0.5 dv' h dv + f' dv s.t. lower <= [dv; a_general dv] <= upper.

@@ -1,0 +1,56 @@
+"""gcs/report/tube.py: the controller's figures read back from real MAVLink NAMED_VALUE_FLOAT bytes,
+and pooled over flights."""
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from autopilot.control.api import AxisFigures, ControllerStatus
+from autopilot.control.figures import named_values
+from gcs.report.tube import flight_figures, pool
+
+
+def _wire(status: ControllerStatus, time_ms: int = 1000) -> list:
+    """named_values as NAMED_VALUE_FLOAT packed to bytes and parsed back, as a tlog reader sees them."""
+    enc, dec = mav.MAVLink(None, srcSystem=1, srcComponent=1), mav.MAVLink(None)
+    out = []
+    for name, value in named_values(status):
+        buf = mav.MAVLink_named_value_float_message(time_ms, name.encode(), value).pack(enc)
+        out.extend(dec.parse_buffer(buf))
+    return out
+
+
+def _status(contained: int, ticks: int, xv: int = 0) -> ControllerStatus:
+    lon = AxisFigures(
+        ticks=ticks + 1, tube_ticks=ticks, contained=contained, worst_tube_ratio=2.5, x_violations=xv
+    )
+    lat = AxisFigures(ticks=ticks + 1, tube_ticks=ticks, contained=ticks, worst_tube_ratio=0.5)
+    return ControllerStatus(qp_solves=2 * (ticks + 1), qp_fallbacks=1, axes={"lon": lon, "lat": lat})
+
+
+def test_flight_figures_from_wire_messages_keep_the_last_value():
+    msgs = _wire(_status(10, 100)) + _wire(_status(90, 100, xv=3), 2000)
+    fig = flight_figures(msgs)
+    assert fig["tube_lon_pct"] == pytest.approx(90.0) and fig["tube_lat_pct"] == pytest.approx(100.0)
+    assert fig["tube_lon_ticks"] == 100 and fig["x_violations_lon"] == 3 and fig["u_violations_lat"] == 0
+    assert (
+        fig["tube_lon_worst"] == pytest.approx(2.5) and fig["qp_fallbacks"] == 1 and fig["qp_solves"] == 202
+    )
+
+
+def test_no_figures_and_unmeasured_tube():
+    assert flight_figures([]) == {}
+    fig = flight_figures(_wire(ControllerStatus(axes={"lon": AxisFigures(), "lat": AxisFigures()})))
+    assert fig["tube_lon_pct"] is None and fig["tube_lon_ticks"] == 0
+
+
+def test_pool_weights_containment_by_ticks():
+    a = flight_figures(_wire(_status(100, 100)))
+    b = flight_figures(_wire(_status(0, 300, xv=2)))
+    out = pool([a, b, {}])
+    assert out["flights"] == 2
+    assert out["tube_lon_pct"] == pytest.approx(25.0) and out["tube_lon_ticks"] == 400
+    assert (
+        out["x_violations_lon"] == 2
+        and out["qp_fallbacks"] == 2
+        and out["tube_lon_worst"] == pytest.approx(2.5)
+    )
