@@ -35,7 +35,7 @@ class MissionStore:
         try:
             data = json.loads(text)
             items = [MissionItem.from_dict(d) for d in data["items"]]
-        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError, OverflowError, RecursionError) as exc:
             return f"mission file {self.path}: unreadable ({exc})"
         result, reason = check_mission(items)
         if result != mav.MAV_MISSION_ACCEPTED:

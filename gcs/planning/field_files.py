@@ -166,7 +166,10 @@ def _from_ogr(path: Path) -> list[FieldRecord]:
             ) from None
         except (DataSourceError, pyogrio.errors.DataLayerError) as exc:
             raise PlanningError(f"{_where(path)} cannot be read: {_first_line(exc)}") from None
-        geoms = shapely.from_wkb(wkb)
+        try:
+            geoms = shapely.from_wkb(wkb)
+        except shapely.errors.GEOSException as exc:
+            raise PlanningError(f"{_where(path)}: a geometry is malformed ({_first_line(exc)})") from None
         geoms = _to_wgs84(geoms, meta.get("crs"), path)
         names = [str(n) for n in meta["fields"]]
         for i, geom in enumerate(geoms):
@@ -279,11 +282,17 @@ def _from_plan(text: str, path: Path):
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise PlanningError(f"{_where(path)} is not valid JSON: {exc}") from None
-    items = (data.get("mission") or {}).get("items", []) if isinstance(data, dict) else []
+    mission = data.get("mission") if isinstance(data, dict) else None
+    items = mission.get("items") if isinstance(mission, dict) else None
     polys = []
-    for item in items:
-        if item.get("type") == "ComplexItem" and item.get("polygon"):
-            polys.append(Polygon([(p[1], p[0]) for p in item["polygon"]]))
+    for index, item in enumerate(items if isinstance(items, list) else []):
+        if isinstance(item, dict) and item.get("type") == "ComplexItem" and item.get("polygon"):
+            try:
+                polys.append(Polygon([(float(p[1]), float(p[0])) for p in item["polygon"]]))
+            except (TypeError, ValueError, IndexError, KeyError, shapely.errors.GEOSException) as exc:
+                raise PlanningError(
+                    f"{_where(path)}: mission item {index}: polygon is not [[lat, lon], ...] ({exc})"
+                ) from None
     if not polys:
         raise PlanningError(f"{_where(path)}: no survey polygon in the plan")
     return polys[0] if len(polys) == 1 else MultiPolygon(polys)

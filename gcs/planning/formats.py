@@ -106,6 +106,31 @@ def _e7(text: str, what: str, line_no: int, path) -> int:
     return it.deg_to_e7(value)
 
 
+#: MISSION_ITEM_INT's integer fields and their wire ranges (seq is renumbered, so not checked here)
+_WIRE_INTS = {
+    "frame": (0, 0xFF),
+    "command": (0, 0xFFFF),
+    "current": (0, 0xFF),
+    "autocontinue": (0, 0xFF),
+    "x": (-(2**31), 2**31 - 1),
+    "y": (-(2**31), 2**31 - 1),
+}
+_FLOAT32_MAX = 3.4028234663852886e38
+
+
+def _wire_problem(item: it.MissionItem) -> str:
+    """'' if ``item`` packs as a MISSION_ITEM_INT, else which field does not fit (x, y in deg * 1e7)."""
+    for name, (low, high) in _WIRE_INTS.items():
+        value = getattr(item, name)
+        if not low <= value <= high:
+            return f"{name} {value} is outside MISSION_ITEM_INT's [{low}, {high}]"
+    for name in ("param1", "param2", "param3", "param4", "z"):
+        value = getattr(item, name)
+        if math.isfinite(value) and abs(value) > _FLOAT32_MAX:
+            return f"{name} {value!r} is beyond a float32"
+    return ""
+
+
 def read_waypoints(path: str | Path) -> MissionFile:
     """Read a QGC WPL 110 file; a frame-0 waypoint at seq 0 is taken as home."""
     path = Path(path)
@@ -131,19 +156,21 @@ def read_waypoints(path: str | Path) -> MissionFile:
             raise PlanningError(f"{path}: line {no}: {exc}") from None
         if seq == 0 and command == 0:
             command = mav.MAV_CMD_NAV_WAYPOINT
-        rows.append(
-            it.MissionItem(
-                seq,
-                frame,
-                command,
-                current,
-                auto,
-                *params,
-                _e7(f[8], "latitude", no, path),
-                _e7(f[9], "longitude", no, path),
-                z,
-            )
+        row = it.MissionItem(
+            seq,
+            frame,
+            command,
+            current,
+            auto,
+            *params,
+            _e7(f[8], "latitude", no, path),
+            _e7(f[9], "longitude", no, path),
+            z,
         )
+        problem = _wire_problem(row)
+        if problem:
+            raise PlanningError(f"{path}: line {no}: {problem}")
+        rows.append(row)
     home = None
     if (
         rows
@@ -227,7 +254,17 @@ def plan_document(
 def _item_from_json(d: dict, index: int, path) -> it.MissionItem:
     """The item with seq = its doJumpId (QGC's own numbering, default index + 1), so that
     renumbering maps DO_JUMP targets."""
+    item = _simple_item_from_json(d, index, path)
+    problem = _wire_problem(item)
+    if problem:
+        raise PlanningError(f"{path}: mission item {index}: {problem}")
+    return item
+
+
+def _simple_item_from_json(d, index: int, path) -> it.MissionItem:
     seq = index
+    if not isinstance(d, dict):
+        raise PlanningError(f"{path}: mission item {index}: bad SimpleItem ({d!r} is not an object)")
     try:
         seq = int(d.get("doJumpId", index + 1))
         p = [math.nan if v is None else float(v) for v in d["params"]]
@@ -247,7 +284,7 @@ def _item_from_json(d: dict, index: int, path) -> it.MissionItem:
             it.deg_to_e7(p[5]) if math.isfinite(p[5]) else 0,
             p[6],
         )
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
         raise PlanningError(f"{path}: mission item {index}: bad SimpleItem ({exc})") from None
 
 
@@ -263,30 +300,60 @@ def read_plan(path: str | Path) -> MissionFile:
     if data.get("version") != PLAN_VERSION:
         raise PlanningError(f"{path}: plan version {data.get('version')!r} is not {PLAN_VERSION}")
     mission = data.get("mission") or {}
-    if mission.get("version") != MISSION_VERSION:
-        raise PlanningError(f"{path}: mission version {mission.get('version')!r} is not {MISSION_VERSION}")
+    if not isinstance(mission, dict) or mission.get("version") != MISSION_VERSION:
+        version = mission.get("version") if isinstance(mission, dict) else mission
+        raise PlanningError(f"{path}: mission version {version!r} is not {MISSION_VERSION}")
+    entries = mission.get("items", [])
+    if not isinstance(entries, list):
+        raise PlanningError(f"{path}: mission items is not a list")
     flat, polygons = [], []
-    for entry in mission.get("items", []):
-        kind = entry.get("type")
+    for index, entry in enumerate(entries):
+        kind = entry.get("type") if isinstance(entry, dict) else None
         if kind == "SimpleItem":
             flat.append(entry)
         elif kind == "ComplexItem":
-            stored = (entry.get("TransectStyleComplexItem") or {}).get("Items")
-            if stored is None:
+            transect = entry.get("TransectStyleComplexItem")
+            stored = transect.get("Items") if isinstance(transect, dict) else None
+            if not isinstance(stored, list):
                 raise PlanningError(
                     f"{path}: complex item {entry.get('complexItemType')!r} has no stored Items"
                 )
             flat += stored
             if entry.get("polygon"):
-                polygons.append([(float(a), float(b)) for a, b in entry["polygon"]])
+                polygons.append(_polygon(entry["polygon"], index, path))
         else:
-            raise PlanningError(f"{path}: unknown mission item type {kind!r}")
+            raise PlanningError(f"{path}: mission item {index}: unknown mission item type {kind!r}")
     try:
         items_ = it.renumber([_item_from_json(d, i, path) for i, d in enumerate(flat)])
     except ValueError as exc:
         raise PlanningError(f"{path}: {exc}") from None
-    home = mission.get("plannedHomePosition")
-    return MissionFile(items_, tuple(float(v) for v in home) if home else None, polygons or None)
+    return MissionFile(items_, _home(mission.get("plannedHomePosition"), path), polygons or None)
+
+
+def _polygon(points, index: int, path) -> list[tuple[float, float]]:
+    """A ComplexItem's polygon: [[lat, lon], ...] of finite numbers."""
+    try:
+        out = [(float(a), float(b)) for a, b in points]
+    except (TypeError, ValueError) as exc:
+        raise PlanningError(
+            f"{path}: mission item {index}: polygon is not [[lat, lon], ...] ({exc})"
+        ) from None
+    if not all(math.isfinite(a) and math.isfinite(b) for a, b in out):
+        raise PlanningError(f"{path}: mission item {index}: polygon has a non-finite vertex")
+    return out
+
+
+def _home(home, path) -> tuple[float, float, float] | None:
+    """plannedHomePosition: [lat, lon, alt_amsl] of finite numbers, or absent."""
+    if not home:
+        return None
+    try:
+        lat, lon, alt = (float(v) for v in home)
+    except (TypeError, ValueError):
+        raise PlanningError(f"{path}: plannedHomePosition {home!r} is not [lat, lon, alt_amsl]") from None
+    if not all(math.isfinite(v) for v in (lat, lon, alt)):
+        raise PlanningError(f"{path}: plannedHomePosition {home!r} is not finite")
+    return lat, lon, alt
 
 
 def is_waypoints_file(path: str | Path) -> bool:

@@ -151,7 +151,7 @@ def _sensor(table: dict) -> Camera | FootprintSensor:
             return cam
     except KeyError as exc:
         raise PlanningError(f"sensor table (kind {kind!r}) lacks {exc.args[0]!r}") from None
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise PlanningError(f"sensor table: {exc}") from None
     raise PlanningError(f"sensor kind {kind!r} is not 'footprint' or 'camera'")
 
@@ -171,6 +171,30 @@ _FLIGHT_KEYS = (
     "speed_type",
     "no_fly_margin_m",
 )
+
+
+_FLIGHT_TEXT = ("entry", "end", "speed_type")
+_FLIGHT_FLAGS = ("takeoff",)
+
+
+def _number(name: str, value) -> float:
+    """A TOML value that must be a finite number, as float; else a PlanningError naming it."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise PlanningError(f"{name} {value!r} is not a finite number")
+    return float(value)
+
+
+def _flight_value(key: str, value):
+    """A [flight] setting checked for its type (the ranges are checked by :func:`_check`)."""
+    if key in _FLIGHT_TEXT:
+        if not isinstance(value, str):
+            raise PlanningError(f"{key} {value!r} is not a string")
+        return value
+    if key in _FLIGHT_FLAGS:
+        if not isinstance(value, bool):
+            raise PlanningError(f"{key} {value!r} is not true or false")
+        return value
+    return _number(key, value)
 
 
 def _no_fly(tables) -> tuple:
@@ -199,6 +223,8 @@ def _no_fly(tables) -> tuple:
 
 def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML tables; relative field paths resolve from ``base_dir``."""
+    if not isinstance(data, dict):
+        raise PlanningError(f"a scenario is a table of tables, not {type(data).__name__}")
     known = {"field", "sensor", "flight", "name", "no_fly"}
     extra = set(data) - known
     if extra:
@@ -206,11 +232,16 @@ def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
             f"unknown scenario table {sorted(extra)[0]!r} (known: {', '.join(sorted(known))})"
         )
     field_t, sensor_t, flight_t = data.get("field", {}), data.get("sensor", {}), data.get("flight", {})
+    for table, value in (("field", field_t), ("sensor", sensor_t), ("flight", flight_t)):
+        if not isinstance(value, dict):
+            raise PlanningError(f"[{table}] must be a table, got {value!r}")
     unknown = set(flight_t) - set(_FLIGHT_KEYS) - {"angle_deg", "home"}
     if unknown:
         raise PlanningError(f"unknown flight setting {sorted(unknown)[0]!r}")
     path = field_t.get("path")
-    kwargs = {k: flight_t[k] for k in _FLIGHT_KEYS if k in flight_t}
+    if path is not None and not isinstance(path, str):
+        raise PlanningError(f"field path {path!r} is not a string")
+    kwargs = {k: _flight_value(k, flight_t[k]) for k in _FLIGHT_KEYS if k in flight_t}
     if "gsd_cm" in kwargs and "altitude_m" not in kwargs:
         kwargs["altitude_m"] = None
     angle = flight_t.get("angle_deg", "auto")
@@ -222,14 +253,14 @@ def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
         home = flight_t["home"]
         if not (isinstance(home, list) and len(home) == 3):
             raise PlanningError(f"home {home!r} is not [lat, lon, alt_amsl]")
-        kwargs["home"] = tuple(float(v) for v in home)
+        kwargs["home"] = tuple(_number("home", v) for v in home)
     return Scenario(
         field_path=(base_dir / path) if path else None,
         sensor=_sensor(sensor_t),
-        ground_altitude_m=float(field_t.get("ground_altitude_m", 130.0)),
-        side_overlap_pct=float(sensor_t.get("side_overlap_pct", 10.0)),
-        front_overlap_pct=float(sensor_t.get("front_overlap_pct", 10.0)),
-        min_trigger_interval_s=float(sensor_t.get("min_trigger_interval_s", 0.0)),
+        ground_altitude_m=_number("ground_altitude_m", field_t.get("ground_altitude_m", 130.0)),
+        side_overlap_pct=_number("side_overlap_pct", sensor_t.get("side_overlap_pct", 10.0)),
+        front_overlap_pct=_number("front_overlap_pct", sensor_t.get("front_overlap_pct", 10.0)),
+        min_trigger_interval_s=_number("min_trigger_interval_s", sensor_t.get("min_trigger_interval_s", 0.0)),
         name=str(data.get("name", Path(path).stem if path else "survey")),
         no_fly=_no_fly(data.get("no_fly", [])),
         field_name=None if field_t.get("name") is None else str(field_t["name"]),
