@@ -23,6 +23,10 @@ UNSUPPORTED = mav.MAV_RESULT_UNSUPPORTED
 GCS_LOSS_ACTIONS = {1: Mode.RTL, 2: Mode.LOITER}
 
 
+#: a fixed wing flies far faster than this (m/s): slower, near the ground, it is down
+REST_SPEED_MPS = 1.0
+
+
 @dataclass(frozen=True, slots=True)
 class Health:
     plant_ok: bool
@@ -56,6 +60,8 @@ class Commander:
     def __init__(self, initial_mode: Mode = Mode.MANUAL) -> None:
         self.mode = initial_mode
         self.armed = False
+        #: the aircraft hit the ground (see :meth:`check_crash`); it stays down, disarmed
+        self.crashed = False
         #: the plant counts as up on its first tick, not on a connect
         self.plant_ok = False
         self._gcs_last_s: float | None = None
@@ -68,7 +74,7 @@ class Commander:
     def arm(self, health: Health, force: bool) -> tuple[int, str]:
         if self.armed:
             return ACCEPTED, ""
-        failures = prearm_failures(health)
+        failures = prearm_failures(health) + (["crashed, on the ground"] if self.crashed else [])
         if failures and not force:
             return DENIED, "PreArm: " + ", ".join(failures)
         self.armed = True
@@ -85,6 +91,18 @@ class Commander:
         changed = mode != self.mode
         self.mode = mode
         return changed
+
+    # -- crash ---------------------------------------------------------------------------------
+    def check_crash(self, height_above_home_m: float, speed_mps: float, crash_agl_m: float) -> bool:
+        """True once, when an armed aircraft is at rest (inertial ``speed_mps`` below
+        :data:`REST_SPEED_MPS`) at or below ``crash_agl_m`` above home: the ground is flat at home
+        altitude and nothing here lands, so it has crashed (the plant puts a crashed aircraft down at
+        rest). It is disarmed now."""
+        if not self.armed or self.crashed or height_above_home_m > crash_agl_m or speed_mps >= REST_SPEED_MPS:
+            return False
+        self.crashed = True
+        self.armed = False
+        return True
 
     # -- GCS loss ------------------------------------------------------------------------------
     def gcs_heartbeat(self, wall_s: float) -> None:

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
+from autopilot.guidance import LAWS
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,6 +65,8 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("GUID_FF_GAIN", 1.5, 0.0, 3.0, "scale of the roll feed-forward on turns and orbits (-)"),
     _f("GUID_LEAD", 0.5, 0.0, 10.0, "time ahead at which turns are anticipated (s)"),
     _f("GUID_RATE_FF", 0.5, 0.0, 1.5, "scale of the field's course-rate feed-forward (-)"),
+    _i("GUID_LAW", 0, 0, len(LAWS) - 1, f"guidance law: {LAWS.describe()} (0: the one built in)"),
+    _f("GUID_FF_ROLL_MAX", 35.0, 5.0, 60.0, "wind_field: largest roll feed-forward a turn may ask (deg)"),
     _i("MIS_SKIP_HOME", 0, 0, 1, "1: under the ArduPilot identity skip seq 0 if it is a frame-0 waypoint"),
     _f("CAM_TRIGG_DIST", 0.0, 0.0, 1000.0, "camera trigger distance until a mission item sets one (m)"),
     _i("FS_GCS_ENABL", 1, 0, 1, "1: GCS heartbeat-loss failsafe on"),
@@ -76,6 +79,14 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("EST_WIND_TAU", 5.0, 0.5, 120.0, "estimator: wind estimate time constant (s)"),
     _f("SR_WALL_MAX", 50.0, 0.0, 1000.0, "cap on each stream's wall-clock rate per link (Hz, 0 none)"),
     _f("BATT_ENDURANCE", 3600.0, 60.0, 36000.0, "battery endurance when armed (s)"),
+    # the plant's ground is flat at home altitude and this SITL never lands: an armed aircraft this
+    # low has hit it
+    _f("CRASH_AGL", 0.5, 0.0, 10.0, "height above home at or below which an armed aircraft has crashed (m)"),
+    # envelope protection (autopilot/envelope.py), above the mission: airspeed > height > bank > path
+    _f("ENV_SPD_MIN", 9.0, 5.0, 20.0, "envelope: airspeed below which it recovers speed first (m/s)"),
+    _f("ENV_ROLL_MAX", 45.0, 20.0, 70.0, "envelope: bank above which the aircraft is rolled level (deg)"),
+    _f("ENV_HGT_MIN", 30.0, 0.0, 500.0, "envelope: minimum height above home outside landing (m, 0 off)"),
+    _f("ENV_HGT_MARGIN", 10.0, 1.0, 100.0, "envelope: climb above ENV_HGT_MIN a low recovery makes (m)"),
 )
 
 #: PID gain parameters -> PidGains field (autopilot.control.artifact); defaults come from the design

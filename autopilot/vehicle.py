@@ -19,6 +19,8 @@ from autopilot import commander as cmdr
 from autopilot.camera import DistanceTrigger
 from autopilot.commander import Commander, Health, PlantVerdict
 from autopilot.control.api import ActuatorCommand, Controller, Setpoint
+from autopilot.control.figures import named_values, status_text
+from autopilot.envelope import Envelope, Limits
 from autopilot.estimator import Estimate, Estimator
 from autopilot.geo import LocalFrame
 from autopilot.guidance import LAWS
@@ -38,6 +40,7 @@ from mavwire.dialect import mav
 
 RECORD_LINK = -1  # the tlog: a link without a socket and without a wall-clock rate cap
 BOARD_PERIOD_S = 0.05
+FIGURES_PERIOD_S = 10.0
 INFO, NOTICE, WARNING = mav.MAV_SEVERITY_INFO, mav.MAV_SEVERITY_NOTICE, mav.MAV_SEVERITY_WARNING
 
 
@@ -65,6 +68,25 @@ class QpFallbackReport:
         if first or status.qp_fallbacks % 100 == 0:
             return f"QP fallback: {status.qp_fallbacks} of {status.qp_solves} solves"
         return None
+
+
+class FiguresReport:
+    """When to put the controller's measured figures on the wire (autopilot.control.figures): every
+    FIGURES_PERIOD_S of HIL time while armed, so a flight that never completes still reports, and once
+    when the mission completes."""
+
+    def __init__(self) -> None:
+        self._next_s = FIGURES_PERIOD_S
+        self._completed = False
+
+    def due(self, time_s: float, mission_complete: bool) -> bool:
+        if mission_complete and not self._completed:
+            self._completed = True
+            return True
+        if time_s >= self._next_s:
+            self._next_s = time_s + FIGURES_PERIOD_S
+            return True
+        return False
 
 
 class Vehicle:
@@ -97,7 +119,9 @@ class Vehicle:
         self.camera = DistanceTrigger()
         self.camera.set_distance(params["CAM_TRIGG_DIST"])
         self.navigator = Navigator(params, self.camera, identity)
-        self.guidance = LAWS[guidance](params)
+        self._built_law = guidance
+        self.guidance = self._law()
+        self.envelope = Envelope()
         self.streams = {link: tm.StreamSet() for link in self.links}
         self._outbox: list[Out] = []
         self._after_ack: list = []  # replies to the command being answered, sent after its ack
@@ -113,6 +137,7 @@ class Vehicle:
         self._ticks = 0
         self._armed_time_s = 0.0
         self._qp_report = QpFallbackReport()
+        self._figures_report = FiguresReport()
         self._controller_dirty = False
         self._plant_connected = False
         self._pending_usec: int | None = None  # tick received, not yet answered
@@ -252,8 +277,15 @@ class Vehicle:
         self.send(tm.build(tm.HEARTBEAT, self.snapshot()))
 
     # ================================================================ parameters
+    def _law(self):
+        """The guidance law GUID_LAW names (0: the one the vehicle was built with)."""
+        code = int(self.params["GUID_LAW"])
+        return LAWS[self._built_law if code == 0 else LAWS.name_of(code)](self.params)
+
     def _param_changed(self, name: str) -> None:
-        if name in CONTROL_PARAMS:
+        if name == "GUID_LAW":
+            self.guidance = self._law()
+        elif name in CONTROL_PARAMS:
             self._controller_dirty = True
         elif name == "CAM_TRIGG_DIST":
             self.camera.set_distance(self.params[name])
@@ -306,7 +338,21 @@ class Vehicle:
         self.estimate = self.estimator.update(sample, self.frame)
         self.time_s = sample.time_s
         self._pending_usec = tick.time_usec
+        state = self.estimate.state
+        speed = math.sqrt(sum(v * v for v in state.velocity_ned_mps))
+        if self.commander.check_crash(state.altitude_m, speed, self.params["CRASH_AGL"]):
+            self._report_crash()
         return self._drain()
+
+    def _report_crash(self) -> None:
+        e = self.estimate
+        s = e.state
+        self.statustext(
+            f"CRASH t={self.time_s:.1f}s {e.lat_deg:.5f},{e.lon_deg:.5f} N{s.north_m:.0f} E{s.east_m:.0f}",
+            mav.MAV_SEVERITY_CRITICAL,
+        )
+        self.statustext("disarmed: on the ground", WARNING)
+        self.heartbeat_now()
 
     def guide(self) -> None:
         """The navigation/guidance half of a board tick (runs every GUID_PERIOD)."""
@@ -334,9 +380,20 @@ class Vehicle:
         text = self._qp_report.text(self.controller.status)
         if text:
             self.statustext(text, WARNING)
+        if self._figures_report.due(state.time_s, self.mission_complete):
+            self._send_figures()
         answer = actuator_msg(command, self._pending_usec, self.base_mode())
         self._pending_usec = None
         return answer, self._drain()
+
+    def _send_figures(self) -> None:
+        """The controller's figures: NAMED_VALUE_FLOAT each, and one status text at mission end."""
+        status = self.controller.status
+        boot_ms = int(self.time_s * 1e3)
+        for name, value in named_values(status):
+            self.send(mav.MAVLink_named_value_float_message(boot_ms, name.encode("ascii"), value))
+        if self.mission_complete:
+            self.statustext(status_text(status), INFO)
 
     def _guide(self) -> None:
         step = self.navigator.step(self.commander.mode, self.estimate)
@@ -350,7 +407,10 @@ class Vehicle:
         airspeed = self.navigator.airspeed_mps
         speed = math.hypot(s.velocity_ned_mps[0], s.velocity_ned_mps[1])
         g = self.guidance.follow(target.path, (s.north_m, s.east_m), speed, s.course_rad)
-        self._setpoint = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad)
+        wanted = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad)
+        self._setpoint, texts = self.envelope.protect(s, wanted, Limits.from_params(self.params))
+        for text in texts:
+            self.statustext(text, WARNING)
         self.nav = tm.NavStatus(
             g.roll_ff_rad,
             0.0,
@@ -435,6 +495,7 @@ class Vehicle:
             identity=self.identity,
             mode=self.commander.mode,
             armed=self.commander.armed,
+            crashed=self.commander.crashed,
             estimate=self.estimate,
             home=home,
             gps=self.gps,

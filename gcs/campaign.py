@@ -40,14 +40,17 @@ def _executor(stack: ExitStack, jobs: int, scheduler: str | None) -> Executor:
 
 
 def one_run(items: list, survey, seed: int, s: Settings, max_sim_s: float) -> dict:
-    """Fly one seed in-process with ``s`` and return its summary (with the seed, without per-lane rows)."""
+    """Fly one seed in-process with ``s`` and return its summary (with the seed and the crash, if any;
+    without per-lane rows)."""
     from gcs.report import analyse, extract
+    from gcs.runner.crash import find_crash
     from gcs.runner.in_process import fly_in_process
 
     sil = fly_in_process(s, items, max_sim_s, seed=seed)
     summary = analyse(extract(sil.messages), survey).summary
     summary.pop("per_lane")
-    return {"seed": seed, **summary}
+    crash = find_crash(sil.messages)
+    return {"seed": seed, **summary, "crashed": crash.as_dict() if crash else None}
 
 
 def _runs_and_jobs(args) -> tuple[int, int]:

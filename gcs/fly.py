@@ -26,6 +26,7 @@ from rich.console import Console
 
 from gcs.report.table import print_summary
 from gcs.runner import session
+from gcs.runner.crash import find_crash
 from gcs.runner.hil import run_flight
 from gcs.runner.settings import parser, settings_from
 from gcs.tlog import read_tlog
@@ -56,6 +57,7 @@ def main(argv: list[str]) -> int:
     onboard = out / "vehicle.tlog"
     use_onboard = onboard.is_file() and onboard.stat().st_size > 0
     messages = list(read_tlog(onboard)) if use_onboard else run.messages
+    crash = find_crash(messages) or find_crash(run.messages)
     flown = session.summarise(messages, source, out, f"{PROG} ({s.controller}, seed {s.seed})")
     if flown is None:
         return 1
@@ -67,6 +69,7 @@ def main(argv: list[str]) -> int:
     }
     result = {
         **summary,
+        "crashed": crash.as_dict() if crash else None,
         **extra,
         "out": str(out),
         "tlog": str(onboard if use_onboard else run.tlog),
@@ -99,4 +102,4 @@ def main(argv: list[str]) -> int:
             console,
         )
         console.print(f"report written to {out}  (replay: cropwing replay {run.tlog})")
-    return 0 if summary["mission_complete"] and not run.error else 1
+    return 0 if summary["mission_complete"] and not run.error and crash is None else 1

@@ -53,7 +53,8 @@ def _gcs_heartbeat():
 
 class CoreDriver:
     """The autopilot's vehicle core, configured like `cropwing autopilot --controller C --seed S
-    --set ... [--artifact FILE]` (``artifact``: a path, or None for the shipped design), with the
+    --set ... [--artifact FILE] [--airframe A]` (``artifact``: a path, or None for the shipped design of
+    ``airframe``; a ``.toml`` airframe path has none and flies the default design), with the
     mission uploaded, AUTO set and armed the way `cropwing fly` does it.
 
     Feed it the plant's tick bytes with :meth:`tick`; it returns the HIL_ACTUATOR_CONTROLS the
@@ -68,6 +69,7 @@ class CoreDriver:
         seed: int = 1,
         sets: dict | None = None,
         artifact: str | Path | None = None,
+        airframe: str = "mh850",
     ):
         from autopilot.build import VehicleConfig, build_vehicle
         from autopilot.mavlink.plant import TickAssembler
@@ -77,6 +79,7 @@ class CoreDriver:
             artifact=Path(artifact) if artifact is not None else None,
             seed=seed,
             sets=dict(sets or {}),
+            **({} if airframe.endswith(".toml") else {"airframe": airframe}),
         )
         self.vehicle = build_vehicle(config)
         self.items = list(items)
@@ -184,6 +187,7 @@ class SilResult:
     roll: list[float] = field(default_factory=list)
     messages: list = field(default_factory=list)
     complete: bool = False
+    crash: object | None = None  # the plant's sim.plant.Crash record, when the flight ended in one
 
 
 def run_sil(
@@ -201,22 +205,25 @@ def run_sil(
     artifact: str | Path | None = None,
     max_sim_s: float = 900.0,
     on_tick: Callable[[float], None] | None = None,
+    home: tuple[float, float, float] | None = None,
 ) -> SilResult:
-    """Fly ``items`` (objects with MISSION_ITEM_INT fields) in-process until the mission completes or
-    ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back that many board
-    ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses). ``artifact``: a design
-    artifact file the autopilot core flies instead of the shipped one."""
+    """Fly ``items`` (objects with MISSION_ITEM_INT fields) in-process until the mission completes, the
+    plant crashes, or ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back
+    that many board ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses).
+    ``artifact``: a design artifact file the autopilot core flies instead of the shipped one. ``home``:
+    (lat deg, lon deg, ground alt m AMSL) where the plant starts (None: the sim's default home)."""
     from autopilot.estimator import quat_to_euler
     from sim.airframe import load_airframe
     from sim.hil import Lockstep
     from sim.plant import Plant, PlantConfig
 
-    plant = Plant(
-        load_airframe(airframe),
-        PlantConfig(seed=seed, wind_ned=wind, turbulence=turbulence, disturbance=disturbance, spread=spread),
+    where = {} if home is None else {"home": home}
+    config = PlantConfig(
+        seed=seed, wind_ned=wind, turbulence=turbulence, disturbance=disturbance, spread=spread, **where
     )
+    plant = Plant(load_airframe(airframe), config)
     lockstep = Lockstep(plant, BOARD_PERIOD_S)
-    driver = CoreDriver(items, controller, seed, sets, artifact)
+    driver = CoreDriver(items, controller, seed, sets, artifact, airframe)
     lockstep.feed(driver.ap.bytes(mavlink.MAVLink_heartbeat_message(1, 3, 0, 0, 3, 3)))
     driver.start(lockstep.make_tick())
     line = DelayLine(delay_ticks)
@@ -230,8 +237,9 @@ def run_sil(
         result.roll.append(quat_to_euler(driver.truth.q)[0])
         if on_tick:
             on_tick(now)
-        if driver.mission_complete or now >= max_sim_s:
+        if driver.mission_complete or plant.crash is not None or now >= max_sim_s:
             result.complete = driver.mission_complete
+            result.crash = plant.crash
             return result
         answer = driver.answer()
         answer.controls = line.push(list(answer.controls))

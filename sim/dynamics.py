@@ -358,8 +358,9 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
     slewed at no more than the rate limit; wind: steady NED wind (3, m/s); w20_mps: wind speed at 20 ft
     for Dryden turbulence (0 = off); gust_state (5) and gust (3, body m/s): the turbulence filter,
     updated; noise: (n_steps, 3) standard normals driving it; aux: forces() aux at the final state.
-    Returns False if the aircraft reached the ground (p_d >= 0) or the state stopped being finite: then
-    ``x`` is the last good state put on the ground at rest.
+    Returns the number of steps completed: fewer than ``n_steps`` when the aircraft reached the ground
+    (p_d >= 0) or the state stopped being finite in the next step; ``x`` is then the last good state
+    (still finite and above the ground), for the caller to record and put down.
     """
     k1 = np.empty(N_STATE)
     k2 = np.empty(N_STATE)
@@ -373,7 +374,7 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
     c_l = min(max(cmd[1], -lim), lim)
     surf[2] = min(max(cmd[2], 0.0), 1.0)
     prev = np.empty(N_STATE)
-    ok = True
+    done = n_steps
     for k in range(n_steps):
         prev[:] = x
         surf[0] += min(max(c_r - surf[0], -slew), slew)
@@ -415,17 +416,14 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
                 finite = False
         if not finite or x[2] >= 0.0:
             x[:] = prev
-            x[2] = 0.0
-            x[3:6] = 0.0
-            x[10:13] = 0.0
-            ok = False
+            done = k
             break
         if w20_mps > 0.0:
             dryden_step(gust_state, v_mean, -x[2], w20_mps, h, noise[k, 0], noise[k, 1], noise[k, 2])
     de = 0.5 * (surf[0] + surf[1])
     da = 0.5 * (surf[0] - surf[1])
     forces(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], gust[0], gust[1], gust[2], fm, aux)
-    return ok
+    return done
 
 
 @njit(cache=True)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import select
 import socket
+import struct
 import sys
 import time
 from dataclasses import dataclass, field
@@ -86,7 +87,21 @@ class Lockstep:
         self.started = False
 
     def make_tick(self) -> bytes:
-        """Encode the current plant sample as this tick's bytes (also kept in ``tick_bytes``)."""
+        """Encode the current plant sample as this tick's bytes (also kept in ``tick_bytes``).
+
+        A state that does not fit the HIL messages (a value beyond a field's range) is no state an
+        aircraft flies in: the plant records it as a crash and the tick carries the grounded state."""
+        try:
+            data = self._encode()
+        except (struct.error, OverflowError, ValueError) as exc:
+            self.plant.declare_crash(f"state beyond the HIL message range ({exc})")
+            data = self._encode()
+        self.tick_bytes = data
+        self.tick_usec = self.plant.truth.time_usec
+        self.stats.ticks += 1
+        return data
+
+    def _encode(self) -> bytes:
         enc = self._enc
         t, s = self.plant.truth, self.plant.sensors
         usec = t.time_usec
@@ -162,10 +177,7 @@ class Lockstep:
                 ),
             )
         )
-        self.tick_bytes = b"".join(out)
-        self.tick_usec = usec
-        self.stats.ticks += 1
-        return self.tick_bytes
+        return b"".join(out)
 
     def feed(self, data: bytes) -> bool:
         """Parse incoming bytes; returns True when the current tick has been answered (the plant has
@@ -374,6 +386,7 @@ def serve(
 
 def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, resend_s, stop) -> str:
     plant = core.plant
+    crash_told = plant.crash is not None
     pending = False  # a tick is out and unanswered
     last_activity = time.monotonic()
     while not stop():
@@ -382,7 +395,12 @@ def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, res
                 return "done"
             pacer.wait(plant.truth.time_s, stop)
             fresh = core.tick_usec == plant.truth.time_usec
-            if not endpoint.send(core.tick_bytes if fresh else core.make_tick()):
+            data = core.tick_bytes if fresh else core.make_tick()
+            if plant.crash is not None and not crash_told:
+                # the flight is over; the link stays up, serving the aircraft where it came down
+                print(f"sim: {plant.crash.describe()}", file=sys.stderr, flush=True)
+                crash_told = True
+            if not endpoint.send(data):
                 return "disconnected"
             pending, last_activity = True, time.monotonic()
         wait = min(0.2, max(0.0, last_activity + resend_s - time.monotonic()))

@@ -55,11 +55,16 @@ KNOT = 0.514444
 TURBULENCE_W20 = {"none": 0.0, "light": 15 * KNOT, "moderate": 30 * KNOT, "severe": 45 * KNOT}
 
 
+#: decimals of a degree a home is given to (1e-9 deg: 0.1 mm), so a home that went through a plan
+#: file or a planner's local frame and back is the same number the sim starts from
+HOME_DECIMALS = 9
+
+
 def _field_corner() -> tuple[float, float, float]:
     """The south-west corner of the paper's field: 100 m west and 75 m south of its centre, 130 m AMSL."""
     centre = LocalFrame(45 + 22 / 60 + 22.2 / 3600, 8 + 17 / 60 + 34.3 / 3600, 130.0)
     lat, lon, _ = centre.to_geodetic(-75.0, -100.0, 0.0)
-    return (lat, lon, 130.0)
+    return (round(lat, HOME_DECIMALS), round(lon, HOME_DECIMALS), 130.0)
 
 
 DEFAULT_HOME = _field_corner()
@@ -182,6 +187,37 @@ class Truth:
     crashed: bool = False
 
 
+@dataclass(frozen=True)
+class Crash:
+    """Where and how the aircraft came down: HIL time (s), position (deg, m north/east of home),
+    airspeed, ground speed and descent rate (m/s, positive down) in the last good state before
+    contact, and the cause (``ground contact`` or why the state could not be flown on)."""
+
+    time_s: float
+    lat_deg: float
+    lon_deg: float
+    north_m: float
+    east_m: float
+    airspeed_mps: float
+    ground_speed_mps: float
+    descent_mps: float
+    cause: str
+
+    def describe(self) -> str:
+        """One line for a log: time, position, speeds."""
+        return (
+            f"CRASH at t={self.time_s:.2f} s: {self.cause} at {self.lat_deg:.6f}, {self.lon_deg:.6f} "
+            f"({self.north_m:.1f} m N, {self.east_m:.1f} m E of home), airspeed {self.airspeed_mps:.1f} m/s, "
+            f"ground speed {self.ground_speed_mps:.1f} m/s, descending {self.descent_mps:.1f} m/s"
+        )
+
+
+#: beyond this distance from home (m) a state counts as numerically broken (and cannot be put down)
+_FAR_M = 1.0e6
+#: a failed step from below this height (m) touched the ground (one 0.01 s step at 200 m/s descent)
+_CONTACT_BAND_M = 2.0
+
+
 @dataclass
 class _Streams:
     spread: np.random.Generator
@@ -237,6 +273,7 @@ class Plant:
         self._no_noise = np.zeros((1, 3))
         self._steps = 0
         self._crashed = False
+        self.crash: Crash | None = None
         self._obs = np.zeros(T_SIZE)
         self._sensor_model = SensorModel(self._rng.sensors)
         self._update_aux()
@@ -296,7 +333,39 @@ class Plant:
         )
         return self._truth
 
+    def declare_crash(self, cause: str) -> None:
+        """End the flight here (the state cannot be carried on, say it does not fit a HIL message):
+        record it as a crash at the current time and put the aircraft down at rest. Idempotent."""
+        if self._crashed:
+            return
+        self._record_crash(self._truth, cause)
+        self._ground()
+        self._truth = self._make_truth()
+        self._sensors = self._sensor_model.sample(
+            self._x, self._aux, self._truth, self._alt_amsl(), gps_due=True
+        )
+
     # ---- internals ----------------------------------------------------------------------------
+    def _record_crash(self, t: Truth, cause: str) -> None:
+        vn, ve, vd = t.velocity_ned_mps
+        self.crash = Crash(
+            t.time_s, t.lat_deg, t.lon_deg, t.north_m, t.east_m, t.airspeed_mps, math.hypot(vn, ve), vd, cause
+        )
+        self._crashed = True
+
+    def _ground(self) -> None:
+        """Put the aircraft on the ground at rest where it came down (home if that is no place)."""
+        x = self._x
+        if not all(math.isfinite(v) and abs(v) < _FAR_M for v in x[0:2]):
+            x[0:2] = 0.0
+        if not all(math.isfinite(v) for v in x[6:10]) or abs(float(np.dot(x[6:10], x[6:10])) - 1.0) > 0.1:
+            x[6:10] = (1.0, 0.0, 0.0, 0.0)
+        x[2] = 0.0
+        x[3:6] = 0.0
+        x[10:13] = 0.0
+        self._gust[:] = 0.0
+        self._update_aux()
+
     def _alt_amsl(self) -> float:
         return self._alt_ref - self._x[2]
 
@@ -305,7 +374,7 @@ class Plant:
             self._steps += n
             return
         noise = self._rng.turbulence.standard_normal((n, 3)) if self._w20 > 0 else self._no_noise
-        ok = dyn.integrate(
+        done = dyn.integrate(
             self._x,
             self._surf,
             self._cmd,
@@ -320,11 +389,20 @@ class Plant:
             DT,
             self._aux,
         )
-        self._steps += n
-        if not ok:
-            # ground contact (or a numerically broken state): the aircraft stays where it came down
-            self._crashed = True
+        if done < n:
+            # ground contact (or a numerically broken state) in step done + 1: record the last good
+            # state at that time, then the aircraft stays where it came down
+            self._steps += done + 1
             self._update_aux()
+            contact = self._make_truth()
+            # the last good state is within one step of where the next one failed: near the ground
+            # it was contact, higher up the state stopped being finite
+            near_ground = -self._x[2] < _CONTACT_BAND_M
+            self._record_crash(contact, "ground contact" if near_ground else "state no longer finite")
+            self._ground()
+            self._steps += n - done - 1
+        else:
+            self._steps += n
 
     def _update_aux(self) -> None:
         fm = np.empty(6)

@@ -9,9 +9,11 @@ from __future__ import annotations
 from autopilot.guidance.base import GuidanceLaw, GuidanceOutput, PathTarget
 from autopilot.guidance.paths import Line, Orbit
 from autopilot.guidance.vector_field import VectorField
+from autopilot.guidance.wind_field import GroundSpeedField
 from autopilot.registry import Registry
 
 LAWS: Registry = Registry("guidance law")
 LAWS.register("vector_field", VectorField)
+LAWS.register("wind_field", GroundSpeedField)
 
 __all__ = ["LAWS", "GuidanceLaw", "GuidanceOutput", "Line", "Orbit", "PathTarget"]

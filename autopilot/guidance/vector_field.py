@@ -112,6 +112,15 @@ def follow_orbit(
     return GuidanceOutput(course, roll_ff, error, abs(error), bearing)
 
 
+def follow_path(
+    path: Line | Orbit, p: tuple[float, float], speed_mps: float, course_rad: float, gains: GuidanceGains
+) -> GuidanceOutput:
+    """:func:`follow_orbit` or :func:`follow_line`, whichever ``path`` is."""
+    if isinstance(path, Orbit):
+        return follow_orbit(path, p, speed_mps, gains, course_rad)
+    return follow_line(path, p, gains, speed_mps, course_rad)
+
+
 def gains_from_params(params) -> GuidanceGains:
     """The GUID_* parameters (angles in degrees there) as vector-field gains."""
     return GuidanceGains(
@@ -133,7 +142,4 @@ class VectorField:
     def follow(
         self, path: Line | Orbit, p: tuple[float, float], speed_mps: float, course_rad: float
     ) -> GuidanceOutput:
-        gains = gains_from_params(self._params)
-        if isinstance(path, Orbit):
-            return follow_orbit(path, p, speed_mps, gains, course_rad)
-        return follow_line(path, p, gains, speed_mps, course_rad)
+        return follow_path(path, p, speed_mps, course_rad, gains_from_params(self._params))

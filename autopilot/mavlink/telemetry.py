@@ -177,6 +177,15 @@ class Snapshot:
     battery_remaining: float = 1.0
     wall_unix_s: float = 0.0
     hil: bool = True
+    crashed: bool = False  # down on the ground after a crash (landed state ON_GROUND)
+
+
+def landed_state(snap: Snapshot) -> int:
+    """MAV_LANDED_STATE: on the ground after a crash, in the air once there is an estimate (this SITL
+    starts airborne), undefined before."""
+    if snap.crashed:
+        return mav.MAV_LANDED_STATE_ON_GROUND
+    return mav.MAV_LANDED_STATE_IN_AIR if snap.estimate is not None else mav.MAV_LANDED_STATE_UNDEFINED
 
 
 def base_mode(snap: Snapshot) -> int:
@@ -262,7 +271,7 @@ def build(msg_id: int, snap: Snapshot):
             int(snap.time_s * 1e6),
         )
     if msg_id == EXTENDED_SYS_STATE:
-        return mav.MAVLink_extended_sys_state_message(0, 2 if est is not None else 0)
+        return mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED, landed_state(snap))
     if msg_id == MISSION_CURRENT:
         total = snap.mission_total if snap.mission_total > 0 else 0xFFFF
         return mav.MAVLink_mission_current_message(

@@ -19,6 +19,7 @@ import numpy as np
 
 from gcs.planning.camera import Camera
 from gcs.report import mission_geometry as mg
+from gcs.report import tube
 from gcs.report.coverage import CoverageResult, FieldOfView, coverage, footprint, required_multiplicity
 from gcs.report.geometry import cross_track, to_en
 from gcs.report.telemetry import Flight
@@ -182,6 +183,7 @@ def analyse(
         "coverage_any_pct": _r(100 * cov.fraction_any, 2) if cov else None,
         "coverage_k": cov.k if cov else None,
         "max_surface_deg": _r(surf, 2),
+        **tube.figures(flight.named_values),
         "per_lane": per_lane,
     }
     return Analysis(

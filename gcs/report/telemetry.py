@@ -82,6 +82,16 @@ class Flight:
     mission: list[MissionItem]
     start_t: float | None
     end_t: float | None
+    #: the last NAMED_VALUE_FLOAT value of each name the vehicle sent (the controller's figures)
+    named_values: dict[str, float] = field(default_factory=dict)
+
+
+def named_value_name(msg) -> str:
+    """A NAMED_VALUE_FLOAT's name as text (pymavlink gives bytes or str, NUL-padded)."""
+    name = msg.name
+    if isinstance(name, bytes):
+        name = name.decode("ascii", "replace")
+    return name.rstrip("\x00")
 
 
 def _is_vehicle_heartbeat(msg) -> bool:
@@ -126,6 +136,7 @@ def extract(messages) -> Flight:
     start_t = end_t = None
     last_state = None
     seq = -1
+    named: dict[str, float] = {}
     for msg in messages:
         kind = msg.get_type()
         src = msg.get_srcSystem()
@@ -197,6 +208,8 @@ def extract(messages) -> Flight:
             )
         elif kind == "CAMERA_TRIGGER":
             trigger_times.append(now)
+        elif kind == "NAMED_VALUE_FLOAT":
+            named[named_value_name(msg)] = float(msg.value)
         elif kind == "SERVO_OUTPUT_RAW":
             act.add(
                 now,
@@ -226,6 +239,7 @@ def extract(messages) -> Flight:
         traffic.complete,
         start_t,
         end_t,
+        named,
     )
 
 

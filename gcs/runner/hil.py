@@ -20,6 +20,7 @@ from gcs.client import Vehicle, VehicleError
 from gcs.client.mission_transfer import TransferFailed
 from gcs.delay import DelayProxy, ticks_for
 from gcs.processes import ChildFailed, Children, cropwing_argv
+from gcs.runner.crash import CrashWatch
 from gcs.runner.settings import Settings
 
 #: sim-time budget of a flight: this many times the planned mission time, plus a margin (s)
@@ -34,26 +35,21 @@ def budget_s(planned_s: float) -> float:
 
 
 def sim_argv(s: Settings) -> list[str]:
-    """`cropwing sim` for ``s``, listening on a free loopback TCP port it prints."""
-    return cropwing_argv(
-        "sim",
-        "--listen",
-        "tcp:127.0.0.1:0",
-        "--airframe",
-        s.airframe,
-        "--speed",
-        "max" if s.speed is None else repr(s.speed),
-        "--seed",
-        str(s.seed),
-        "--wind",
-        ",".join(repr(w) for w in s.wind),
-        "--turbulence",
-        s.turbulence,
-        "--disturbance",
-        s.disturbance,
-        "--spread",
-        repr(s.spread),
-    )
+    """`cropwing sim` for ``s``, listening on a free loopback TCP port it prints. Values go as
+    ``--opt=value``, so a negative one is not taken for an option."""
+    options = {
+        "listen": "tcp:127.0.0.1:0",
+        "airframe": s.airframe,
+        "speed": "max" if s.speed is None else repr(s.speed),
+        "seed": str(s.seed),
+        "wind": ",".join(repr(w) for w in s.wind),
+        "turbulence": s.turbulence,
+        "disturbance": s.disturbance,
+        "spread": repr(s.spread),
+    }
+    if s.home is not None:
+        options["home"] = ",".join(repr(v) for v in s.home)
+    return cropwing_argv("sim", *(f"--{name}={value}" for name, value in options.items()))
 
 
 def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list[str]:
@@ -78,6 +74,9 @@ def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list
         "--tlog",
         str(out / "vehicle.tlog"),
     )
+    if not s.airframe.endswith(".toml"):
+        # the autopilot flies the named airframe's design; a custom .toml airframe has none shipped
+        argv += ["--airframe", s.airframe]
     for name, value in {**s.choice_params(), **s.params}.items():
         argv += ["--set", f"{name}={value!r}"]
     if s.artifact is not None:
@@ -88,12 +87,17 @@ def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list
 @dataclass
 class FlightRun:
     """What one flight produced: the GCS link's messages in order, wall time (s), the GCS link's tlog,
-    and why it failed (None when the mission completed)."""
+    why it failed (None when the mission completed), and whether it ended in a crash."""
 
     messages: list
     wall_s: float
     tlog: Path
     error: str | None = None
+    crashed: bool = False
+
+
+class Crashed(VehicleError):
+    """The vehicle reported a crash: the flight is over."""
 
 
 def run_flight(
@@ -112,6 +116,9 @@ def run_flight(
     error = None
     proxy = None
     vehicle = Vehicle("udpin:127.0.0.1:0", tlog=str(tlog), record=record)
+    watch = CrashWatch()
+    vehicle.add_listener(watch.see)
+    crashed = False
     try:
         with Children() as children:
             sim = children.start("sim", sim_argv(s), out / "sim.log")
@@ -131,6 +138,7 @@ def run_flight(
             vehicle.arm()
             _follow(
                 vehicle,
+                watch,
                 children,
                 len(items),
                 s.timeout_s - (time.monotonic() - start),
@@ -139,16 +147,17 @@ def run_flight(
                 label,
             )
     except (VehicleError, TransferFailed, ChildFailed, OSError) as exc:
-        error = str(exc)
+        error, crashed = str(exc), isinstance(exc, Crashed)
     finally:
         vehicle.close()
         if proxy is not None:
             proxy.close()
-    return FlightRun(record, time.monotonic() - start, tlog, error)
+    return FlightRun(record, time.monotonic() - start, tlog, error, crashed)
 
 
 def _follow(
     vehicle: Vehicle,
+    watch: CrashWatch,
     children: Children,
     total: int,
     timeout_s: float,
@@ -157,7 +166,7 @@ def _follow(
     label: str,
 ) -> None:
     """Progress bar until MISSION_CURRENT reports COMPLETE; checks the children stay alive and the
-    flight within its wall-clock timeout and sim-time budget (s)."""
+    flight within its wall-clock timeout and sim-time budget (s); a crash ends it at once."""
     end = time.monotonic() + timeout_s
     columns = [
         TextColumn("[bold]{task.description}"),
@@ -170,6 +179,8 @@ def _follow(
     with Progress(*columns, console=console, transient=False) as progress:
         task = progress.add_task(label, total=max(total - 1, 1), sim_t=0.0, cte=0.0)
         while not vehicle.progress.finished:
+            if watch.crash is not None:
+                raise Crashed(watch.crash.describe())
             if time.monotonic() > end:
                 raise VehicleError(
                     f"mission not complete within the timeout (at item {vehicle.progress.current})"

@@ -24,4 +24,5 @@ def fly_in_process(s: Settings, items: list, max_sim_s: float, seed: int | None 
         turbulence=s.turbulence,
         artifact=s.artifact,
         max_sim_s=max_sim_s,
+        home=s.home,
     )

@@ -14,22 +14,23 @@ from gcs.mission_source import MissionSource
 from gcs.planning.errors import PlanningError
 from gcs.processes import terminate_on_sigterm
 from gcs.report import Analysis, Flight, analyse, extract, survey_file, write_report
-from gcs.runner.settings import Settings
+from gcs.runner.settings import Settings, with_home
 
 
 def start(prog: str, checked_settings: Callable[[], Settings]) -> tuple[Settings, MissionSource] | None:
     """The settings (``checked_settings()``, which raises BadInput on bad input) and the mission to
-    fly with them (a field planned now, or a plan file); None after printing a one-line error naming
+    fly with them (a field planned now, or a plan file; the flight starts at its home unless --home
+    says otherwise); None after printing a one-line error naming
     the bad input (the caller exits 2). From here on SIGTERM and SIGHUP end the command through its
     cleanup, so no child outlives it."""
     try:
         s = checked_settings()
-        source = mission_source.load(s.target, s.scenario)
+        source = mission_source.load(s.target, s.scenario, s.field_name)
     except (BadInput, PlanningError) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return None
     terminate_on_sigterm()
-    return s, source
+    return with_home(s, source.home), source
 
 
 def write_mission_files(source: MissionSource, out: Path) -> None:

@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from autopilot.control.artifact import artifact_path
 from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
 from gcs.inputs import BadInput, choice, number, parameter_settings
 
+#: decimals of a degree a home is given to (the sim's own default home is given so, sim/plant.py)
+HOME_DECIMALS = 9
 #: the sim's choices (`cropwing sim --help`)
 AIRFRAMES = ("mh850", "zagi", "aerosonde")
 TURBULENCE = ("none", "light", "moderate", "severe")
@@ -48,6 +51,11 @@ class Settings:
     hil_delay_s: float = 0.0
     #: a design artifact file the autopilot flies instead of the shipped one (`cropwing compare`'s retune)
     artifact: Path | None = None
+    #: where the flight starts, (lat deg, lon deg, ground alt m AMSL): ``--home``, else the home of what
+    #: is flown (:func:`with_home`); None = the sim's own default
+    home: tuple[float, float, float] | None = None
+    #: which field of a file holding several (name or attribute value, ``KEY=VALUE``); None = the only one
+    field_name: str | None = None
 
     def choice_params(self) -> dict[str, int]:
         """The autopilot parameters that select the chosen variant, backend and weights (by number)."""
@@ -66,7 +74,13 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
         "target",
         nargs="?",
         metavar="FIELD|PLAN",
-        help="field (GeoJSON/KML/WKT) to plan, or a .plan/.waypoints to fly (default: the paper's)",
+        help="field file to plan (GeoJSON, KML, WKT, Shapefile, GeoPackage, ISOXML TaskData), or a "
+        ".plan / .waypoints / QGC WPL .txt mission to fly (default: the paper's field)",
+    )
+    p.add_argument(
+        "--field",
+        metavar="NAME",
+        help="the field to fly when the file holds several (its name or an attribute value, KEY=VALUE)",
     )
     p.add_argument(
         "--scenario", metavar="FILE", help="scenario TOML (sensor, altitude, speeds); default the paper's"
@@ -82,7 +96,18 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
     p.add_argument(
         "--weights", help=f"design weight set: {'|'.join(WEIGHTS.names)} (default: the autopilot's)"
     )
-    p.add_argument("--wind", default="0,0,0", metavar="N,E,D", help="steady wind, m/s NED (default 0,0,0)")
+    p.add_argument(
+        "--wind",
+        default="0,0,0",
+        metavar="N,E,D",
+        help="steady wind, m/s NED, the way the air moves (default 0,0,0; negative: --wind=-4,2,0)",
+    )
+    p.add_argument(
+        "--home",
+        metavar="LAT,LON,ALT",
+        help="start here: deg, deg, ground m AMSL (default: the home of the field or plan flown; "
+        "south or west: --home=-33.9,-70.6,500)",
+    )
     p.add_argument("--turbulence", default="none", help=f"{'|'.join(TURBULENCE)} (default none)")
     p.add_argument(
         "--disturbance", default="paper", help=f"{'|'.join(DISTURBANCES)}: additive W (default paper)"
@@ -134,10 +159,16 @@ def settings_from(args: argparse.Namespace, now: time.struct_time, command: str 
         raise BadInput(
             f"--airframe {args.airframe!r} is neither {', '.join(AIRFRAMES)} nor an existing .toml"
         )
+    if args.airframe in AIRFRAMES and not artifact_path(args.airframe).is_file():
+        raise BadInput(
+            f"--airframe {args.airframe}: no controller design ships for it "
+            "(`cropwing design --airframe` says why)"
+        )
     for path, name in ((args.target, "FIELD|PLAN"), (args.scenario, "--scenario")):
         if path is not None and not Path(path).is_file():
             raise BadInput(f"{name} file {path!r} does not exist")
     params = parameter_settings(args.set)
+    home = parse_home(args.home) if args.home is not None else None
     out = Path(args.out) if args.out else Path("flights") / time.strftime(f"{command}-%Y%m%d-%H%M%S", now)
     return Settings(
         args.target,
@@ -157,4 +188,27 @@ def settings_from(args: argparse.Namespace, now: time.struct_time, command: str 
         timeout,
         args.json,
         params,
+        home=home,
+        field_name=args.field,
     )
+
+
+def parse_home(text: str) -> tuple[float, float, float]:
+    """``LAT,LON,ALT`` (deg, deg, m AMSL) checked; BadInput naming --home otherwise."""
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise BadInput(f"--home must be LAT,LON,ALT (deg, deg, m AMSL), got {text!r}")
+    lat, lon, alt = (number(v, "--home") for v in parts)
+    if not (-89.0 <= lat <= 89.0 and -180.0 <= lon <= 180.0 and -400.0 <= alt <= 9000.0):
+        raise BadInput(f"--home must be lat -89..89, lon -180..180, alt -400..9000 m, got {text!r}")
+    return (lat, lon, alt)
+
+
+def with_home(s: Settings, home: tuple[float, float, float] | None) -> Settings:
+    """``s`` starting at ``home`` (the mission's) unless ``--home`` chose already. Latitude and longitude
+    are rounded to HOME_DECIMALS (0.1 mm), as the sim gives its own default home: a plan's home that
+    went through the planner's local frame and back starts the sim where an in-process flight starts."""
+    if s.home is not None or home is None:
+        return s
+    lat, lon, alt = (float(v) for v in home)
+    return replace(s, home=(round(lat, HOME_DECIMALS), round(lon, HOME_DECIMALS), alt))

@@ -220,3 +220,25 @@ def test_fly_bad_input(argv, needle, tmp_path):
     )
     assert run.returncode == 2 and needle in run.stderr and len(run.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists(), "bad input writes nothing"
+
+
+def test_a_flight_that_cannot_be_flown_ends_in_the_crash_message_exit_1_and_no_traceback(tmp_path):
+    # the PID pitch loop with its gain's sign flipped diverges at once: a forced dive into the ground
+    run = subprocess.run(
+        [sys.executable, "-m", "gcs.cli", "fly", "--controller", "pid", "--set", "PID_KP_PITCH=5"]
+        + ["--out", str(tmp_path), "--json", "--timeout", "120"],
+        capture_output=True,
+        text=True,
+        timeout=200,
+    )
+    assert run.returncode == 1
+    assert "Traceback" not in run.stderr
+    said = [ln for ln in run.stderr.splitlines() if "crashed at t=" in ln]
+    assert len(said) == 1 and "CRASH" in said[0]
+    result = json.loads(run.stdout)
+    crash = result["crashed"]
+    assert result["mission_complete"] is False and crash is not None
+    assert 0 < crash["time_s"] < 60 and crash["height_m"] < 15
+    sim_log = (tmp_path / "sim.log").read_text()
+    assert sum("CRASH at t=" in ln and "ground contact" in ln for ln in sim_log.splitlines()) == 1
+    assert "Traceback" not in sim_log + (tmp_path / "autopilot.log").read_text()

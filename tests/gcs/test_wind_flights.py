@@ -1,0 +1,66 @@
+"""Seeded survey flights in wind, in-process (gcs.runner.in_process, the same core and plant as `fly`):
+the still-air plan flown in 5-8 m/s with light turbulence completes without a crash and without
+losing more than 15 m of height; the envelope protection is what brings the PID baseline through."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs import mission_source
+from gcs.report import analyse, extract
+from gcs.runner.crash import find_crash
+from gcs.runner.hil import budget_s
+from gcs.runner.in_process import fly_in_process
+from gcs.runner.settings import Settings
+
+
+def _fly(controller: str, wind: tuple[float, float, float], turbulence: str = "light", params=None):
+    source = mission_source.load(None, None)
+    s = Settings(
+        target=None,
+        scenario=None,
+        airframe="mh850",
+        controller=controller,
+        variant=None,
+        backend=None,
+        weights=None,
+        wind=wind,
+        turbulence=turbulence,
+        disturbance="paper",
+        spread=0.1,
+        seed=1,
+        speed=None,
+        out=Path("."),
+        timeout_s=600.0,
+        json=True,
+        params=dict(params or {}),
+    )
+    sil = fly_in_process(s, source.items, budget_s(source.estimated_time_s))
+    summary = analyse(extract(sil.messages), source.survey).summary
+    height = np.asarray(sil.alt) - source.home[2]
+    return sil, summary, float(height[0] - height.min()), find_crash(sil.messages)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "controller, wind",
+    [("trmpc", (0.0, 5.0, 0.0)), ("trmpc", (5.0, 0.0, 0.0)), ("lqr", (0.0, -8.0, 0.0))],
+)
+def test_the_still_air_plan_in_wind_completes_without_crash_or_height_loss(controller, wind):
+    sil, summary, lost, crash = _fly(controller, wind)
+    assert sil.complete and crash is None
+    assert lost <= 15.0
+    assert summary["lanes_flown"] == summary["lanes"]
+
+
+@pytest.mark.slow
+def test_a_pid_flight_the_envelope_brings_through_crashes_without_it():
+    wind = (0.0, 5.0, 0.0)  # 5 m/s from the west, light turbulence
+    sil, _, lost, crash = _fly("pid", wind)
+    assert sil.complete and crash is None and lost <= 15.0
+    off = {"ENV_HGT_MIN": 0.0, "ENV_ROLL_MAX": 70.0, "ENV_SPD_MIN": 5.0}
+    sil, _, lost, crash = _fly("pid", wind, params=off)
+    assert not sil.complete and crash is not None and crash.text.startswith("CRASH")
