@@ -4,8 +4,9 @@
 
 Run it after an intended change of the autopilot's or the report's behaviour, look at the diff of
 fly_summary.json, and commit the files. It writes, beside this script:
-- fly_gcs.tlog, fly_survey.json, fly_summary.json: the GCS link of the flight, its survey and the
-  live summary that `cropwing replay` must reproduce;
+- fly_gcs.tlog, fly_survey.json, fly_summary.json: the GCS telemetry of the flight (the autopilot's
+  vehicle.tlog, which the live summary is computed from), its survey and the live summary that
+  `cropwing replay` must reproduce;
 - plant_link.tlog (the first PLANT_SECONDS of the plant link) and mission.waypoints: the sensor
   stream and mission that, fed back into the autopilot's core, must give the recorded actuator
   answers bit for bit.
@@ -33,7 +34,10 @@ def main() -> int:
             check=True,
             stdout=subprocess.DEVNULL,
         )
-        shutil.copy(out / "flight.tlog", HERE / "fly_gcs.tlog")
+        # the summary `fly` prints is computed from the autopilot's own record of its GCS telemetry
+        # (lockstep, lossless); the ground side's flight.tlog may miss datagrams on a loaded machine
+        onboard = out / "vehicle.tlog"
+        shutil.copy(onboard if onboard.is_file() else out / "flight.tlog", HERE / "fly_gcs.tlog")
         shutil.copy(out / "survey.json", HERE / "fly_survey.json")
         shutil.copy(out / "summary.json", HERE / "fly_summary.json")
         shutil.copy(out / "mission.waypoints", HERE / "mission.waypoints")
