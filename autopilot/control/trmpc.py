@@ -11,9 +11,8 @@ Variants (:class:`TubeVariant`; the registered ones are in registry.py):
   the terminal set is not yet the robust one (A_K Z_f + A_K^N W in Z_f).
 - ``paper``: the paper's Algorithm 1 as written, flaw included: z0 = x with the constant
   tightening Z, V, so K (x - z) vanishes and nothing guarantees recursive feasibility.
-A failed QP is counted (``status.qp_fallbacks``) and flies the shifted previous plan from the predicted
-nominal state with the tube feedback (then the terminal law on the nominal): the candidate whose
-feasibility the previous solve proved, never a law that ignores the constraints. The altitude error
+A failed QP is counted (``status.qp_fallbacks``) and flies the LQR law about the target on the
+measured state, clipped to U; the nominal restarts from the measurement. The altitude error
 the QP sees is clipped to the window from which it is feasible at trim (a rate limit on altitude
 steps: the anchor follows the aircraft).
 
@@ -96,9 +95,6 @@ class AxisMpc:
         self.z: np.ndarray | None = None
         self.z_pred: np.ndarray | None = None
         #: the last solved plan (scaled dv, all stages), its input target and the next stage to fly
-        self._plan: np.ndarray | None = None
-        self._plan_us = np.zeros(self.prob.m)
-        self._plan_step = 0
         self.figures = AxisFigures()
 
     def feasible_offset(self, index: int, limit: float, tol: float = 1e-3) -> float:
@@ -174,34 +170,28 @@ class AxisMpc:
             hf_rhs=self.terminal_rhs(xs, us),
         )
         res = self.backend.solve(data)
-        if res.dv0 is not None:
-            v0 = us + res.dv0 * self.du
-            self._plan, self._plan_us, self._plan_step = res.dv, us, 1
-        else:
+        if res.dv0 is None:
             fig.fallbacks += 1
-            # The shifted previous plan (then the terminal law on the nominal state) keeps the nominal
-            # inside the tightened sets that plan was feasible for; with no plan yet, the tube law
-            # about the measurement holds trim.
-            if not self.variant.own_nominal:
-                z0 = self.z_pred if self.z_pred is not None else x
-            m, i = self.prob.m, self._plan_step
-            if self._plan is not None and i < self.prob.N:
-                v0 = self._plan_us + self._plan[i * m : (i + 1) * m] * self.du
-                self._plan_step += 1
-            else:
-                v0 = us + ax.k_lqr @ (z0 - xs)
+            # The LQR law about the target on the measured state, and the nominal restarts from the
+            # measurement (no containment is claimed for the next tick). The shifted previous plan
+            # was tried here and diverged under a board delay: its nominal drifts from the state.
+            u = us + ax.k_lqr @ (x - xs)
+            self.z_pred = None
+            if self.variant.own_nominal:
+                self.z = x.copy()
+            fig.u_violations += bool(np.any(u > ax.u_max) or np.any(u < ax.u_min))
+            return np.clip(u, ax.u_min, ax.u_max), False, res.solve_s
+        v0 = us + res.dv0 * self.du
         self.z_pred = ax.ad @ z0 + ax.bd @ v0
-        if self.variant.own_nominal or res.dv0 is None:
-            u = v0 + ax.k_tube @ (x - z0)
-        else:
-            u = v0
+        u = v0
         if self.variant.own_nominal:
+            u = v0 + ax.k_tube @ (x - z0)
             self.z = self.z_pred
         ul = u.tolist()
         fig.u_violations += any(
             a > hi or a < lo for a, lo, hi in zip(ul, self._u_min, self._u_max, strict=True)
         )
-        return np.clip(u, ax.u_min, ax.u_max), res.dv0 is not None, res.solve_s
+        return np.clip(u, ax.u_min, ax.u_max), True, res.solve_s
 
     def shift_h(self, delta_m: float, h_index: int = H_INDEX) -> None:
         """Move the nominal h~ when its anchor moves by delta_m (m), so x - z keeps its meaning."""

@@ -1,6 +1,6 @@
 """Infeasibility handling of the TRMPC: the altitude error the QP sees stays in the window it is
-feasible from, a failed QP flies the shifted previous plan (never an unconstrained law), and the
-paper's weights fly seeded altitude steps with no infeasible QP."""
+feasible from, a failed QP flies the LQR law on the measured state (and claims no containment for
+the next tick), and the paper's weights fly seeded altitude steps with no infeasible QP."""
 
 import math
 
@@ -35,22 +35,24 @@ def test_the_altitude_clip_is_inside_the_feasible_window(weights):
     assert not (_feasible(lon, 1.01 * window) and _feasible(lon, -1.01 * window))
 
 
-def test_a_failed_qp_flies_the_shifted_previous_plan():
-    ctrl = make_controller("trmpc", variant="paper", weights="paper")
+def test_a_failed_qp_flies_the_lqr_law_on_the_measured_state():
+    ctrl = make_controller("trmpc", variant="mayne", weights="paper")
     lon = ctrl.lon
     xs, us = np.zeros(5), np.zeros(2)
-    x = np.array([0.1, 0.0, 0.0, 0.0, 1.0])
-    lon.control(x, xs, us)
-    plan, z_pred = lon._plan.copy(), lon.z_pred.copy()
-    assert lon.figures.fallbacks == 0
+    lon.control(np.array([0.1, 0.0, 0.0, 0.0, 1.0]), xs, us)
+    assert lon.figures.fallbacks == 0 and lon.z_pred is not None
     # far outside the feasible window: the QP is infeasible (a real solver answer, not a stub)
     x_bad = np.array([0.1, 0.0, 0.0, 0.0, 19.0])
     u, solved, _ = lon.control(x_bad, xs, us)
     assert not solved and lon.figures.fallbacks == 1
-    v1 = us + plan[2:4] * lon.du
-    expected = np.clip(v1 + lon.axis.k_tube @ (x_bad - z_pred), lon.axis.u_min, lon.axis.u_max)
+    expected = np.clip(us + lon.axis.k_lqr @ (x_bad - xs), lon.axis.u_min, lon.axis.u_max)
     np.testing.assert_allclose(u, expected, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(lon.z_pred, lon.axis.ad @ z_pred + lon.axis.bd @ v1, rtol=1e-12, atol=1e-12)
+    # no containment is claimed for the tick after a fallback, and the nominal restarts at the state
+    assert lon.z_pred is None
+    np.testing.assert_array_equal(lon.z, x_bad)
+    ticks = lon.figures.tube_ticks
+    lon.control(np.array([0.1, 0.0, 0.0, 0.0, 1.0]), xs, us)
+    assert lon.figures.tube_ticks == ticks
 
 
 def test_paper_weights_fly_altitude_steps_without_an_infeasible_qp():
