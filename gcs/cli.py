@@ -30,6 +30,7 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "photos": ("gcs.photos", "main", "photo geotags (csv, ODM geo.txt, GeoJSON, KML) from a .tlog"),
     "compare": ("gcs.compare", "main", "fly the same mission SIL and HIL and compare the trajectories"),
     "campaign": ("gcs.campaign", "main", "Monte Carlo campaign of flights"),
+    "radio": ("gcs.radio", "main", "a lossy radio: UDP proxy dropping, duplicating and delaying datagrams"),
     "season": ("gcs.season", "main", "a season of flights over fields and dates from a TOML list, one table"),
 }
 

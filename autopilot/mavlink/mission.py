@@ -17,16 +17,31 @@ from mavwire.mission import MissionItem
 
 MISSION = mav.MAV_MISSION_TYPE_MISSION
 RESEND_S = 0.5
-RESEND_TRIES = 5
+#: an upload whose partner has sent no new item for this long is abandoned (s, wall clock)
+UPLOAD_IDLE_S = 10.0
+#: at most this many missing items are asked for again at once (the gaps below the highest received)
+RESEND_GAPS = 8
 
 
 @dataclass
 class _Upload:
     count: int
     mission_type: int
-    received: list[MissionItem] = field(default_factory=list)
-    last_s: float = 0.0
-    tries: int = 0
+    received: dict[int, MissionItem] = field(default_factory=dict)
+    last_s: float = 0.0  # last request sent
+    heard_s: float = 0.0  # last new item received
+
+    def missing(self, limit: int) -> list[int]:
+        """The lowest missing seq and the other gaps below the highest item received, at most ``limit``."""
+        top = max(self.received, default=-1)
+        gaps = [seq for seq in range(top) if seq not in self.received][:limit]
+        return gaps or [self.lowest_missing()]
+
+    def lowest_missing(self) -> int:
+        seq = 0
+        while seq in self.received:
+            seq += 1
+        return seq
 
 
 @dataclass
@@ -80,8 +95,11 @@ class MissionProtocol:
         if msg.count > MAX_ITEMS:
             self._log(f"mission count {msg.count} exceeds {MAX_ITEMS}")
             return [self._ack(key, mav.MAV_MISSION_NO_SPACE, mtype)]
+        if any(k != key and wall_s - up.heard_s < UPLOAD_IDLE_S for k, up in self._uploads.items()):
+            self._log("mission upload refused: another ground station's upload is in progress")
+            return [self._ack(key, mav.MAV_MISSION_DENIED, mtype)]
         # a repeated COUNT (the client's retry) restarts the transfer
-        self._uploads[key] = _Upload(msg.count, mtype, last_s=wall_s)
+        self._uploads[key] = _Upload(msg.count, mtype, last_s=wall_s, heard_s=wall_s)
         return [self._request(key, 0, mtype)]
 
     def _on_mission_item_int(self, msg, key, wall_s):
@@ -95,14 +113,15 @@ class MissionProtocol:
         up = self._uploads.get(key)
         if up is None:
             done = self._done.get(key)
-            if done is not None and done[1] == mtype and msg.seq == done[0] - 1:
-                return [self._ack(key, mav.MAV_MISSION_ACCEPTED, mtype)]  # our ACK was lost: say it again
+            if done is not None and done[1] == mtype and 0 <= msg.seq < done[0]:
+                # our ACK was lost: say it again (any item of it: items sent ahead arrive in any order)
+                return [self._ack(key, mav.MAV_MISSION_ACCEPTED, mtype)]
             return []
-        expected = len(up.received)
-        if msg.seq != expected:
-            # a duplicate or an item out of order: ask again for the one we need
+        if not 0 <= msg.seq < up.count or msg.seq in up.received:
+            # a duplicate: the partner may have missed our request, so ask again for the one we need
             up.last_s = wall_s
-            return [self._request(key, expected, up.mission_type)]
+            return [self._request(key, up.lowest_missing(), up.mission_type)]
+        before = up.lowest_missing()
         item = MissionItem(
             msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
             msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z,
@@ -112,16 +131,21 @@ class MissionProtocol:
             del self._uploads[key]
             self._log(f"mission upload refused: {reason}; stored mission kept")
             return [self._ack(key, result, up.mission_type)]
-        up.received.append(item)
-        up.last_s, up.tries = wall_s, 0
+        up.received[msg.seq] = item  # kept even out of order: a radio reorders
+        up.heard_s = wall_s
         if len(up.received) < up.count:
-            return [self._request(key, len(up.received), up.mission_type)]
+            lowest = up.lowest_missing()
+            if lowest == before:
+                return []  # an item ahead of the one we asked for; that request is still out
+            up.last_s = wall_s
+            return [self._request(key, lowest, up.mission_type)]
         del self._uploads[key]
-        result, reason = check_mission(up.received)
+        items = [up.received[seq] for seq in range(up.count)]
+        result, reason = check_mission(items)
         if result != mav.MAV_MISSION_ACCEPTED:
             self._log(f"mission upload refused: {reason}; stored mission kept")
             return [self._ack(key, result, up.mission_type)]
-        self.store.replace(up.received)
+        self.store.replace(items)
         self._done[key] = (up.count, up.mission_type)
         self._log(f"mission accepted: {up.count} items")
         return [self._ack(key, mav.MAV_MISSION_ACCEPTED, up.mission_type)]
@@ -187,19 +211,19 @@ class MissionProtocol:
 
     # -- timers -------------------------------------------------------------------------------
     def poll(self, wall_s: float) -> list[Reply]:
-        """Re-request an item the partner has not sent within RESEND_S; give up after RESEND_TRIES."""
+        """Re-request the lowest missing item every RESEND_S; abandon an upload (MAV_MISSION_ERROR)
+        whose partner has sent no new item for UPLOAD_IDLE_S."""
         out = []
         for key, up in list(self._uploads.items()):
-            if wall_s - up.last_s < RESEND_S:
-                continue
-            if up.tries >= RESEND_TRIES:
+            if wall_s - up.heard_s >= UPLOAD_IDLE_S:
                 del self._uploads[key]
-                self._log(f"mission upload timed out at item {len(up.received)}; stored mission kept")
+                self._log(f"mission upload timed out at item {up.lowest_missing()}; stored mission kept")
                 out.append(self._ack(key, mav.MAV_MISSION_ERROR, up.mission_type))
                 continue
-            up.tries += 1
-            up.last_s = wall_s
-            out.append(self._request(key, len(up.received), up.mission_type))
+            if wall_s - up.last_s >= RESEND_S:
+                up.last_s = wall_s
+                for seq in up.missing(RESEND_GAPS):
+                    out.append(self._request(key, seq, up.mission_type))
         return out
 
 

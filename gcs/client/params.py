@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import struct
 
+from gcs.client.link_timing import RetransmitTimer
 from gcs.mavlink import mavlink
 
 INT_TYPES = {
@@ -94,3 +95,59 @@ class ParamListCollector:
 
     def types(self) -> dict[str, int]:
         return {name: ptype for name, _, ptype in self.by_index.values()}
+
+
+class ParamRequest:
+    """One PARAM_REQUEST_READ or PARAM_SET until its PARAM_VALUE comes (pure: time passed in, s).
+
+    The request is sent again whenever the retransmit timer runs out, until ``timeout_s`` after
+    :meth:`start`. With ``expect`` (the wire value of a PARAM_SET) only an echo equal to it ends the
+    exchange early: a PARAM_VALUE with another value may be a late answer to an earlier read, so
+    "refused" is concluded only when the timeout ends with other values and no match.
+    """
+
+    def __init__(
+        self, name: str, request, timer: RetransmitTimer, timeout_s: float, expect: float | None = None
+    ):
+        self.name, self.request, self.timer = name, request, timer
+        self.timeout_s, self.expect = timeout_s, expect
+        self.answer = None
+        self.other = None  # the last PARAM_VALUE of this name that did not match ``expect``
+        self.done = False
+        self._end = self._next = math.inf
+        self._sent_at: float | None = None
+        self._attempt = 0
+
+    @property
+    def deadline(self) -> float:
+        return math.inf if self.done else min(self._next, self._end)
+
+    def start(self, now: float) -> list:
+        self._end = now + self.timeout_s
+        self._sent_at = now
+        self._next = now + self.timer.backed_off(0)
+        return [self.request]
+
+    def on_message(self, msg, now: float) -> list:
+        if self.done or msg.get_type() != "PARAM_VALUE" or param_id(msg.param_id) != self.name:
+            return []
+        if self.expect is not None and not values_equal(msg.param_value, self.expect):
+            self.other = msg
+            return []
+        if self._sent_at is not None:
+            self.timer.sample(now - self._sent_at)
+        self.answer, self.done = msg, True
+        return []
+
+    def poll(self, now: float) -> list:
+        if self.done:
+            return []
+        if now >= self._end:
+            self.done = True
+            return []
+        if now < self._next:
+            return []
+        self._sent_at = None  # Karn: an answer to a re-sent request is not a sample
+        self._attempt += 1
+        self._next = now + self.timer.backed_off(self._attempt)
+        return [self.request]

@@ -22,8 +22,9 @@ from collections.abc import AsyncIterator, Callable, Iterable
 from dataclasses import dataclass, field
 
 from gcs.client import modes
+from gcs.client.link_timing import RetransmitTimer
 from gcs.client.mission_transfer import MissionDownload, MissionUpload, Target, TransferFailed
-from gcs.client.params import ParamListCollector, decode, encode, param_id, values_equal
+from gcs.client.params import ParamListCollector, ParamRequest, decode, encode
 from gcs.client.urls import parse_url
 from gcs.mavlink import mavlink, mavutil
 from gcs.tlog import TlogWriter
@@ -104,6 +105,8 @@ class Vehicle:
         self.sys_status = None
         self.latest: dict[str, object] = {}
         self.progress = MissionProgress()
+        #: the link's round trip as mission and parameter exchanges measure it (shared by all of them)
+        self.link_timer = RetransmitTimer()
         self._have_target = threading.Event()
         self._reader = threading.Thread(target=self._read_loop, name="mavlink-read", daemon=True)
         self._beater = threading.Thread(
@@ -355,42 +358,49 @@ class Vehicle:
             self.set_mode("RTL")
 
     # ----------------------------------------------------------------- missions
-    def _run_transfer(self, transfer, overall_timeout: float):
+    def _run_exchange(self, exchange):
+        """Drive a pure exchange (start / on_message / poll / deadline / done) until it is done."""
         inbox: queue.Queue = queue.Queue()
         remove = self.add_listener(inbox.put)
         try:
-            for msg in transfer.start(time.monotonic()):
+            for msg in exchange.start(time.monotonic()):
                 self.send(msg)
-            end = time.monotonic() + overall_timeout
-            while not transfer.done:
-                now = time.monotonic()
-                if now > end:
-                    raise TransferFailed(f"mission transfer did not finish within {overall_timeout:g} s")
+            while not exchange.done:
+                wait = max(0.0, min(exchange.deadline - time.monotonic(), 0.2))
                 try:
-                    msg = inbox.get(timeout=max(0.0, min(transfer.deadline - now, 0.2)))
-                    out = transfer.on_message(msg, time.monotonic())
+                    msg = inbox.get(timeout=wait)
+                    out = exchange.on_message(msg, time.monotonic())
                 except queue.Empty:
-                    out = transfer.poll(time.monotonic())
+                    out = []
+                out += exchange.poll(time.monotonic())
                 for m in out:
                     self.send(m)
-            if transfer.error:
-                raise TransferFailed(transfer.error)
-            return transfer
+            return exchange
         finally:
             remove()
 
     def upload_mission(
-        self, items: list, mission_type: int = 0, timeout: float = 1.5, retries: int = 5
+        self, items: list, mission_type: int = 0, stall_timeout: float = 30.0, window: int = 32
     ) -> None:
         """Upload ``items`` (objects with MISSION_ITEM_INT fields: frame, command, current,
-        autocontinue, param1..4, x, y as degE7 ints, z in metres); raises TransferFailed."""
-        transfer = MissionUpload(items, self._target(), mission_type, timeout, retries)
-        self._run_transfer(transfer, overall_timeout=30.0 + 2.0 * len(items) * timeout)
+        autocontinue, param1..4, x, y as degE7 ints, z in metres), up to ``window`` items ahead of
+        the vehicle's requests (1: strictly one per request); raises TransferFailed when the
+        vehicle refuses or ``stall_timeout`` s pass without progress."""
+        transfer = MissionUpload(
+            items, self._target(), mission_type, self.link_timer, stall_timeout, window=window
+        )
+        self._run_exchange(transfer)
+        if transfer.error:
+            raise TransferFailed(transfer.error)
 
-    def download_mission(self, mission_type: int = 0, timeout: float = 1.5, retries: int = 5) -> list:
-        """The vehicle's items as MISSION_ITEM_INT messages, in seq order."""
-        transfer = MissionDownload(self._target(), mission_type, timeout, retries)
-        return self._run_transfer(transfer, overall_timeout=120.0).items
+    def download_mission(self, mission_type: int = 0, stall_timeout: float = 30.0, window: int = 32) -> list:
+        """The vehicle's items as MISSION_ITEM_INT messages, in seq order (``window`` requests in
+        flight); raises TransferFailed on a refusal or after ``stall_timeout`` s without progress."""
+        transfer = MissionDownload(self._target(), mission_type, self.link_timer, stall_timeout, window)
+        self._run_exchange(transfer)
+        if transfer.error:
+            raise TransferFailed(transfer.error)
+        return transfer.items
 
     def clear_mission(self, mission_type: int = 0, timeout: float = 1.5, retries: int = 5) -> None:
         self._request_until(
@@ -461,8 +471,9 @@ class Vehicle:
         )
 
     # ----------------------------------------------------------------- parameters
-    def list_params(self, timeout: float = 30.0, quiet_s: float = 1.0) -> dict[str, float | int]:
-        """All parameters: PARAM_REQUEST_LIST, then PARAM_REQUEST_READ for any index the stream lost."""
+    def list_params(self, timeout: float = 30.0, quiet_s: float | None = None) -> dict[str, float | int]:
+        """All parameters: PARAM_REQUEST_LIST, then PARAM_REQUEST_READ for any index the stream lost
+        once it has been quiet for ``quiet_s`` s (default: the link's retransmit timeout)."""
         target = self._target()
         collector = ParamListCollector(self.autopilot)
         inbox: queue.Queue = queue.Queue()
@@ -472,7 +483,7 @@ class Vehicle:
             end = time.monotonic() + timeout
             while time.monotonic() < end:
                 try:
-                    collector.add(inbox.get(timeout=quiet_s))
+                    collector.add(inbox.get(timeout=quiet_s or max(0.3, self.link_timer.timeout_s)))
                     if collector.complete:
                         self.param_types = collector.types()
                         return collector.values()
@@ -495,39 +506,43 @@ class Vehicle:
         finally:
             remove()
 
-    def _param_value(self, name: str, request, timeout: float, retries: int, expect: float | None = None):
-        answer = self._request_until(
-            request,
-            lambda m: m.get_type() == "PARAM_VALUE" and param_id(m.param_id) == name,
-            timeout,
-            retries,
-            f"parameter {name}",
-        )
-        if expect is not None and not values_equal(answer.param_value, expect):
-            kept = decode(answer.param_value, answer.param_type, self.autopilot)
-            raise VehicleError(f"vehicle kept {name} at {kept} (value refused or out of range)")
-        return answer
+    def _param_exchange(self, name: str, request, timeout: float, expect: float | None = None):
+        exchange = self._run_exchange(ParamRequest(name, request, self.link_timer, timeout, expect))
+        if exchange.answer is not None:
+            return exchange.answer
+        if exchange.other is not None:
+            kept = decode(exchange.other.param_value, exchange.other.param_type, self.autopilot)
+            raise VehicleError(
+                f"vehicle kept {name} at {kept} for {timeout:g} s (value refused or out of range)"
+            )
+        raise VehicleError(f"no answer for parameter {name} within {timeout:g} s")
 
-    def get_param(self, name: str, timeout: float = 1.5, retries: int = 3) -> float | int:
+    def _read_request(self, name: str):
         target = self._target()
-        req = mavlink.MAVLink_param_request_read_message(
+        return mavlink.MAVLink_param_request_read_message(
             target.system, target.component, name.encode("ascii"), -1
         )
-        answer = self._param_value(name, req, timeout, retries)
+
+    def get_param(self, name: str, timeout: float = 10.0) -> float | int:
+        """The value of ``name``; PARAM_REQUEST_READ re-sent on the link's timer for up to ``timeout`` s."""
+        answer = self._param_exchange(name, self._read_request(name), timeout)
         return decode(answer.param_value, answer.param_type, self.autopilot)
 
-    def set_param(self, name: str, value: float, timeout: float = 1.5, retries: int = 3) -> float | int:
-        """Set ``name`` to ``value`` and return the value the vehicle echoed."""
+    def set_param(self, name: str, value: float, timeout: float = 10.0) -> float | int:
+        """Set ``name`` to ``value`` and return the value the vehicle echoed.
+
+        Reads the parameter first (for its type), then re-sends PARAM_SET until an echo of the new
+        value comes. An echo of another value is not taken as a refusal at once (over a radio it
+        may be a late answer to the read); the refusal is reported when ``timeout`` s pass without
+        the new value (VehicleError naming the value kept).
+        """
         target = self._target()
-        read = mavlink.MAVLink_param_request_read_message(
-            target.system, target.component, name.encode("ascii"), -1
-        )
-        current = self._param_value(name, read, timeout, retries)
+        current = self._param_exchange(name, self._read_request(name), timeout)
         wire = encode(value, current.param_type, self.autopilot)
         req = mavlink.MAVLink_param_set_message(
             target.system, target.component, name.encode("ascii"), wire, current.param_type
         )
-        answer = self._param_value(name, req, timeout, retries, expect=wire)
+        answer = self._param_exchange(name, req, timeout, expect=wire)
         return decode(answer.param_value, answer.param_type, self.autopilot)
 
 

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from gcs.client.mission_transfer import MissionDownload, MissionUpload, Target
+from gcs.client.mission_transfer import MissionUpload, Target
 from gcs.client.modes import UnknownMode, mode_name, mode_number
 from gcs.client.params import ParamListCollector, decode, encode
 from gcs.client.urls import BadUrl, parse_url
@@ -96,28 +96,6 @@ def test_upload_follows_requests_and_needs_the_ack():
     assert up.done and up.error is None
 
 
-def test_upload_retries_count_when_the_vehicle_is_silent_then_gives_up():
-    up = MissionUpload(_items(2), TARGET, timeout_s=1.0, max_retries=2)
-    up.start(0.0)
-    assert up.poll(0.5) == []
-    again = up.poll(1.0)
-    assert again[0].get_type() == "MISSION_COUNT"
-    up.poll(2.0)
-    assert up.poll(3.0) == [] and up.done and "2 retries" in up.error
-
-
-def test_upload_resends_the_lost_item_and_survives_repeated_requests():
-    up = MissionUpload(_items(2), TARGET, timeout_s=1.0)
-    up.start(0.0)
-    up.on_message(_request(0), 0.1)
-    resent = up.poll(1.2)  # item 0 lost on the way: the vehicle will ask again, we re-send too
-    assert resent[0].seq == 0
-    assert up.on_message(_request(0), 1.3)[0].seq == 0
-    up.on_message(_request(1), 1.4)
-    up.on_message(received(mavlink.MAVLink_mission_ack_message(255, 190, 0, 0)), 1.5)
-    assert up.done and up.error is None
-
-
 def test_upload_reports_the_vehicle_refusal_by_name():
     up = MissionUpload(_items(1), TARGET)
     up.start(0.0)
@@ -132,17 +110,3 @@ def test_upload_ignores_other_systems_and_other_mission_types():
     assert up.on_message(received(mavlink.MAVLink_mission_request_int_message(255, 190, 0, 0), 7), 0.1) == []
     assert up.on_message(received(mavlink.MAVLink_mission_request_int_message(255, 190, 0, 1)), 0.1) == []
     assert up.on_message(received(mavlink.MAVLink_mission_request_int_message(9, 9, 0, 0)), 0.1) == []
-
-
-def test_download_with_a_lost_item_and_a_float_item():
-    down = MissionDownload(TARGET, timeout_s=1.0)
-    assert down.start(0.0)[0].get_type() == "MISSION_REQUEST_LIST"
-    out = down.on_message(received(mavlink.MAVLink_mission_count_message(255, 190, 2, 0)), 0.1)
-    assert out[0].get_type() == "MISSION_REQUEST_INT" and out[0].seq == 0
-    assert down.poll(1.2)[0].seq == 0  # item 0 lost: ask again
-    out = down.on_message(received(_items(1)[0]), 1.3)
-    assert out[0].seq == 1
-    legacy = mavlink.MAVLink_mission_item_message(255, 190, 1, 3, 16, 0, 1, 0, 0, 0, 0, 45.5, 8.25, 100.0, 0)
-    out = down.on_message(received(legacy), 1.4)
-    assert out[0].get_type() == "MISSION_ACK" and down.done and down.error is None
-    assert [m.x for m in down.items] == [453728330, 455000000] and down.items[1].y == 82500000

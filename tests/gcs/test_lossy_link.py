@@ -1,86 +1,71 @@
-"""The scripting client over a lossy link: a UDP relay that drops packets both ways (seeded), as a
-poor radio would; mission upload, download and parameters must still succeed through retries."""
+"""The scripting client through the lossy radio (:mod:`gcs.radio`) against a real autopilot: mission
+upload and download of the default survey and parameter sets at 30 % loss each way, 5 % duplicates
+and 50-300 ms jitter (seeded) must succeed with the content intact and report the true outcome."""
 
 import math
-import random
-import selectors
-import socket
-import threading
+import re
 
 import pytest
 
-from gcs.client import connect
+from gcs.client import VehicleError, connect
 from gcs.mission_source import load
-from tests.gcs.sitl import sitl
+from gcs.processes import Children, cropwing_argv
+from gcs.radio import RadioProxy, RadioSettings
+
+BAD_RADIO = RadioSettings(loss=0.30, dup=0.05, jitter_s=(0.05, 0.30))
 
 
-class LossyRelay:
-    """client <-> relay (UDP) <-> vehicle's udpin port, dropping each datagram with ``loss``."""
-
-    def __init__(self, vehicle_port: int, loss: float, seed: int):
-        self.rng = random.Random(seed)
-        self.loss = loss
-        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.front.bind(("127.0.0.1", 0))
-        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.back.bind(("127.0.0.1", 0))
-        self.vehicle = ("127.0.0.1", vehicle_port)
-        self.client = None
-        self.dropped = self.passed = 0
-        self.stop = threading.Event()
-        self.thread = threading.Thread(target=self.run, daemon=True)
-        self.thread.start()
-
-    @property
-    def port(self) -> int:
-        return self.front.getsockname()[1]
-
-    def _maybe(self, sock, data, addr):
-        if self.rng.random() < self.loss:
-            self.dropped += 1
-        else:
-            self.passed += 1
-            sock.sendto(data, addr)
-
-    def run(self):
-        sel = selectors.DefaultSelector()
-        sel.register(self.front, selectors.EVENT_READ, "front")
-        sel.register(self.back, selectors.EVENT_READ, "back")
-        while not self.stop.is_set():
-            for key, _ in sel.select(0.1):
-                data, addr = key.fileobj.recvfrom(65536)
-                if key.data == "front":
-                    self.client = addr
-                    self._maybe(self.back, data, self.vehicle)
-                elif self.client is not None:
-                    self._maybe(self.front, data, self.client)
-        sel.close()
-
-    def close(self):
-        self.stop.set()
-        self.thread.join(2)
-        self.front.close()
-        self.back.close()
+@pytest.fixture
+def vehicle_port(tmp_path):
+    """A real `cropwing autopilot` without a plant (it answers mission and parameter transfers)."""
+    with Children() as children:
+        ap = children.start(
+            "autopilot",
+            cropwing_argv(
+                "autopilot", "--gcs", "udpin:127.0.0.1:0", "--api", "none", "--state-dir", str(tmp_path / "s")
+            ),
+            tmp_path / "autopilot.log",
+        )
+        ready = ap.wait_for_line(r"ready .*links=(\S+)", 60).group(1)
+        yield int(re.search(r"udpin:[\d.]+:(\d+)", ready).group(1))
 
 
-@pytest.mark.parametrize("loss", [0.15])
-def test_upload_download_and_params_through_a_lossy_link(tmp_path, loss):
-    items = load(None, None).items[:40]
-    with sitl(tmp_path) as (gcs_port, _api, _children):
-        relay = LossyRelay(gcs_port, loss, seed=3)
-        try:
-            vehicle = connect(f"udpout:127.0.0.1:{relay.port}", timeout=30)
-            try:
-                vehicle.wait_ready(60)
-                vehicle.upload_mission(items, timeout=0.3, retries=10)
-                back = vehicle.download_mission(timeout=0.3, retries=10)
-                assert [(m.command, m.x, m.y) for m in back] == [(i.command, i.x, i.y) for i in items]
-                assert all(
-                    math.isnan(m.param4) == math.isnan(i.param4) for m, i in zip(back, items, strict=True)
-                )
-                assert vehicle.set_param("FS_GCS_TIMEOUT", 9.0, timeout=0.3, retries=10) == pytest.approx(9.0)
-            finally:
-                vehicle.close()
-            assert relay.dropped > 10, "the link really lost packets"
-        finally:
-            relay.close()
+def _through_radio(port: int, seed: int):
+    return RadioProxy(("127.0.0.1", 0), ("127.0.0.1", port), BAD_RADIO, seed)
+
+
+@pytest.mark.parametrize("seed", [3, 11])
+def test_survey_upload_and_download_at_30_percent_loss(vehicle_port, seed):
+    items = load(None, None).items
+    assert len(items) == 107
+    with _through_radio(vehicle_port, seed) as radio:
+        with connect(f"udpout:127.0.0.1:{radio.address[1]}", timeout=30) as vehicle:
+            vehicle.upload_mission(items)
+            back = vehicle.download_mission()
+        up, down = radio.model.counters["up"], radio.model.counters["down"]
+    assert [m.seq for m in back] == list(range(len(items)))
+    fields = ("frame", "command", "autocontinue", "x", "y")
+    assert [tuple(getattr(m, f) for f in fields) for m in back] == [
+        tuple(int(getattr(i, f)) for f in fields) for i in items
+    ]
+    for m, i in zip(back, items, strict=True):
+        for name in ("param1", "param2", "param3", "param4", "z"):
+            a, b = float(getattr(m, name)), float(getattr(i, name))
+            assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=1e-6), (m.seq, name)
+    assert up.dropped > 20 and down.dropped > 20, "the radio really lost packets both ways"
+    assert up.duplicated + down.duplicated > 0, "and duplicated some"
+
+
+def test_param_set_at_30_percent_loss_reports_the_true_outcome(vehicle_port):
+    with _through_radio(vehicle_port, 5) as radio:
+        with connect(f"udpout:127.0.0.1:{radio.address[1]}", timeout=30) as vehicle:
+            for value in (9.0, 17.5, 42.0, 6.0, 11.0):
+                assert vehicle.set_param("FS_GCS_TIMEOUT", value) == pytest.approx(value)
+                assert vehicle.get_param("FS_GCS_TIMEOUT") == pytest.approx(value)
+            # out of the parameter's range (1..120 s): the vehicle keeps 11 and says so by echoing it
+            with pytest.raises(VehicleError, match=r"kept FS_GCS_TIMEOUT at 11"):
+                vehicle.set_param("FS_GCS_TIMEOUT", 500.0, timeout=4.0)
+            assert vehicle.get_param("FS_GCS_TIMEOUT") == pytest.approx(11.0)
+            values = vehicle.list_params()
+        assert values["FS_GCS_TIMEOUT"] == pytest.approx(11.0)
+        assert radio.model.counters["down"].dropped > 10
