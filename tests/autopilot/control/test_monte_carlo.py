@@ -87,7 +87,7 @@ def test_two_hundred_seeded_runs_with_spread(record_property):
                     f.resets,
                 )
         for axis, (tube_ticks, contained, xv, uv, fb, resets) in totals.items():
-            record_property(f"{variant}_{axis}_containment", contained / tube_ticks)
+            record_property(f"{variant}_{axis}_containment", float(contained / tube_ticks))
             record_property(f"{variant}_{axis}_x_violations", int(xv))
             record_property(f"{variant}_{axis}_u_violations", int(uv))
             record_property(f"{variant}_{axis}_fallbacks", int(fb))
