@@ -77,26 +77,10 @@ async def _mavsdk_runs_async(port: int, items: list, runs: int) -> tuple[list[fl
     """MAVSDK 4 (native binding) MissionRaw uploads over ``port``: times (s) and failure count."""
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
-    from mavsdk.plugins.mission_raw import MissionItem as RawItem
 
-    raw = [
-        RawItem(
-            seq=n,
-            frame=int(i.frame),
-            command=int(i.command),
-            current=int(n == 0),
-            autocontinue=int(i.autocontinue),
-            param1=float(i.param1),
-            param2=float(i.param2),
-            param3=float(i.param3),
-            param4=float(i.param4),
-            x=int(i.x),
-            y=int(i.y),
-            z=float(i.z),
-            mission_type=0,
-        )  # fmt: skip
-        for n, i in enumerate(items)
-    ]
+    from gcs.mavsdk_upload import raw_items
+
+    raw = raw_items(items)
     times, failures = [], 0
     config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
     async with Mavsdk(config) as mavsdk:

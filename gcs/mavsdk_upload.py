@@ -11,7 +11,7 @@ import math
 from collections.abc import Callable
 
 
-def _raw_items(items: list):
+def raw_items(items: list):
     from mavsdk.plugins.mission_raw import MissionItem
 
     return [
@@ -62,7 +62,7 @@ async def _run(
                     return
 
         await asyncio.wait_for(healthy(), timeout=min(timeout_s, 60.0))
-        await mission.upload_mission(_raw_items(items))
+        await mission.upload_mission(raw_items(items))
         result = {"uploaded": len(items), "started": False, "finished": False}
         if not start:
             return result

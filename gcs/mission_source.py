@@ -41,9 +41,14 @@ class MissionSource:
     estimated_time_s: float
 
 
-def _camera(scenario) -> Camera | None:
-    """The imaging camera, when the scenario's sensor is one (the report's GSD needs it)."""
-    return scenario.sensor if isinstance(scenario.sensor, Camera) else None
+def _survey(scenario, field, altitude_m: float) -> tuple[Survey, float]:
+    """What the report needs of the plan beyond its items (field lat/lon pairs or None, the sensor's
+    footprint at ``altitude_m``, overlaps, cruise speed, the camera when the sensor is one), and the
+    swath width (m)."""
+    fov, side = _fov(scenario, altitude_m)
+    camera = scenario.sensor if isinstance(scenario.sensor, Camera) else None
+    overlaps = (scenario.front_overlap_pct / 100, scenario.side_overlap_pct / 100)
+    return Survey(field, fov, *overlaps, scenario.airspeed_mps, camera), side
 
 
 def _fov(scenario, altitude_m: float) -> tuple[FieldOfView, float]:
@@ -61,16 +66,7 @@ def load(target: str | None, scenario_path: str | None, field_name: str | None =
     if target is not None and (Path(target).suffix.lower() in MISSION_SUFFIXES or is_waypoints_file(target)):
         mission = read_mission(target)
         altitude = scenario.altitude_m or 100.0
-        fov, side = _fov(scenario, altitude)
-        field = mission.polygons[0] if mission.polygons else None
-        survey = Survey(
-            field,
-            fov,
-            scenario.front_overlap_pct / 100,
-            scenario.side_overlap_pct / 100,
-            scenario.airspeed_mps,
-            _camera(scenario),
-        )
+        survey, side = _survey(scenario, mission.polygons[0] if mission.polygons else None, altitude)
         return MissionSource(
             mission.items,
             mission.home,
@@ -90,15 +86,7 @@ def load(target: str | None, scenario_path: str | None, field_name: str | None =
     poly = plan.field.geodetic()
     outer = max(getattr(poly, "geoms", [poly]), key=lambda p: p.area)
     field = [(lat, lon) for lon, lat in list(outer.exterior.coords)[:-1]]
-    fov, side = _fov(scenario, plan.coverage.altitude_m)
-    survey = Survey(
-        field,
-        fov,
-        scenario.front_overlap_pct / 100,
-        scenario.side_overlap_pct / 100,
-        scenario.airspeed_mps,
-        _camera(scenario),
-    )
+    survey, side = _survey(scenario, field, plan.coverage.altitude_m)
     files = {path.name: text for path, text in output_files(plan, Path("."), "mission").items()}
     return MissionSource(
         plan.items,
