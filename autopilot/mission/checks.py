@@ -1,7 +1,8 @@
 """Validation of an uploaded mission: each item by its command's handler, then the list as a whole.
 
-Results are MAV_MISSION_RESULT values. NAV commands without a handler are refused (UNSUPPORTED); DO
-and CONDITION commands without one are accepted and run as done at once.
+Results are MAV_MISSION_RESULT values. A command without a handler is refused (UNSUPPORTED, the reason
+naming the item): a DO command this vehicle would skip silently is as wrong in a mission as a NAV
+command it cannot fly.
 """
 
 from __future__ import annotations
@@ -17,12 +18,8 @@ def check_item(item: MissionItem) -> tuple[int, str]:
     """Validate one item on its own. Returns (MAV_MISSION_RESULT, reason); reason is '' if accepted."""
     handler = handler_for(item.command)
     if handler is None:
-        if is_nav(item.command):
-            return (
-                mav.MAV_MISSION_UNSUPPORTED,
-                f"item {item.seq}: NAV command {item.command} is not supported",
-            )
-        return mav.MAV_MISSION_ACCEPTED, ""
+        kind = "NAV command" if is_nav(item.command) else "command"
+        return mav.MAV_MISSION_UNSUPPORTED, f"item {item.seq}: {kind} {item.command} is not supported"
     return handler.check(item)
 
 

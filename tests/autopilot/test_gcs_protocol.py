@@ -163,11 +163,26 @@ def test_mission_round_trip_failed_upload_and_restart(autopilot):
         mav.MAVLink_mission_item_int_message(1, 1, 2, 2, 177, 0, 1, 9, 1, 0, 0, 0, 0, 0, 0)
     ]
     assert upload(conn, jump) == mav.MAV_MISSION_INVALID_PARAM1
-    # an unknown NAV command is unsupported; an unknown DO command is accepted verbatim
+    # an unknown NAV command and an unknown DO command are unsupported, NaN where a number is meant is
+    # an invalid param; the stored mission stays each time
     nav = waypoints(1) + [
         mav.MAVLink_mission_item_int_message(1, 1, 1, 3, 84, 0, 1, 0, 0, 0, 0, sent[0].x, sent[0].y, 50, 0)
     ]
     assert upload(conn, nav) == mav.MAV_MISSION_UNSUPPORTED
+    unknown_do = waypoints(1) + [
+        mav.MAVLink_mission_item_int_message(1, 1, 1, 2, 31000, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0)
+    ]
+    assert upload(conn, unknown_do) == mav.MAV_MISSION_UNSUPPORTED
+    nan_speed = waypoints(1) + [
+        mav.MAVLink_mission_item_int_message(1, 1, 1, 2, 178, 0, 1, 0, float("nan"), -1, 0, 0, 0, 0, 0)
+    ]
+    assert upload(conn, nan_speed) == mav.MAV_MISSION_INVALID_PARAM2
+    nan_hold = waypoints(2)
+    w = nan_hold[1]
+    nan_hold[1] = mav.MAVLink_mission_item_int_message(
+        1, 1, 1, w.frame, 16, 0, 1, float("inf"), 0, 0, float("nan"), w.x, w.y, w.z, 0
+    )
+    assert upload(conn, nan_hold) == mav.MAV_MISSION_INVALID_PARAM1
     same_items(download(conn), sent)
     # fence and rally: answered with count 0
     for mtype in (1, 2):

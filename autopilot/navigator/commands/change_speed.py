@@ -12,7 +12,7 @@ class ChangeSpeed(DoCommand):
     commands = frozenset({mav.MAV_CMD_DO_CHANGE_SPEED})
 
     def check(self, item):
-        if math.isfinite(item.param2) and item.param2 != -1 and item.param2 < 0:
+        if not math.isfinite(item.param2) or (item.param2 != -1 and item.param2 < 0):
             return mav.MAV_MISSION_INVALID_PARAM2, f"item {item.seq}: speed {item.param2:g} invalid"
         return ACCEPTED, ""
 

@@ -22,7 +22,16 @@ class Waypoint(NavCommand):
         result = super().check(item)
         if result[0] != ACCEPTED:
             return result
-        if math.isfinite(item.param2) and item.param2 < 0:
+        for index, (value, what) in enumerate(
+            ((item.param1, "hold time"), (item.param2, "acceptance radius"), (item.param3, "pass radius")),
+            start=1,
+        ):
+            if not math.isfinite(value):  # yaw (param4) NaN means "unchanged"; these have no such meaning
+                return (
+                    getattr(mav, f"MAV_MISSION_INVALID_PARAM{index}"),
+                    f"item {item.seq}: {what} {value!r} is not a number",
+                )
+        if item.param2 < 0:
             return (
                 mav.MAV_MISSION_INVALID_PARAM2,
                 f"item {item.seq}: acceptance radius {item.param2:g} is negative",

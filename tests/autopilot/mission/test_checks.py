@@ -22,4 +22,4 @@ def test_mission_validation_results():
     )
     assert check_mission([wp(1, 10, 0)])[0] == mav.MAV_MISSION_INVALID_SEQUENCE
     unknown_do = MissionItem(2, 2, 203, 0, 1, 0, 0, 0, 0, 0, 0, 0)
-    assert check_mission(good + [unknown_do]) == (mav.MAV_MISSION_ACCEPTED, "")
+    assert check_mission(good + [unknown_do])[0] == mav.MAV_MISSION_UNSUPPORTED  # never skipped silently
