@@ -4,7 +4,8 @@ The autopilot sends them as NAMED_VALUE_FLOAT (autopilot/control/figures.py is t
 ``TUBE_<AXIS>`` containment fraction (-1: nothing measured), ``TUBE_N<AXIS>`` MPC ticks measured,
 ``TUBE_W<AXIS>`` worst |x - z| / f, ``XVIOL_<AXIS>`` / ``UVIOL_<AXIS>`` ticks outside X / U, and
 ``QP_FALLBK`` / ``QP_SOLVES``; AXIS is LON or LAT. The last value of each name counts (they are
-running totals). :func:`flight_figures` turns messages into one flat dict for a flight summary;
+running totals). :func:`figures` turns the last values (gcs.report.telemetry.Flight.named_values)
+into one flat dict for a flight summary;
 :func:`pool` combines several flights' dicts into a campaign aggregate, weighting containment by
 the ticks measured.
 """
@@ -13,17 +14,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from gcs.report.telemetry import named_value_name
-
 AXES = ("lon", "lat")
 _COUNTS = ("x_violations", "u_violations")
-
-
-def flight_figures(messages: Iterable) -> dict[str, float | int | None]:
-    """From pymavlink messages (any types; NAMED_VALUE_FLOAT are read): see :func:`figures`."""
-    return figures(
-        {named_value_name(m): float(m.value) for m in messages if m.get_type() == "NAMED_VALUE_FLOAT"}
-    )
 
 
 def figures(last: dict[str, float]) -> dict[str, float | int | None]:
@@ -51,7 +43,7 @@ def figures(last: dict[str, float]) -> dict[str, float | int | None]:
 
 
 def pool(flights: Iterable[dict]) -> dict[str, float | int | None]:
-    """Several :func:`flight_figures` dicts as one: containment over all measured ticks, worst ratio
+    """Several :func:`figures` dicts as one: containment over all measured ticks, worst ratio
     the largest, counts summed. Flights without figures are skipped."""
     flights = [f for f in flights if f]
     out: dict[str, float | int | None] = {"flights": len(flights)}

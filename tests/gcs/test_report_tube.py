@@ -1,12 +1,13 @@
-"""gcs/report/tube.py: the controller's figures read back from real MAVLink NAMED_VALUE_FLOAT bytes,
-and pooled over flights."""
+"""gcs/report/tube.py: the controller's figures read back from real MAVLink NAMED_VALUE_FLOAT bytes the
+way every flight summary reads them (gcs.report.telemetry.extract, then figures), and pooled over flights."""
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.control.api import AxisFigures, ControllerStatus
 from autopilot.control.figures import named_values
-from gcs.report.tube import flight_figures, pool
+from gcs.report.telemetry import extract
+from gcs.report.tube import figures, pool
 
 
 def _wire(status: ControllerStatus, time_ms: int = 1000) -> list:
@@ -17,6 +18,15 @@ def _wire(status: ControllerStatus, time_ms: int = 1000) -> list:
         buf = mav.MAVLink_named_value_float_message(time_ms, name.encode(), value).pack(enc)
         out.extend(dec.parse_buffer(buf))
     return out
+
+
+def flight_figures(messages: list) -> dict:
+    """The figures of a flight's messages as a summary gets them, behind a vehicle heartbeat."""
+    enc, dec = mav.MAVLink(None, srcSystem=1, srcComponent=1), mav.MAVLink(None)
+    heartbeat = mav.MAVLink_heartbeat_message(
+        mav.MAV_TYPE_FIXED_WING, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 4, 3
+    ).pack(enc)
+    return figures(extract(dec.parse_buffer(heartbeat) + messages).named_values)
 
 
 def _status(contained: int, ticks: int, xv: int = 0) -> ControllerStatus:
