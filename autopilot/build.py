@@ -14,6 +14,7 @@ from autopilot.estimator import TruthEstimator
 from autopilot.mission.store import MissionStore
 from autopilot.modes import Identity
 from autopilot.params import PID_GAIN_PARAMS, Params, pid_specs
+from autopilot.restart import FlightRecord, parse
 from autopilot.state_files import read_state, write_atomic
 from autopilot.vehicle import Vehicle
 
@@ -36,7 +37,9 @@ class VehicleConfig:
     run (None: the parameter's value). artifact: a design artifact file flown instead of the shipped
     one (None: shipped). guidance: the law's name in autopilot.guidance.LAWS. seed: the estimator's
     noise seed. sets: parameter overrides (name -> value), applied after the parameter file.
-    param_path, mission_path: where parameters and mission persist (None: in memory only). links:
+    param_path, mission_path: where parameters and mission persist (None: in memory only);
+    flight_path: where home, the current item and arming persist for a restart (autopilot/restart.py;
+    None: not kept). links:
     the GCS link ids (autopilot.vehicle.RECORD_LINK for a tlog). wall_unix_start_s: the unix time of
     wall time 0 (SYSTEM_TIME).
     """
@@ -53,6 +56,7 @@ class VehicleConfig:
     sets: dict[str, float] = field(default_factory=dict)
     param_path: Path | None = None
     mission_path: Path | None = None
+    flight_path: Path | None = None
     links: tuple[int, ...] = (0,)
     wall_unix_start_s: float = 0.0
 
@@ -143,6 +147,41 @@ def build_params(config: VehicleConfig, artifact, warn: Callable[[str], None]) -
     return params
 
 
+def load_flight(path: Path | None, warn: Callable[[str], None]) -> FlightRecord | None:
+    """The flight record a previous run left at ``path`` (None: none, or unreadable, which ``warn``
+    hears)."""
+    if path is None:
+        return None
+    text, problem = read_state(path)
+    if text is None:
+        if problem:
+            warn(f"flight file {problem}; starting afresh")
+        return None
+    record, problem = parse(text, path)
+    if problem:
+        warn(f"{problem}; starting afresh")
+    return record
+
+
+def flight_saver(path: Path | None, warn: Callable[[str], None]) -> Callable[[FlightRecord], None]:
+    """``save(record)`` writing the flight file atomically; a failed write is told once and the
+    flight goes on (keeping it is a convenience for a restart, not a reason to stop flying)."""
+    told = False
+
+    def save(record: FlightRecord) -> None:
+        nonlocal told
+        if path is None:
+            return
+        try:
+            write_atomic(path, record.to_text())
+        except OSError as exc:
+            if not told:
+                told = True
+                warn(f"flight file {path}: cannot write ({exc.strerror or exc}); a restart will not resume")
+
+    return save
+
+
 def build_vehicle(config: VehicleConfig, warn: Callable[[str], None] = lambda text: None) -> Vehicle:
     """The vehicle ``config`` describes; ``warn(text)`` hears what was not loaded (the vehicle still
     starts). Raises :class:`BuildError`."""
@@ -155,6 +194,8 @@ def build_vehicle(config: VehicleConfig, warn: Callable[[str], None] = lambda te
     problem = store.load()
     if problem:
         warn(f"{problem}; starting with no mission")
+
+    restored = load_flight(config.flight_path, warn)
 
     def save_params() -> None:
         path = config.param_path
@@ -173,6 +214,8 @@ def build_vehicle(config: VehicleConfig, warn: Callable[[str], None] = lambda te
             save_params,
             config.wall_unix_start_s,
             config.guidance,
+            flight_saver(config.flight_path, warn),
+            restored,
         )
     except (ValueError, ImportError, OSError) as exc:
         kind = CONTROLLERS.name_of(params["CTRL_TYPE"])

@@ -60,7 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--state-dir",
         type=Path,
-        help=f"where the parameter and mission files live (default {_default_state_dir()})",
+        help=f"where the parameter, mission and flight files live (default {_default_state_dir()}); "
+        "the flight file (home, current item, armed) lets a killed autopilot resume in RESTART_MODE",
     )
     p.add_argument("--params", type=Path, help="parameter file (default STATE_DIR/params.parm)")
     p.add_argument("--mission-file", type=Path, help="persisted mission (default STATE_DIR/mission.json)")
@@ -70,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--signing-key",
         type=Path,
         metavar="FILE",
-        help="sign the GCS links with this MAVLink 2 key (64 hex digits or a passphrase)",
+        help="sign the GCS links and the plant link with this MAVLink 2 key (64 hex digits or a passphrase)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the estimator's noise generator")
     p.add_argument(
@@ -81,6 +82,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="set a parameter for this run (repeatable)",
     )
     return p
+
+
+def link_counts(names: list[str], conns: list[MavConn]) -> list[str]:
+    """One line per GCS link: frames that did not parse and, with a key, frames accepted and dropped
+    by reason (the figures a fuzz or an attack is judged by)."""
+    out = []
+    for name, conn in zip(names, conns, strict=True):
+        text = f"link {name} bad_frames={conn.bad_frames}"
+        if conn.signing is not None:
+            c = conn.signing.counts
+            text += (
+                f" signed_accepted={c.accepted} dropped={c.dropped} unsigned={c.unsigned} "
+                f"bad_signature={c.bad_signature} replayed={c.replayed} stale_stream={c.stale_stream}"
+            )
+        out.append(text)
+    return out
 
 
 def main(argv: list[str]) -> int:
@@ -110,6 +127,7 @@ def main(argv: list[str]) -> int:
         sets=sets,
         param_path=args.params or state_dir / "params.parm",
         mission_path=args.mission_file or state_dir / "mission.json",
+        flight_path=state_dir / "flight.json",
         links=tuple(range(len(urls))) + ((RECORD_LINK,) if args.tlog else ()),
         wall_unix_start_s=time.time(),
     )
@@ -129,8 +147,10 @@ def main(argv: list[str]) -> int:
         print(f"cropwing autopilot: cannot open link: {exc}", file=sys.stderr)
         return 1
     tlog = TlogFile(args.tlog) if args.tlog else None
+    if args.tlog:
+        vehicle.onboard_logs.add(args.tlog)  # ground stations may download it (LOG_*, MAVFTP /logs)
     plant_tlog = TlogFile(args.tlog_plant) if args.tlog_plant else None
-    loop = Loop(vehicle, conns, PlantLink(sim_url, plant_tlog), tlog)
+    loop = Loop(vehicle, conns, PlantLink(sim_url, plant_tlog, key), tlog)
 
     def stop(signum, frame):
         loop.stopping = True
@@ -154,6 +174,8 @@ def main(argv: list[str]) -> int:
         loop.run()
     finally:
         print(f"cropwing autopilot: {loop.timing_summary()}", file=sys.stderr, flush=True)
+        for text in link_counts(described, conns):
+            print(f"cropwing autopilot: {text}", file=sys.stderr, flush=True)
         loop.close()
         if plant_tlog is not None:
             plant_tlog.close()

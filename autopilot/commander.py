@@ -11,12 +11,14 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
+from autopilot.mavlink import telemetry as tm
 from autopilot.modes import Mode
 from mavwire.dialect import mav
 
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
 TEMPORARILY_REJECTED = mav.MAV_RESULT_TEMPORARILY_REJECTED
 DENIED = mav.MAV_RESULT_DENIED
+FAILED = mav.MAV_RESULT_FAILED
 UNSUPPORTED = mav.MAV_RESULT_UNSUPPORTED
 
 #: FS_GCS_ACTION -> the mode the GCS-loss failsafe switches to (0: none)
@@ -32,17 +34,23 @@ class Health:
     plant_ok: bool
     position_ok: bool
     home_ok: bool
+    estimate_ok: bool = True  # the estimate is finite everywhere
+    mission_ok: bool = True  # outside AUTO always; in AUTO, there is a mission to fly
 
 
 def prearm_failures(health: Health) -> list[str]:
-    """Reasons arming is refused (empty when it may arm)."""
+    """Reasons arming is refused, each naming the failed check (empty when it may arm)."""
     out = []
     if not health.plant_ok:
         out.append("plant link not connected")
     if not health.position_ok:
         out.append("no position estimate")
+    elif not health.estimate_ok:
+        out.append("estimator not valid")
     if not health.home_ok:
         out.append("home not set")
+    if not health.mission_ok:
+        out.append("AUTO with no mission")
     return out
 
 
@@ -80,11 +88,14 @@ class Commander:
         self.armed = True
         return ACCEPTED, "armed"
 
-    def disarm(self) -> tuple[int, str]:
+    def disarm(self, flying: bool = False, force: bool = False) -> tuple[int, str]:
+        """Disarm; while ``flying`` only when forced (ArduPlane's rule: the force magic 21196)."""
         if not self.armed:
             return ACCEPTED, ""
+        if flying and not force:
+            return FAILED, "Disarm refused: flying (force with 21196)"
         self.armed = False
-        return ACCEPTED, "disarmed"
+        return ACCEPTED, "disarmed in flight (forced)" if flying else "disarmed"
 
     def set_mode(self, mode: Mode) -> bool:
         """Switch mode; True if it changed."""
@@ -169,7 +180,7 @@ def arm(vehicle, link: int, r) -> int:
     if r.arm:
         result, text = commander.arm(vehicle.health(), r.force)
     else:
-        result, text = commander.disarm()
+        result, text = commander.disarm(flying=_flying(vehicle), force=r.force)
     if text:
         vehicle.statustext(text, mav.MAV_SEVERITY_WARNING if result else mav.MAV_SEVERITY_INFO)
         if result == ACCEPTED:
@@ -180,6 +191,15 @@ def arm(vehicle, link: int, r) -> int:
                 # the mode was chosen relative to the plant's first tick
                 vehicle.switch(commander.mode)
     return result
+
+
+def _flying(vehicle) -> bool:
+    """In the air by the landed state ground stations see (EXTENDED_SYS_STATE)."""
+    return tm.landed_state(vehicle.snapshot()) in (
+        mav.MAV_LANDED_STATE_IN_AIR,
+        mav.MAV_LANDED_STATE_TAKEOFF,
+        mav.MAV_LANDED_STATE_LANDING,
+    )
 
 
 def set_mode(vehicle, link: int, r) -> int:

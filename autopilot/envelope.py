@@ -10,7 +10,10 @@ PX4's TECS give up height for airspeed, and both fly level before they follow a 
   at no less than cruise airspeed, wings level; while also underspeed the height is held instead;
 - over-banked (|roll| above ``ENV_ROLL_MAX``): wings level (course held, no roll feed-forward).
 
-Outside a recovery the altitude reference is still kept at or above ``ENV_HGT_MIN``.
+"Wings level" is a roll limit of zero on the setpoint, so the course loop asks for no bank whatever
+its integral holds. Outside a recovery the altitude reference is still kept at or above
+``ENV_HGT_MIN + ENV_HGT_MARGIN`` (where a low recovery ends: a reference at the trigger itself would
+start a recovery at every gust), and the course loop's roll limit at or below ``ENV_ROLL_MAX``.
 
 Each condition has a hysteresis (it clears at the threshold plus a margin), so a recovery is flown to
 its end. Pure: no clock, no I/O; the vehicle reports the texts it returns.
@@ -74,9 +77,13 @@ class Envelope:
             self._hold_alt_m = state.altitude_m
         texts = [f"envelope: {name}, recovering" for name in sorted(self.active - before)]
         texts += [f"envelope: {name} recovered" for name in sorted(before - self.active)]
-        # the floor holds outside a recovery too: no mission altitude below it (nothing here lands)
-        floored = (
-            sp if lim.height_min_m <= 0 else replace(sp, altitude_m=max(sp.altitude_m, lim.height_min_m))
+        # the floor and the bank limit hold outside a recovery too: no mission altitude below the floor
+        # (nothing here lands), no bank asked beyond ENV_ROLL_MAX
+        floor = lim.height_min_m + lim.height_margin_m
+        floored = replace(
+            sp,
+            altitude_m=sp.altitude_m if lim.height_min_m <= 0 else max(sp.altitude_m, floor),
+            roll_limit_rad=min(sp.roll_limit_rad, lim.roll_max_rad),
         )
         if not self.active:
             return floored, texts
@@ -87,15 +94,16 @@ class Envelope:
             # for the height it loses
             altitude = min(altitude, self._hold_alt_m)
         elif LOW in self.active:
+            # the climb's target is the floor the altitude reference already has
             airspeed = max(airspeed, lim.cruise_mps)
-            altitude = max(altitude, lim.height_min_m + lim.height_margin_m)
-        # any recovery flies wings level: the course held is the one flown now
+        # any recovery flies wings level: the course held is the one flown now, and no bank is asked
         return replace(
             sp,
             airspeed_mps=airspeed,
             altitude_m=altitude,
             course_rad=state.course_rad,
             roll_feedforward_rad=0.0,
+            roll_limit_rad=0.0,
         ), texts
 
     def _update(self, state: VehicleState, lim: Limits) -> None:

@@ -19,6 +19,7 @@ from autopilot.vehicle import RECORD_LINK, Out, Vehicle
 POLL_S = 0.005  # wall time between telemetry/failsafe polls
 IDLE_SELECT_S = 0.02
 PLANT_HEARTBEAT_S = 1.0
+TLOG_FLUSH_S = 1.0  # the tlog is an onboard log ground stations download while it grows
 
 
 class Loop:
@@ -44,6 +45,7 @@ class Loop:
         self._registered: dict[int, object] = {}
         self._last_poll = -1.0
         self._last_plant_hb = -1.0
+        self._last_tlog_flush = 0.0
         self._tlog_codec = new_codec() if tlog is not None else None
         self.stopping = False
         #: per answered tick: (link s, navigation/guidance s, control s) on the wall clock
@@ -129,6 +131,9 @@ class Loop:
         if wall - self._last_poll >= POLL_S:
             self._last_poll = wall
             self.dispatch(self.vehicle.poll(wall), wall)
+            if self.tlog is not None and wall - self._last_tlog_flush >= TLOG_FLUSH_S:
+                self._last_tlog_flush = wall
+                self.tlog.flush()
             if self.plant.connected:
                 self._plant_heartbeat(wall)
                 verdict, outs = self.vehicle.check_plant(wall)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
 from autopilot.guidance import LAWS
+from autopilot.restart import RESTART_MODES
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,18 +61,46 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("GUID_CHI_INF", 60.0, 10.0, 90.0, "vector field: course offset far from the path (deg)"),
     _f("GUID_K_PATH", 0.08, 0.001, 1.0, "vector field: path gain (1/m)"),
     _f("GUID_K_ORBIT", 2.0, 0.05, 10.0, "vector field: orbit gain (-)"),
-    # 1.5: the mh850 design's roll loop holds about 2/3 of a commanded bank in a steady turn
-    # (17 deg asked, 11 deg held), so the turn's bank is asked for with that margin
+    # 1.5 was set when the mh850 design's roll loop held about 2/3 of a commanded bank; the designs
+    # made at the flown condition hold it (30 deg asked, 29.9 held), so 1.5 now over-asks a turn's
+    # bank into the 35 deg roll limit (part of the vector field's ringing; npfg asks 1:1)
     _f("GUID_FF_GAIN", 1.5, 0.0, 3.0, "scale of the roll feed-forward on turns and orbits (-)"),
     _f("GUID_LEAD", 0.5, 0.0, 10.0, "time ahead at which turns are anticipated (s)"),
     _f("GUID_RATE_FF", 0.5, 0.0, 1.5, "scale of the field's course-rate feed-forward (-)"),
-    _i("GUID_LAW", 0, 0, len(LAWS) - 1, f"guidance law: {LAWS.describe()} (0: the one built in)"),
+    # npfg by default (issue 10: the vector field rang in the turns and overshot in wind); 0 flies
+    # the law the vehicle was built with (the vector field unless a test builds another)
+    _i(
+        "GUID_LAW",
+        LAWS.code("npfg"),
+        0,
+        len(LAWS) - 1,
+        f"guidance law: {LAWS.describe()} (0: the one built in)",
+    ),
     _f("GUID_FF_ROLL_MAX", 35.0, 5.0, 60.0, "wind_field: largest roll feed-forward a turn may ask (deg)"),
-    _i("MIS_SKIP_HOME", 0, 0, 1, "1: under the ArduPilot identity skip seq 0 if it is a frame-0 waypoint"),
+    # npfg: the convergence rate pi / (T zeta) must stay below the course loop's bandwidth (about
+    # 1.4 rad/s for the mh850 design at 13.5 m/s); T zeta V_g is the track-error bound
+    _f("GUID_NPFG_T", 6.0, 2.0, 30.0, "npfg: period T (s)"),
+    _f("GUID_NPFG_ZETA", 0.7, 0.3, 1.5, "npfg: damping ratio (-)"),
+    _f("GUID_NPFG_RATE", 1.0, 0.0, 1.5, "npfg: scale of the bearing-rate roll feed-forward (-)"),
+    _f("GUID_NPFG_LEAD", 0.25, 0.0, 3.0, "npfg: time ahead at which the path's curvature is read (s)"),
+    _f("GUID_NPFG_RAMP", 0.5, 0.1, 5.0, "npfg: time over which a turn's bank is ramped in or out (s)"),
+    _f("GUID_BANK_MAX", 31.0, 5.0, 60.0, "npfg: largest roll a path may ask, the plan's bank + 1 (deg)"),
+    _f("GUID_BANK_HARD", 35.0, 5.0, 60.0, "npfg: largest roll for a path that needs more than that (deg)"),
     _f("CAM_TRIGG_DIST", 0.0, 0.0, 1000.0, "camera trigger distance until a mission item sets one (m)"),
     _i("FS_GCS_ENABL", 1, 0, 1, "1: GCS heartbeat-loss failsafe on"),
     _f("FS_GCS_TIMEOUT", 5.0, 1.0, 120.0, "GCS heartbeat-loss timeout (s, wall clock)"),
     _i("FS_GCS_ACTION", 1, 0, 2, "GCS loss action: 0 none, 1 RTL, 2 LOITER"),
+    # a restarted autopilot (kill, watchdog) whose flight file says it was armed, on a plant that says
+    # the aircraft is airborne, arms again at once and flies on in this mode (autopilot/restart.py)
+    _i(
+        "RESTART_MODE",
+        0,
+        0,
+        len(RESTART_MODES) - 1,
+        "mode an aircraft flying when the autopilot restarted comes back in: "
+        + ", ".join(f"{code} {mode.name}" for code, mode in RESTART_MODES.items())
+        + " (AUTO resumes the mission at its current item)",
+    ),
     _f("FS_SIM_TIMEOUT", 2.0, 0.2, 60.0, "plant-link silence that counts as lost (s, wall clock)"),
     _f("EST_NOISE_POS", 0.0, 0.0, 10.0, "estimator: position noise standard deviation (m)"),
     _f("EST_NOISE_VEL", 0.0, 0.0, 5.0, "estimator: velocity noise standard deviation (m/s)"),
@@ -86,7 +115,7 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("ENV_SPD_MIN", 9.0, 5.0, 20.0, "envelope: airspeed below which it recovers speed first (m/s)"),
     _f("ENV_ROLL_MAX", 45.0, 20.0, 70.0, "envelope: bank above which the aircraft is rolled level (deg)"),
     _f("ENV_HGT_MIN", 30.0, 0.0, 500.0, "envelope: minimum height above home outside landing (m, 0 off)"),
-    _f("ENV_HGT_MARGIN", 10.0, 1.0, 100.0, "envelope: climb above ENV_HGT_MIN a low recovery makes (m)"),
+    _f("ENV_HGT_MARGIN", 10.0, 1.0, 100.0, "envelope: climb above ENV_HGT_MIN, floor of the mission (m)"),
 )
 
 #: PID gain parameters -> PidGains field (autopilot.control.artifact); defaults come from the design

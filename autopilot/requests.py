@@ -16,9 +16,11 @@ from __future__ import annotations
 from typing import Protocol
 
 from autopilot import commander as cmdr
+from autopilot.mavlink import camera as cam
 from autopilot.mavlink import requests as rq
 from autopilot.mavlink import telemetry as tm
 from autopilot.navigator import requests as nav
+from autopilot.termination import terminate
 
 
 class RequestContext(Protocol):
@@ -29,9 +31,11 @@ class RequestContext(Protocol):
     commander: cmdr.Commander
     navigator: object
     camera: object
+    outputs: object
     streams: dict
     frame: object | None
     estimate: object | None
+    time_s: float
 
     def health(self) -> cmdr.Health: ...
     def snapshot(self) -> tm.Snapshot: ...
@@ -52,6 +56,9 @@ class RequestContext(Protocol):
 
     def send_mission_current(self) -> None: ...
     def heartbeat_now(self) -> None: ...
+    def terminate_flight(self) -> None:
+        """Throttle off and surfaces neutral for the rest of the flight (autopilot/termination.py)."""
+
     def move_home(self, frame) -> None:
         """Home is now ``frame`` (a LocalFrame): the mission is placed again and HOME_POSITION sent."""
 
@@ -68,6 +75,14 @@ ROUTES = {
     rq.RepositionRequest: nav.reposition,
     rq.SetHomeRequest: nav.set_home,
     rq.SetMissionCurrentRequest: nav.set_mission_current,
+    rq.LoiterUnlimRequest: nav.loiter_unlim,
+    rq.PauseContinueRequest: nav.pause_continue,
+    rq.LandStartRequest: nav.land_start,
+    rq.SetServoRequest: nav.set_servo,
+    rq.DigicamRequest: nav.digicam_control,
+    rq.FlightTerminationRequest: terminate,
+    rq.CameraMessageRequest: cam.request_camera_message,
+    rq.ImageCaptureRequest: cam.image_capture,
     rq.MessageIntervalRequest: tm.message_interval,
     rq.RequestMessageRequest: tm.request_message,
 }

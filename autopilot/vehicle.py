@@ -12,6 +12,7 @@ that owns it (autopilot/requests.py), mission and parameter messages go to their
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -27,15 +28,23 @@ from autopilot.guidance import LAWS
 from autopilot.mavlink import requests as rq
 from autopilot.mavlink import telemetry as tm
 from autopilot.mavlink.camera import shot_messages
+from autopilot.mavlink.files import VehicleFiles
+from autopilot.mavlink.ftp import FtpServer
+from autopilot.mavlink.logs import LogProtocol
 from autopilot.mavlink.mission import MissionProtocol
 from autopilot.mavlink.params import ParamProtocol
 from autopilot.mavlink.plant import PlantTick, actuator_msg
+from autopilot.mavlink.statustext import StatusTexts
 from autopilot.mission.store import MissionStore
 from autopilot.modes import Identity, Mode
 from autopilot.navigator import Navigator
-from autopilot.navigator.base import CurrentChanged, ItemReached, NavStep, Text
+from autopilot.navigator.base import CurrentChanged, ItemReached, NavStep, Terminate, Text
+from autopilot.onboard_logs import OnboardLogs
+from autopilot.outputs import AuxOutputs
 from autopilot.params import CONTROL_PARAMS, Params
 from autopilot.requests import route
+from autopilot.restart import FlightRecord, Resume, resume
+from autopilot.termination import TERMINATED_OUTPUT
 from mavwire.dialect import mav
 
 RECORD_LINK = -1  # the tlog: a link without a socket and without a wall-clock rate cap
@@ -92,7 +101,9 @@ class FiguresReport:
 class Vehicle:
     """One MAVLink vehicle. ``make_controller(params) -> Controller`` rebuilds the controller when a
     control parameter changes; ``save_params()`` persists after a successful PARAM_SET;
-    ``guidance``: the name of the guidance law (autopilot.guidance.LAWS)."""
+    ``guidance``: the name of the guidance law (autopilot.guidance.LAWS); ``save_flight(record)``
+    persists a changed :class:`~autopilot.restart.FlightRecord`; ``restored``: the record a killed
+    autopilot left, taken up at the plant's first tick (:func:`autopilot.restart.resume`)."""
 
     def __init__(
         self,
@@ -105,6 +116,8 @@ class Vehicle:
         save_params=lambda: None,
         wall_unix_start_s: float = 0.0,
         guidance: str = "vector_field",
+        save_flight=lambda record: None,
+        restored: FlightRecord | None = None,
     ) -> None:
         self.params = params
         self.store = store
@@ -118,7 +131,9 @@ class Vehicle:
         self.commander = Commander()
         self.camera = DistanceTrigger()
         self.camera.set_distance(params["CAM_TRIGG_DIST"])
-        self.navigator = Navigator(params, self.camera, identity)
+        self.outputs = AuxOutputs()
+        self.navigator = Navigator(params, self.camera, identity, self.outputs)
+        self.terminated = False  # DO_FLIGHTTERMINATION: throttle off, surfaces neutral from now on
         self._built_law = guidance
         self.guidance = self._law()
         self.envelope = Envelope()
@@ -127,6 +142,12 @@ class Vehicle:
         self._after_ack: list = []  # replies to the command being answered, sent after its ack
         self.mission = MissionProtocol(store, self.set_current, self.statustext)
         self.paramproto = ParamProtocol(params, identity, self._param_changed, self.statustext)
+        #: the onboard logs (the shell adds its tlog); served by LOG_* and by MAVFTP under /logs
+        self.onboard_logs = OnboardLogs()
+        self.ftp = FtpServer(VehicleFiles(params, self.onboard_logs))
+        self.logproto = LogProtocol(self.onboard_logs, 1 if identity is Identity.ARDUPILOT else 0)
+        self._texts = StatusTexts()
+        self._armed_at_s: float | None = None  # HIL time of the first armed tick
         self.frame: LocalFrame | None = None
         self.estimate: Estimate | None = None
         self.time_s = 0.0
@@ -141,6 +162,9 @@ class Vehicle:
         self._controller_dirty = False
         self._plant_connected = False
         self._pending_usec: int | None = None  # tick received, not yet answered
+        self._save_flight = save_flight
+        self._restored = restored  # consumed by the first tick
+        self._flight_saved = restored
 
     @property
     def plant_ok(self) -> bool:
@@ -179,6 +203,16 @@ class Vehicle:
                 # a set value goes to everyone, so every GCS stays in step
                 dest = (None, None) if kind == "PARAM_SET" else (link, addr)
                 self._outbox.append(Out(dest[0], dest[1], reply))
+        elif kind == "FILE_TRANSFER_PROTOCOL":
+            if msg.target_component in (0, 1):
+                src = (msg.get_srcSystem(), msg.get_srcComponent())
+                for payload in self.ftp.handle((link, addr, *src), msg.payload):
+                    reply = mav.MAVLink_file_transfer_protocol_message(0, src[0], src[1], list(payload))
+                    self._outbox.append(Out(link, addr, reply))
+        elif kind.startswith("LOG_"):
+            if getattr(msg, "target_component", 0) in (0, 1):
+                for partner, reply in self.logproto.handle(msg, (link, addr)):
+                    self._outbox.append(Out(partner[0], partner[1], reply))
         elif kind == "REQUEST_DATA_STREAM":
             if link in self.streams:
                 self.streams[link].set_data_stream(
@@ -192,6 +226,7 @@ class Vehicle:
         return self._drain()
 
     def _drain(self) -> list[Out]:
+        self._persist_flight()
         out, self._outbox = self._outbox, []
         return out
 
@@ -199,7 +234,9 @@ class Vehicle:
         self._outbox.append(Out(None, None, msg))
 
     def statustext(self, text: str, severity: int = NOTICE) -> None:
-        self.send(mav.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50]))
+        """``text`` to every link, in chunks when longer than one STATUSTEXT holds."""
+        for msg in self._texts.messages(text, severity):
+            self.send(msg)
 
     # ================================================================ commands
     def _command(self, link, addr, msg) -> None:
@@ -224,7 +261,21 @@ class Vehicle:
 
     # ================================================================ modes
     def health(self) -> Health:
-        return Health(self.commander.plant_ok, self.estimate is not None, self.frame is not None)
+        """What the pre-arm checks look at (autopilot.commander.prearm_failures)."""
+        e = self.estimate
+        finite = False
+        if e is not None:
+            values = [e.lat_deg, e.lon_deg, e.alt_amsl_m]
+            for v in dataclasses.astuple(e.state):
+                values.extend(v if isinstance(v, tuple) else (v,))
+            finite = all(math.isfinite(v) for v in values)
+        return Health(
+            self.commander.plant_ok,
+            e is not None,
+            self.frame is not None,
+            estimate_ok=finite,
+            mission_ok=self.commander.mode != Mode.AUTO or bool(self.store.items),
+        )
 
     def switch(self, mode: Mode) -> None:
         """The commander switches to ``mode``; the navigator anchors its path at the estimate now."""
@@ -247,6 +298,8 @@ class Vehicle:
                 self.statustext(report.text, report.severity)
             elif isinstance(report, CurrentChanged):
                 self.send_mission_current()
+            elif isinstance(report, Terminate):
+                self.terminate_flight()
         if step.next_mode is not None:
             self.switch(step.next_mode)
 
@@ -255,6 +308,11 @@ class Vehicle:
         now, step = self.navigator.set_current(seq, self.commander.mode, self.estimate)
         self._nav_step(step)
         return now
+
+    def terminate_flight(self) -> None:
+        if not self.terminated:
+            self.terminated = True
+            self.statustext("flight termination: throttle off, surfaces neutral", mav.MAV_SEVERITY_CRITICAL)
 
     def move_home(self, frame: LocalFrame) -> None:
         self.frame = frame
@@ -331,6 +389,7 @@ class Vehicle:
         if tick.gps is not None:
             self.gps = tick.gps
         sample = tick.truth
+        taken = self._take_up_record(sample) if self._restored is not None else None
         if self.frame is None:
             agl = self.params["HOME_AGL"]
             self.statustext(f"home set, {agl:g} m below the first fix", INFO)
@@ -340,9 +399,70 @@ class Vehicle:
         self._pending_usec = tick.time_usec
         state = self.estimate.state
         speed = math.sqrt(sum(v * v for v in state.velocity_ned_mps))
+        if taken is not None:
+            self._resume(taken)
         if self.commander.check_crash(state.altitude_m, speed, self.params["CRASH_AGL"]):
             self._report_crash()
         return self._drain()
+
+    # ================================================================ surviving a restart
+    def _persist_flight(self) -> None:
+        """Hand the flight record to ``save_flight`` when home, the current item, arming or a DO item's
+        airspeed or camera distance changed (a tuple compare per event; a write only on a change)."""
+        if self.frame is None:
+            return  # no home yet (or a restored record not yet taken up): nothing to keep
+        f = self.frame
+        record = FlightRecord(
+            (f.lat_deg, f.lon_deg, f.alt_m),
+            self.navigator.mission.seq,
+            self.commander.armed,
+            self.time_s,
+            self.navigator.speed_mps,
+            self.camera.distance_m,
+        )
+        if not record.same_flight_state(self._flight_saved):
+            self._flight_saved = record
+            self._save_flight(record)
+
+    def _take_up_record(self, sample) -> Resume | None:
+        """At the first tick after a restart: keep the recorded home if the record belongs to this
+        plant's flight (:func:`autopilot.restart.resume`)."""
+        record, self._restored = self._restored, None
+        speed = math.sqrt(sum(v * v for v in sample.vel_ned))
+        taken = resume(
+            record,
+            sample.time_s,
+            sample.alt_amsl_m,
+            speed,
+            self.params["CRASH_AGL"],
+            cmdr.REST_SPEED_MPS,
+            self.params["RESTART_MODE"],
+        )
+        if taken is not None:
+            # home and the item in place before anything is reported, so no ground station sees the
+            # mission at item 0 in between
+            self.frame = LocalFrame(*taken.home)
+            self.navigator.forget_mission()
+            if self.navigator.sync(self.store, self.frame) and self.store.items:
+                self.navigator.set_current(
+                    min(taken.seq, len(self.store.items) - 1), self.commander.mode, None
+                )
+            self.navigator.speed_mps = taken.speed_mps
+            self.camera.set_distance(taken.camera_m)
+            self.statustext(f"restart: home and mission item {self.navigator.mission.seq} kept", INFO)
+            self.send(tm.build(tm.HOME_POSITION, self.snapshot()))
+            self.send_mission_current()
+        return taken
+
+    def _resume(self, taken: Resume) -> None:
+        """If the aircraft is flying, arm and fly on in RESTART_MODE (from the kept item in AUTO)."""
+        if taken.fly_in is None:
+            return
+        result, _ = self.commander.arm(self.health(), force=False)
+        if result == mav.MAV_RESULT_ACCEPTED:
+            self.statustext(f"restart in flight: armed, {self.navigator.mode_name(taken.fly_in)}", WARNING)
+            self.heartbeat_now()
+            self.switch(taken.fly_in)
 
     def _report_crash(self) -> None:
         e = self.estimate
@@ -372,8 +492,12 @@ class Vehicle:
                 self.statustext(f"controller kept: {exc}", WARNING)
         state = self.estimate.state
         command = self.controller.step(state, self._setpoint)
+        if self.terminated:
+            command = TERMINATED_OUTPUT
         self.actuators = command
         self._armed_time_s += BOARD_PERIOD_S
+        if self._armed_at_s is None:
+            self._armed_at_s = state.time_s
         if self.camera.step(state.north_m, state.east_m):
             for msg in shot_messages(self.estimate, self.camera.shots - 1):
                 self.send(msg)
@@ -406,8 +530,11 @@ class Vehicle:
         target = self.navigator.target
         airspeed = self.navigator.airspeed_mps
         speed = math.hypot(s.velocity_ned_mps[0], s.velocity_ned_mps[1])
-        g = self.guidance.follow(target.path, (s.north_m, s.east_m), speed, s.course_rad)
-        wanted = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad)
+        wind = self.estimate.wind_ned
+        g = self.guidance.follow(
+            target.path, (s.north_m, s.east_m), speed, s.course_rad, (wind[0], wind[1]), airspeed
+        )
+        wanted = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad, g.roll_limit_rad)
         self._setpoint, texts = self.envelope.protect(s, wanted, Limits.from_params(self.params))
         for text in texts:
             self.statustext(text, WARNING)
@@ -427,6 +554,10 @@ class Vehicle:
         """Failsafes, mission re-requests and due telemetry, at the shell's wall time ``wall_s``."""
         for reply in self.mission.poll(wall_s):
             self._outbox.append(Out(reply.partner[0], reply.partner[1], reply.msg))
+        for partner, reply in self.logproto.poll():
+            self._outbox.append(Out(partner[0], partner[1], reply))
+        if not self.commander.armed:
+            self._armed_at_s = None
         action = self.commander.check_gcs(
             wall_s,
             self.params["FS_GCS_ENABL"] == 1,
@@ -502,6 +633,7 @@ class Vehicle:
             plant_ok=self.commander.plant_ok,
             prearm_ok=not cmdr.prearm_failures(self.health()),
             actuators=self.actuators,
+            servo_pwm=dict(self.outputs.pwm),
             nav=self.nav,
             mission_seq=self.navigator.mission.seq,
             mission_total=len(self.store.items),
@@ -509,4 +641,7 @@ class Vehicle:
             mission_mode=mode,
             battery_remaining=remaining,
             wall_unix_s=self._wall_unix_start + wall_s,
+            armed_unix_s=None
+            if self._armed_at_s is None or not self.commander.armed
+            else self._wall_unix_start + self._armed_at_s,
         )

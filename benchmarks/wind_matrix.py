@@ -6,8 +6,11 @@ steady wind from several directions with Dryden turbulence, and the figures issu
         --turbulence light --controllers trmpc,lqr,pid --jobs 2 --set GUID_LAW=1 --json
 
 Wind directions are where the wind blows FROM (deg true, as a forecast gives it); the plant takes the
-NED vector the air moves to. A speed of 0 is flown once (no direction). A plan made for the wind
-(`cropwing plan --wind 5 --out DIR`, then its .plan) can be flown instead of the still-air plan. Per
+NED vector the air moves to. A speed of 0 is flown once (no direction). The field is planned for the
+wind flown (``--plan flown``, the default, as `cropwing fly --wind` does), for still air (``--plan
+calm``), or for a forecast that is off (``--forecast-error 2,30``: the plan assumes a wind that much
+weaker and from that many degrees clockwise of the one flown); a .plan given as target is flown as it
+is. Per
 case it prints: completed, crashed, coverage (%), lane CTE RMS and max (m), height error max and the
 largest height lost below the start (m), flight time against the plan's estimate, the largest roll in
 the turns against the bank the plan assumed, and the high-passed (2 s window) differential elevon in
@@ -85,7 +88,7 @@ def turn_figures(flight, an) -> dict:
 def fly_case(case: dict) -> dict:
     """One flight of the matrix: ``case`` has controller, speed, from_deg, turbulence, seed, params and
     target (a field or mission file; None = the paper's field)."""
-    source = mission_source.load(case.get("target"), None)
+    source = mission_source.load(case.get("target"), None, None, case.get("plan_wind"))
     s = Settings(
         target=None,
         scenario=None,
@@ -131,6 +134,14 @@ def fly_case(case: dict) -> dict:
     }
 
 
+def plan_wind(args, speed: float, from_deg: float) -> tuple[float, float, float]:
+    """The wind (m/s NED) the field is planned for in a case flown in ``speed`` from ``from_deg``."""
+    if args.plan == "calm" or speed == 0:
+        return (0.0, 0.0, 0.0)
+    dspeed, ddeg = (float(v) for v in args.forecast_error.split(","))
+    return wind_ned(max(0.0, speed - dspeed), from_deg + ddeg)
+
+
 def cases(args) -> list[dict]:
     params = parameter_settings(args.set)
     out = []
@@ -148,6 +159,7 @@ def cases(args) -> list[dict]:
                             "seed": args.seed,
                             "params": params,
                             "target": args.target,
+                            "plan_wind": plan_wind(args, speed, from_deg),
                         }
                     )
     return out
@@ -196,6 +208,18 @@ def main(argv: list[str]) -> int:
         "--turbulence", default="none,light,moderate", help="none|light|moderate (comma-separated)"
     )
     p.add_argument("--controllers", default="trmpc,lqr,pid", help="controllers (comma-separated)")
+    p.add_argument(
+        "--plan",
+        choices=("flown", "calm"),
+        default="flown",
+        help="plan the field for the wind flown or still air",
+    )
+    p.add_argument(
+        "--forecast-error",
+        default="0,0",
+        metavar="M/S,DEG",
+        help="the plan assumes the wind flown this much weaker and turned this far clockwise (default 0,0)",
+    )
     p.add_argument("--seed", type=int, default=1, help="seed of every flight")
     p.add_argument("--jobs", type=int, default=1, help="worker processes")
     p.add_argument(

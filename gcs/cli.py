@@ -24,6 +24,8 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "download": ("gcs.commands", "download_main", "download the vehicle's mission to a file"),
     "arm": ("gcs.commands", "arm_main", "arm or disarm a vehicle"),
     "mode": ("gcs.commands", "mode_main", "set a vehicle's flight mode"),
+    "pause": ("gcs.commands", "pause_main", "pause a vehicle's mission (--continue resumes it)"),
+    "photo": ("gcs.commands", "photo_main", "take one photo with a vehicle's camera"),
     "params": ("gcs.commands", "params_main", "list, get or set a vehicle's parameters"),
     "monitor": ("gcs.monitor", "main", "live view of position, mode, mission progress and cross-track error"),
     "replay": ("gcs.replay", "main", "metrics and plots from a .tlog"),

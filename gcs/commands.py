@@ -142,8 +142,10 @@ def upload_main(argv: list[str]) -> int:
         return _upload_mavsdk(args, items)
 
     def body(vehicle) -> int:
+        from gcs.planning.formats import for_autopilot
+
         vehicle.wait_ready(args.timeout)
-        vehicle.upload_mission(items)
+        vehicle.upload_mission(for_autopilot(items, vehicle.home_lla, vehicle.autopilot))
         result = {"uploaded": len(items), "via": "pymavlink", "started": False, "finished": False}
         if args.start:
             vehicle.arm()
@@ -224,7 +226,11 @@ def download_main(argv: list[str]) -> int:
         from mavwire.mission import MissionItem
 
         vehicle.wait_ready(args.timeout, need_gps=False)
-        items = [MissionItem.from_message(m) for m in vehicle.download_mission()]
+        listed = [MissionItem.from_message(m) for m in vehicle.download_mission()]
+        try:
+            items = formats.mission_proper(listed, vehicle.autopilot)  # ArduPilot's seq 0 is home
+        except ValueError as exc:
+            raise VehicleError(f"the vehicle's mission: {exc}") from None
         h = vehicle.home
         home = (h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3)
         if suffix == ".plan":
@@ -247,7 +253,11 @@ def _cruise_speed(items: list) -> float:
 def arm_main(argv: list[str]) -> int:
     p = _common(argparse.ArgumentParser(prog="cropwing arm", description="Arm (or --disarm) a vehicle."))
     p.add_argument("--disarm", action="store_true", help="disarm instead")
-    p.add_argument("--force", action="store_true", help="skip the vehicle's pre-arm checks (21196)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="skip the vehicle's pre-arm checks; with --disarm, disarm even in flight (21196)",
+    )
     args = p.parse_args(argv)
 
     def body(vehicle) -> int:
@@ -279,6 +289,43 @@ def mode_main(argv: list[str]) -> int:
         return 0
 
     return _run("cropwing mode", args, body, lambda: check_mode_name(args.name))
+
+
+def photo_main(argv: list[str]) -> int:
+    p = _common(
+        argparse.ArgumentParser(
+            prog="cropwing photo",
+            description="Take one photo with the vehicle's camera (IMAGE_START_CAPTURE).",
+        )
+    )
+    args = p.parse_args(argv)
+
+    def body(vehicle) -> int:
+        vehicle.command(mav.MAV_CMD_IMAGE_START_CAPTURE, [0, 0, 1])
+        _emit(args, {"photo": True}, "photo requested")
+        return 0
+
+    return _run("cropwing photo", args, body)
+
+
+def pause_main(argv: list[str]) -> int:
+    p = _common(
+        argparse.ArgumentParser(
+            prog="cropwing pause",
+            description="Hold the mission, circling where the aircraft is (DO_PAUSE_CONTINUE); "
+            "--continue resumes it.",
+        )
+    )
+    p.add_argument("--continue", dest="resume", action="store_true", help="resume the paused mission")
+    args = p.parse_args(argv)
+
+    def body(vehicle) -> int:
+        vehicle.command(mav.MAV_CMD_DO_PAUSE_CONTINUE, [1 if args.resume else 0])
+        state = "continued" if args.resume else "paused"
+        _emit(args, {"mission": state}, f"mission {state}")
+        return 0
+
+    return _run("cropwing pause", args, body)
 
 
 # ----------------------------------------------------------------------------------------- params

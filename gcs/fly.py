@@ -77,7 +77,7 @@ def main(argv: list[str]) -> int:
         "report": flown.files,
         "plan": {
             k: source.summary[k]
-            for k in ("lanes", "photos", "estimated_time_s", "path_length_m")
+            for k in ("lanes", "photos", "estimated_time_s", "path_length_m", "wind")
             if k in source.summary
         },
         "settings": {

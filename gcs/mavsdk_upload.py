@@ -7,6 +7,7 @@ MissionRaw's mission_progress, as a MAVSDK user's script would do it.
 from __future__ import annotations
 
 import asyncio
+import ctypes
 import math
 from collections.abc import Callable
 
@@ -32,6 +33,21 @@ def raw_items(items: list):
         )
         for i, it in enumerate(items)
     ]
+
+
+def set_transfer_timeout(mavsdk, seconds: float) -> None:
+    """Set MAVSDK's timeout for MAVLink transfers (mission, parameters), in seconds, on an asyncio
+    ``Mavsdk``. MAVSDK's default (0.5 s) suits a local link; over a radio whose round trip reaches
+    0.6 s it times out on answers still in flight, so MAVSDK documents raising it for such links
+    (``Mavsdk::set_timeout_s``). The Python binding does not wrap that call, so this calls the C API's
+    ``mavsdk_set_timeout_s`` of the loaded library."""
+    if not math.isfinite(seconds) or seconds <= 0:
+        raise ValueError(f"timeout {seconds!r} must be positive seconds")
+    native = mavsdk._mavsdk
+    setter = native._lib.mavsdk_set_timeout_s
+    setter.argtypes = [ctypes.c_void_p, ctypes.c_double]
+    setter.restype = None
+    setter(native._handle, float(seconds))
 
 
 async def _run(

@@ -117,8 +117,9 @@ class CoreDriver:
         if not self._observe(first_tick):
             raise RuntimeError("the first tick has no HIL_SENSOR")
         self._from_gcs(_gcs_heartbeat(), 0.0)
-        self._from_gcs(mavlink.MAVLink_mission_count_message(1, 1, len(self.items), 0), 0.0)
-        for seq, it in enumerate(self.items):
+        items = self._upload_list()
+        self._from_gcs(mavlink.MAVLink_mission_count_message(1, 1, len(items), 0), 0.0)
+        for seq, it in enumerate(items):
             self._from_gcs(
                 mavlink.MAVLink_mission_item_int_message(
                     1,
@@ -149,6 +150,16 @@ class CoreDriver:
             ),
             0.0,
         )
+
+    def _upload_list(self) -> list:
+        """The mission as `cropwing fly` uploads it to this vehicle's autopilot: under ArduPilot home
+        (from the HOME_POSITION the first tick gave) at seq 0 (gcs.planning.formats.for_autopilot)."""
+        from autopilot.modes import AUTOPILOT_ID
+        from gcs.planning.formats import for_autopilot
+
+        home = next(m for m in reversed(self.messages) if m.get_type() == "HOME_POSITION")
+        where = (home.latitude * 1e-7, home.longitude * 1e-7, home.altitude * 1e-3)
+        return for_autopilot(self.items, where, AUTOPILOT_ID[self.vehicle.identity])
 
     def answer(self):
         """The autopilot's HIL_ACTUATOR_CONTROLS for the tick last observed."""

@@ -11,6 +11,7 @@ import json
 import math
 import signal
 import sys
+import time
 
 from mavwire.links import BadLink, parse_link
 
@@ -101,6 +102,11 @@ def _server_parser() -> argparse.ArgumentParser:
     p.add_argument("--log", help="ground-truth log FILE.csv or FILE.npz (one row per board tick)")
     p.add_argument("--duration", type=float, help="stop after this many simulated seconds")
     p.add_argument("--resend", type=float, default=1.0, help="wall s before an unanswered tick is re-sent")
+    p.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="MAVLink 2 signing key file (as the autopilot's): only signed frames can step the plant",
+    )
     return p
 
 
@@ -212,6 +218,18 @@ def _trim_main(argv: list[str], linearize: bool) -> int:
     return 0
 
 
+def _signing(path: str | None):
+    """The plant link's signing check for ``--signing-key`` (None without one)."""
+    if path is None:
+        return None
+    from mavwire.signing import LinkSigning, load_key
+
+    try:
+        return LinkSigning(load_key(path, time.time()), link_id=0)
+    except ValueError as exc:
+        raise BadInput(f"--signing-key: {exc}") from None
+
+
 def _server_main(argv: list[str]) -> int:
     args = _server_parser().parse_args(argv)
     from sim.hil import SerialEndpoint, TcpEndpoint, serve
@@ -229,6 +247,7 @@ def _server_main(argv: list[str]) -> int:
     if not (math.isfinite(args.resend) and args.resend > 0):
         raise BadInput(f"--resend must be a positive number of seconds, got {args.resend!r}")
     link = _serial(args.serial) if args.serial else _listen(args.listen)
+    signing = _signing(args.signing_key)
     home = _floats(args.home, 3, "--home") if args.home else DEFAULT_HOME
     cfg = PlantConfig(
         seed=args.seed,
@@ -269,7 +288,7 @@ def _server_main(argv: list[str]) -> int:
     except (OSError, ValueError) as exc:
         raise BadInput(f"--log {args.log!r}: {exc}") from None
     try:
-        endpoint = SerialEndpoint(*link) if args.serial else TcpEndpoint(*link)
+        endpoint = SerialEndpoint(*link, signing) if args.serial else TcpEndpoint(*link, signing)
     except (OSError, ValueError) as exc:
         if log is not None:
             log.close()
@@ -307,7 +326,10 @@ def _server_main(argv: list[str]) -> int:
     print(
         f"sim: stopped at t={plant.truth.time_s:.2f} s; ticks {stats.ticks}, answers {stats.answers}, "
         f"bad frames {stats.bad_frames}, unexpected {stats.unexpected}, stale {stats.stale}, "
-        f"bad controls {stats.bad_controls}, re-sent {stats.resent}, connections {stats.connections}",
+        f"bad controls {stats.bad_controls}, re-sent {stats.resent}, connections {stats.connections}; "
+        f"peers {stats.peers}, frames read {stats.frames_read}, dropped {stats.dropped}"
+        f"{f' (unsigned {signing.counts.dropped})' if signing is not None else ''}, "
+        f"closed for garbage {stats.closed}",
         file=sys.stderr,
         flush=True,
     )

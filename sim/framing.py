@@ -22,6 +22,10 @@ class FrameScanner:
         self.garbage = 0
 
     def feed(self, data: bytes) -> list[Frame]:
+        return [frame for frame, _raw in self.feed_raw(data)]
+
+    def feed_raw(self, data: bytes) -> list[tuple[Frame, bytes]]:
+        """Like :meth:`feed`, each frame with its bytes as received (a signature check needs them)."""
         buf = self._buf
         buf += data
         if len(buf) > _MAX_BUFFER:  # a client flooding noise: keep only the tail
@@ -40,12 +44,13 @@ class FrameScanner:
             need = frame_length(buf)
             if need is None or len(buf) < need:
                 break  # wait for the rest of the frame
-            frame = check_frame(bytes(buf[:need]))
+            raw = bytes(buf[:need])
+            frame = check_frame(raw)
             if frame is None:
                 self.garbage += 1
                 del buf[:1]
                 continue
-            out.append(frame)
+            out.append((frame, raw))
             del buf[:need]
         return out
 
@@ -57,11 +62,14 @@ class FrameScanner:
     def skip_stalled(self) -> list[Frame]:
         """Give up on a partial frame that has waited too long (a false start claiming a long payload):
         step past its start byte and rescan what is buffered."""
+        return [frame for frame, _raw in self.skip_stalled_raw()]
+
+    def skip_stalled_raw(self) -> list[tuple[Frame, bytes]]:
         if not self._buf:
             return []
         self.garbage += 1
         del self._buf[:1]
-        return self.feed(b"")
+        return self.feed_raw(b"")
 
 
 def _first_start(buf: bytearray) -> int:

@@ -1,9 +1,15 @@
 """The HIL lockstep server (docs/hil-link.md): the plant behind a MAVLink 2 TCP or serial link.
 
-Pure part: :class:`Lockstep` turns plant samples into tick bytes and incoming bytes into at most one
+Pure part: :class:`Lockstep` turns plant samples into tick bytes and incoming frames into at most one
 physics advance per tick; it reads no clock and opens no socket. I/O part: :func:`serve` owns the
-listening socket (or serial port), pacing (``--speed``), reconnection, the re-send of an unanswered
-tick and the log.
+listening socket (or serial port), pacing (``--speed``), the choice of the plant client, the re-send of
+an unanswered tick and the log.
+
+The TCP server accepts and reads every connection; only one, chosen by valid traffic
+(:mod:`sim.plant_clients`: a HEARTBEAT or HIL_ACTUATOR_CONTROLS from the autopilot's system id, signed
+with ``--signing-key``), is the plant client whose answers step the plant. The others cannot step it;
+one that sends no such frame soon is closed. When the client goes, the next connection to send a valid
+frame takes over (a restarted autopilot resumes the flight).
 
 One tick: HIL_GPS (when a fix is due) + HIL_STATE_QUATERNION + HIL_SENSOR, all with the same time_usec.
 The sim then waits for HIL_ACTUATOR_CONTROLS whose time_usec is not older than that tick (older answers
@@ -17,6 +23,7 @@ from __future__ import annotations
 
 import math
 import select
+import selectors
 import socket
 import struct
 import sys
@@ -26,10 +33,12 @@ from dataclasses import dataclass, field
 from scipy.constants import g as G
 
 from mavwire.hil import ELEVON_LEFT, ELEVON_RIGHT, SURFACE_FULL_SCALE_RAD, THROTTLE
+from mavwire.signing import LinkSigning
 from sim import mavframe as mf
 from sim.atmosphere import isa_density
 from sim.framing import FrameScanner
 from sim.plant import Plant
+from sim.plant_clients import QUALIFYING, PeerCounts, PeerFilter
 from sim.truthlog import TruthLog
 
 SIM_SYSID = 1
@@ -56,7 +65,19 @@ class LinkStats:
     stale: int = 0
     bad_controls: int = 0
     resent: int = 0
-    connections: int = 0
+    connections: int = 0  # times a connection became the plant client
+    peers: int = 0  # connections accepted
+    frames_read: int = 0  # CRC-checked frames read from every connection
+    dropped: int = 0  # of those: not from the autopilot's system id, or (with a key) not signed
+    closed: int = 0  # connections closed for sending no autopilot frame in time
+
+    def add_peers(self, counts: PeerCounts) -> None:
+        """Take the server's per-connection totals (bad_frames: what no connection's scanner took)."""
+        self.peers = counts.peers
+        self.frames_read = counts.frames_read
+        self.dropped = counts.dropped
+        self.closed = counts.closed
+        self.bad_frames = counts.garbage
 
 
 @dataclass
@@ -182,11 +203,19 @@ class Lockstep:
     def feed(self, data: bytes) -> bool:
         """Parse incoming bytes; returns True when the current tick has been answered (the plant has
         then advanced one board period). Never raises on link content."""
-        return self._handle(self._parser.feed(data))
+        advanced = self._handle(self._parser.feed(data))
+        self.stats.bad_frames = self.bad_frames
+        return advanced
+
+    def feed_frames(self, frames: list[mf.Frame]) -> bool:
+        """Like :meth:`feed`, for frames already scanned (and filtered) by the server."""
+        return self._handle(frames)
 
     def on_timeout(self) -> bool:
         """The tick went unanswered for a while: unblock a stalled false frame (see FrameScanner)."""
-        return self._handle(self._parser.skip_stalled())
+        advanced = self._handle(self._parser.skip_stalled())
+        self.stats.bad_frames = self.bad_frames
+        return advanced
 
     @property
     def bad_frames(self) -> int:
@@ -209,7 +238,6 @@ class Lockstep:
                 self.stats.stale += 1  # a second answer in the same read: the tick is already taken
             else:
                 self.stats.unexpected += 1
-        self.stats.bad_frames = self.bad_frames
         return advanced
 
     def _apply(self, controls: list[float]) -> None:
@@ -226,67 +254,160 @@ class Lockstep:
         self.stats.answers += 1
 
 
+#: connections held open at once; a new one beyond this closes the oldest that has not qualified
+MAX_PEERS = 8
+#: wall seconds a send to the plant client may block (a client that stops reading is dropped)
+SEND_TIMEOUT_S = 5.0
+
+
 class TcpEndpoint:
-    """One TCP client at a time on a listening socket; others wait in the backlog."""
+    """A listening socket that accepts and reads every connection, and serves the plant to the one
+    chosen by valid traffic (see the module docstring). ``signing``: the check of incoming frames with
+    a key (None: no signing); ``clock``: the wall clock (s), for the signing timestamp and the
+    qualifying timeout."""
 
     reconnectable = True
 
-    def __init__(self, host: str, port: int):
+    def __init__(self, host: str, port: int, signing: LinkSigning | None = None, clock=time.monotonic):
         self.server = socket.create_server((host, port))
-        self.server.listen(1)
+        self.server.listen(MAX_PEERS)
+        self.server.setblocking(False)
         self.address = self.server.getsockname()[:2]
-        self.conn: socket.socket | None = None
+        self.counts = PeerCounts()
+        self._signing = signing
+        self._clock = clock
+        self._t0 = clock()
+        self._selector = selectors.DefaultSelector()
+        self._selector.register(self.server, selectors.EVENT_READ)
+        self._peers: dict[socket.socket, PeerFilter] = {}
+        self.client: socket.socket | None = None
+        self._frames: list[mf.Frame] = []  # the client's frames not yet taken
+        self._heard = False  # the client sent bytes since the last take
+        self._lost = False  # the client went since the last take
 
     def describe(self) -> str:
         return f"tcp:{self.address[0]}:{self.address[1]}"
 
     def connect(self, timeout: float) -> bool:
-        ready, _, _ = select.select([self.server], [], [], timeout)
-        if not ready:
-            return False
-        self.conn, _ = self.server.accept()
-        self.conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        return True
+        """Serve every connection for up to ``timeout`` s; True once one is the plant client."""
+        if self.client is None:
+            self._service(timeout)
+        return self.client is not None
 
-    def fileno(self) -> int:
-        return self.conn.fileno()
-
-    def recv(self) -> bytes | None:
-        """Bytes received, or None when the client has gone."""
-        try:
-            data = self.conn.recv(65536)
-        except OSError:
+    def receive(self, timeout: float) -> tuple[list[mf.Frame], bool] | None:
+        """Serve every connection for up to ``timeout`` s: (the client's frames that passed, whether
+        it sent any bytes), or None when the client has gone."""
+        if not self._heard and not self._lost:
+            self._service(timeout)
+        if self._lost:
+            self._lost = False
             return None
-        return data or None
+        frames, heard = self._frames, self._heard
+        self._frames, self._heard = [], False
+        return frames, heard
+
+    def skip_stalled(self) -> list[mf.Frame]:
+        peer = self._peers.get(self.client)
+        return peer.skip_stalled() if peer is not None else []
 
     def send(self, data: bytes) -> bool:
+        """Send to the plant client; False (and the client closed) if it is gone or stopped reading."""
+        if self.client is None:
+            return False
         try:
-            self.conn.sendall(data)
+            self.client.sendall(data)
             return True
         except OSError:
+            self._close(self.client)
+            self._lost = False  # the caller learns it from this False
             return False
 
-    def drop(self) -> None:
-        if self.conn is not None:
-            self.conn.close()
-            self.conn = None
-
     def close(self) -> None:
-        self.drop()
+        for sock in list(self._peers):
+            self._close(sock)
+        self._selector.close()
         self.server.close()
+
+    def _service(self, timeout: float) -> None:
+        events = self._selector.select(timeout)
+        now = self._clock()
+        if self._signing is not None:
+            self._signing.advance(now - self._t0)
+        for key, _ in events:
+            if key.fileobj is self.server:
+                self._accept(now)
+            elif key.fileobj in self._peers:
+                self._read(key.fileobj)
+        for sock, peer in list(self._peers.items()):
+            if peer.hopeless(now):
+                self.counts.closed += 1
+                self._close(sock)
+
+    def _accept(self, now: float) -> None:
+        try:
+            sock, _ = self.server.accept()
+        except OSError:  # gone before we took it, or out of descriptors: the next select retries
+            return
+        sock.settimeout(SEND_TIMEOUT_S)  # reads happen only when select says readable
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        if len(self._peers) >= MAX_PEERS:
+            waiting = [s for s, p in self._peers.items() if not p.qualified]
+            if not waiting:
+                sock.close()
+                return
+            self.counts.closed += 1
+            self._close(min(waiting, key=lambda s: self._peers[s].opened_s))
+        self._peers[sock] = PeerFilter(now, self.counts, self._signing)
+        self._selector.register(sock, selectors.EVENT_READ)
+        self.counts.peers += 1
+
+    def _read(self, sock: socket.socket) -> None:
+        try:
+            data = sock.recv(65536)
+        except (BlockingIOError, InterruptedError, TimeoutError):
+            return
+        except OSError:
+            data = b""
+        if not data:
+            self._close(sock)
+            return
+        frames = self._peers[sock].feed(data)
+        if sock is self.client:
+            self._frames += frames
+            self._heard = True
+            return
+        if self.client is None:
+            first = next((i for i, f in enumerate(frames) if f.msgid in QUALIFYING), None)
+            if first is not None:  # the first connection to speak as the autopilot takes the plant
+                self.client = sock
+                self._frames, self._heard = frames[first:], True
+
+    def _close(self, sock: socket.socket) -> None:
+        self._selector.unregister(sock)
+        sock.close()
+        del self._peers[sock]
+        if sock is self.client:
+            self.client = None
+            self._frames, self._heard, self._lost = [], False, True
 
 
 class SerialEndpoint:
-    """A serial port (pyserial) for a real board in the loop. A board that restarts just sends a new
-    HEARTBEAT; an I/O error on the port (device gone) ends the run."""
+    """A serial port (pyserial) for a real board in the loop: one peer, its frames filtered as a TCP
+    connection's are. A board that restarts just sends a new HEARTBEAT; an I/O error on the port
+    (device gone) ends the run."""
 
     reconnectable = False
 
-    def __init__(self, device: str, baud: int):
+    def __init__(self, device: str, baud: int, signing: LinkSigning | None = None, clock=time.monotonic):
         import serial  # pyserial: only needed with --serial
 
         self.port = serial.Serial(device, baud, timeout=0, write_timeout=5)
         self.device, self.baud = device, baud
+        self.counts = PeerCounts(peers=1)
+        self._signing = signing
+        self._clock = clock
+        self._t0 = clock()
+        self._peer = PeerFilter(0.0, self.counts, signing)
 
     def describe(self) -> str:
         return f"serial:{self.device}:{self.baud}"
@@ -294,14 +415,20 @@ class SerialEndpoint:
     def connect(self, timeout: float) -> bool:
         return True
 
-    def fileno(self) -> int:
-        return self.port.fileno()
-
-    def recv(self) -> bytes | None:
+    def receive(self, timeout: float) -> tuple[list[mf.Frame], bool] | None:
+        ready, _, _ = select.select([self.port.fileno()], [], [], timeout)
+        if not ready:
+            return [], False
         try:
-            return self.port.read(65536)
+            data = self.port.read(65536)
         except OSError:
             return None
+        if self._signing is not None:
+            self._signing.advance(self._clock() - self._t0)
+        return self._peer.feed(data), bool(data)
+
+    def skip_stalled(self) -> list[mf.Frame]:
+        return self._peer.skip_stalled()
 
     def send(self, data: bytes) -> bool:
         try:
@@ -310,36 +437,47 @@ class SerialEndpoint:
         except OSError:
             return False
 
-    def drop(self) -> None:
-        """Nothing to drop: the port stays open."""
-
     def close(self) -> None:
         self.port.close()
 
 
-class Pacer:
-    """Holds sim time to ``speed`` x wall time (None = as fast as possible)."""
+#: a tick unanswered for longer than this (wall s) was held by the autopilot (it holds the plant's
+#: clock while disarmed): pacing starts again from its answer instead of catching up the wait
+HOLD_S = 0.2
 
-    def __init__(self, speed: float | None):
+
+class Pacer:
+    """Holds sim time to ``speed`` x wall time (None = as fast as possible), measured from the last
+    time the plant clock was held: ``--speed 1`` runs in real time from arming, however long the
+    aircraft waited disarmed. ``clock`` and ``sleep`` are the wall clock's (s)."""
+
+    def __init__(self, speed: float | None, clock=time.monotonic, sleep=time.sleep):
         self.speed = speed
+        self._clock = clock
+        self._sleep = sleep
         self._origin: tuple[float, float] | None = None
+        self._sent_wall: float | None = None  # when the last tick was let go
 
     def restart(self) -> None:
         """Measure from the next tick on (a new client should not see a catch-up burst)."""
         self._origin = None
 
     def wait(self, sim_time_s: float, stop) -> None:
+        """Return when the tick at ``sim_time_s`` is due (or ``stop()`` is true)."""
         if self.speed is None:
             return
-        if self._origin is None:
-            self._origin = (time.monotonic(), sim_time_s)
+        now = self._clock()
+        held = self._sent_wall is not None and now - self._sent_wall > HOLD_S
+        if self._origin is None or held:
+            self._origin = (now, sim_time_s)
         wall0, sim0 = self._origin
         due = wall0 + (sim_time_s - sim0) / self.speed
         while not stop():  # in slices, so a slow factor still stops promptly on a signal
-            delay = due - time.monotonic()
+            delay = due - self._clock()
             if delay <= 0:
-                return
-            time.sleep(min(delay, 0.2))
+                break
+            self._sleep(min(delay, 0.2))
+        self._sent_wall = self._clock()
 
 
 def serve(
@@ -375,12 +513,12 @@ def serve(
             print(f"sim: lost {endpoint.describe()}", file=sys.stderr, flush=True)
             break
         if outcome == "disconnected":
-            endpoint.drop()
             print(
                 f"sim: client disconnected at t={plant.truth.time_s:.2f} s; waiting for another",
                 file=sys.stderr,
                 flush=True,
             )
+    core.stats.add_peers(endpoint.counts)
     return core.stats
 
 
@@ -404,17 +542,17 @@ def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, res
                 return "disconnected"
             pending, last_activity = True, time.monotonic()
         wait = min(0.2, max(0.0, last_activity + resend_s - time.monotonic()))
-        ready, _, _ = select.select([endpoint.fileno()], [], [], wait)
-        if ready:
-            data = endpoint.recv()
-            if data is None:
-                return "disconnected"
+        got = endpoint.receive(wait)
+        if got is None:
+            return "disconnected"
+        frames, heard = got
+        if heard:
             last_activity = time.monotonic()
-            advanced = core.feed(data)
+            advanced = core.feed_frames(frames)
         elif time.monotonic() - last_activity >= resend_s:
             # quiet for too long: a false frame may be holding real bytes back, or the answer was lost
             last_activity = time.monotonic()
-            advanced = core.on_timeout()
+            advanced = core.feed_frames(endpoint.skip_stalled())
             if not advanced and pending:
                 core.stats.resent += 1
                 pending = False  # send the same tick bytes again

@@ -11,6 +11,7 @@ body frame FRD. Altitude is metres above home, positive up.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -63,12 +64,15 @@ class Setpoint:
         reference.
     roll_feedforward_rad: roll the path needs by itself (e.g. on a turn arc, atan(V^2 / (g R))); added to
         the heading PID's output.
+    roll_limit_rad: the largest roll the course loop may ask (the guidance law's bank limit); the
+        controller's own roll limit applies as well.
     """
 
     airspeed_mps: float
     altitude_m: float
     course_rad: float
     roll_feedforward_rad: float = 0.0
+    roll_limit_rad: float = math.pi / 2.0
 
 
 @dataclass(frozen=True, slots=True)

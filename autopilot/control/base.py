@@ -77,7 +77,7 @@ class BaseController:
             return self._last_cmd
         dt = self._dt(state.time_s)
         roll_ref = self.course_pi.step(
-            setpoint.course_rad, state.course_rad, dt, setpoint.roll_feedforward_rad
+            setpoint.course_rad, state.course_rad, dt, setpoint.roll_feedforward_rad, setpoint.roll_limit_rad
         )
         return self._command(state, setpoint.airspeed_mps, setpoint.altitude_m, roll_ref, dt)
 

@@ -37,13 +37,20 @@ class CoursePI:
         self.integral = 0.0
 
     def step(
-        self, course_ref_rad: float, course_rad: float, dt_s: float, feedforward_rad: float = 0.0
+        self,
+        course_ref_rad: float,
+        course_rad: float,
+        dt_s: float,
+        feedforward_rad: float = 0.0,
+        limit_rad: float = math.pi / 2.0,
     ) -> float:
-        """Roll reference (rad) for one tick of dt_s seconds; feedforward_rad is added before clipping."""
+        """Roll reference (rad) for one tick of dt_s seconds; feedforward_rad is added before clipping
+        to the smaller of roll_limit_rad and limit_rad (the guidance law's bank limit, rad)."""
+        limit = min(self.roll_limit_rad, limit_rad)
         err = wrap_pi(course_ref_rad - course_rad)
         unsat = feedforward_rad + self.kp * err + self.ki * self.integral
-        pushing_out = (unsat > self.roll_limit_rad and err > 0) or (unsat < -self.roll_limit_rad and err < 0)
+        pushing_out = (unsat > limit and err > 0) or (unsat < -limit and err < 0)
         if abs(err) < self.zone_rad and abs(feedforward_rad) < self.turn_zone_rad and not pushing_out:
             self.integral += err * dt_s
         out = feedforward_rad + self.kp * err + self.ki * self.integral
-        return min(max(out, -self.roll_limit_rad), self.roll_limit_rad)
+        return min(max(out, -limit), limit)

@@ -1,11 +1,20 @@
 """PID baseline: successive loop closure (Beard & McLain ch. 6) with trim feed-forward.
 
 course -> roll (PI, in the shared base, with the PID's own gains kp_course_pid / ki_course_pid),
-roll -> aileron (PD, with sideslip and yaw-rate augmentation), altitude -> pitch (PI), pitch ->
-elevator (PD), airspeed -> throttle (PI). Every integrator has conditional-integration anti-windup: it
-freezes while its loop's output is saturated in the direction the error pushes. The augmentation
-damps the Dutch roll, which a tailless airframe without a rudder cannot damp by itself (a plain roll
-PD loop leaves it lightly damped, and diverges on a weathercock-neutral wing).
+roll -> aileron (PD about the steady turn's aileron), altitude -> pitch (PI), pitch -> elevator (PD),
+airspeed -> throttle (PI).
+
+Saturation handling: aileron and elevator stay within the design's split of the elevon travel
+(artifact Limits: |elevator| + |aileron| <= the surface limit), so mixing never clips and neither
+axis steals the other's travel. Every integrator has conditional-integration anti-windup: it
+freezes while its loop's output, or the actuator that loop drives, is saturated in the direction
+the error pushes (the altitude PI stops while the elevator is at its limit).
+
+The roll loop feeds back roll and roll rate only, as B&M's does for a rudderless wing. The design
+artifact also carries sideslip and yaw-rate augmentation (kv_slip, kr_yaw about v_per_roll,
+r_per_roll); it is not flown: the air-relative sideslip velocity v is what a side gust moves, and
+with kv_slip = -0.53 rad/(m/s) every gust of light turbulence drove the aileron into its limit and
+the roll loop diverged.
 """
 
 from __future__ import annotations
@@ -19,8 +28,14 @@ from autopilot.control.base import BaseController
 
 
 @dataclass(slots=True)
-class _PI:
-    """out = center + kp e + ki integral(e), clipped to [lo, hi]; anti-windup by conditional integration."""
+class SaturatingPI:
+    """out = center + kp e + ki integral(e), clipped to [lo, hi].
+
+    Anti-windup by conditional integration: the integral moves only while the unclipped output is
+    inside [lo, hi], or the error drives it back inside, and while the actuator downstream is not
+    saturated in the direction the error pushes (``blocked``: +1 it cannot go higher, -1 lower, 0
+    free, in the sign of this PI's output).
+    """
 
     kp: float
     ki: float
@@ -28,13 +43,13 @@ class _PI:
     hi: float
     integral: float = 0.0
 
-    def step(self, err: float, dt: float, center: float) -> float:
+    def step(self, err: float, dt: float, center: float, blocked: int = 0) -> float:
         unsat = center + self.kp * err + self.ki * (self.integral + err * dt)
-        if (
-            self.lo <= unsat <= self.hi
-            or (unsat > self.hi and self.ki * err < 0)
-            or (unsat < self.lo and self.ki * err > 0)
-        ):
+        push = self.ki * err
+        inside = (
+            self.lo <= unsat <= self.hi or (unsat > self.hi and push < 0) or (unsat < self.lo and push > 0)
+        )
+        if inside and not (blocked > 0 and push > 0) and not (blocked < 0 and push < 0):
             self.integral += err * dt
         return min(max(center + self.kp * err + self.ki * self.integral, self.lo), self.hi)
 
@@ -49,35 +64,40 @@ class PidController(BaseController):
         self.gains = artifact.pid
         trim, lim = artifact.trim, artifact.limits
         g = self.gains
-        # its own course PI: the shared one is matched to the MPC/LQR's faster roll loop and rings on this one
+        # its own course PI: the shared one is matched to the MPC/LQR's roll loop
         self.course_pi.kp, self.course_pi.ki = g.kp_course_pid, g.ki_course_pid
-        self._alt = _PI(
+        self._alt = SaturatingPI(
             g.kp_alt, g.ki_alt, trim.theta_rad - g.pitch_dev_limit_rad, trim.theta_rad + g.pitch_dev_limit_rad
         )
-        self._speed = _PI(g.kp_speed, g.ki_speed, lim.throttle_min, lim.throttle_max)
+        self._speed = SaturatingPI(g.kp_speed, g.ki_speed, lim.throttle_min, lim.throttle_max)
+        #: +1 / -1 when the last elevator command sat at its upper / lower limit (rad sign), else 0
+        self._elevator_sat = 0
 
     def _reset_inner(self) -> None:
         self._alt.integral = 0.0
         self._speed.integral = 0.0
+        self._elevator_sat = 0
 
     def _inner(
         self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
     ) -> tuple[float, float, float]:
         g, trim, lim = self.gains, self.artifact.trim, self.artifact.limits
-        # Stability augmentation (v, r) about the steady turn at roll_ref: this tailless airframe has no
-        # rudder, so without it the Dutch roll is barely damped and the sideslip rings.
-        # The steady turn scales with sin(phi) (gravity's side component), not with phi itself.
-        turn = math.sin(roll_ref)
-        rest = (
-            g.aileron_per_roll * turn
+        # The steady turn's aileron scales with sin(phi) (gravity's side component), not with phi.
+        aileron = (
+            g.aileron_per_roll * math.sin(roll_ref)
+            + g.kp_roll * (roll_ref - state.roll_rad)
             - g.kd_roll * state.p_radps
-            + g.kv_slip * (state.v_mps - g.v_per_roll * turn)
-            + g.kr_yaw * (state.r_radps - g.r_per_roll * turn)
         )
-        aileron = rest + g.kp_roll * (roll_ref - state.roll_rad)
         aileron = min(max(aileron, -lim.aileron_max_rad), lim.aileron_max_rad)
-        pitch_ref = self._alt.step(altitude_ref - state.altitude_m, dt, trim.theta_rad)
-        elevator = trim.elevator_rad + g.kp_pitch * (pitch_ref - state.pitch_rad) - g.kd_pitch * state.q_radps
-        elevator = min(max(elevator, lim.elevator_min_rad), lim.elevator_max_rad)
+        # the elevator moves with the pitch reference by the sign of kp_pitch: a saturated elevator
+        # blocks the altitude PI in the direction of (saturation sign) x sign(kp_pitch)
+        blocked = self._elevator_sat * (1 if g.kp_pitch > 0 else -1)
+        pitch_ref = self._alt.step(altitude_ref - state.altitude_m, dt, trim.theta_rad, blocked)
+        unclipped = (
+            trim.elevator_rad + g.kp_pitch * (pitch_ref - state.pitch_rad) - g.kd_pitch * state.q_radps
+        )
+        lo, hi = lim.elevator_min_rad, lim.elevator_max_rad
+        elevator = min(max(unclipped, lo), hi)
+        self._elevator_sat = 1 if unclipped > hi else -1 if unclipped < lo else 0
         throttle = self._speed.step(airspeed_ref - state.airspeed_mps, dt, trim.throttle)
         return throttle, elevator, aileron

@@ -5,6 +5,7 @@ Positions are (north, east) metres in the home NED frame; courses in radians, no
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -26,6 +27,7 @@ class GuidanceOutput:
     xtrack_m: float  # signed, + right of the path (outside an orbit)
     dist_to_target_m: float  # to the line's end b, or to the orbit's circle
     target_bearing_rad: float
+    roll_limit_rad: float = math.pi / 2.0  # the largest roll the law lets the course loop ask
 
 
 class GuidanceLaw(Protocol):
@@ -33,7 +35,15 @@ class GuidanceLaw(Protocol):
     (``law = LAWS[name](params)``); reads its gains from there at every step."""
 
     def follow(
-        self, path: Line | Orbit, p: tuple[float, float], speed_mps: float, course_rad: float
+        self,
+        path: Line | Orbit,
+        p: tuple[float, float],
+        speed_mps: float,
+        course_rad: float,
+        wind_ne: tuple[float, float] = (0.0, 0.0),
+        airspeed_mps: float | None = None,
     ) -> GuidanceOutput:
-        """Course reference for ``path`` at position ``p`` (ground speed m/s, ground course rad)."""
+        """Course reference for ``path`` at position ``p`` (ground speed m/s, ground course rad), with
+        the estimated wind (north, east m/s, where the air moves) and the airspeed reference (m/s;
+        None: AIRSPEED_CRUISE) for a law that uses them."""
         ...

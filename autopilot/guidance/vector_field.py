@@ -140,6 +140,13 @@ class VectorField:
         self._params = params
 
     def follow(
-        self, path: Line | Orbit, p: tuple[float, float], speed_mps: float, course_rad: float
+        self,
+        path: Line | Orbit,
+        p: tuple[float, float],
+        speed_mps: float,
+        course_rad: float,
+        wind_ne: tuple[float, float] = (0.0, 0.0),
+        airspeed_mps: float | None = None,
     ) -> GuidanceOutput:
+        """The field ignores the wind and the airspeed (its GUID_* gains are for still air)."""
         return follow_path(path, p, speed_mps, course_rad, gains_from_params(self._params))

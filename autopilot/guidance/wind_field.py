@@ -44,8 +44,15 @@ class GroundSpeedField:
         self._params = params
 
     def follow(
-        self, path: Line | Orbit, p: tuple[float, float], speed_mps: float, course_rad: float
+        self,
+        path: Line | Orbit,
+        p: tuple[float, float],
+        speed_mps: float,
+        course_rad: float,
+        wind_ne: tuple[float, float] = (0.0, 0.0),
+        airspeed_mps: float | None = None,
     ) -> GuidanceOutput:
+        """The field ignores the wind and the airspeed (its GUID_* gains are for still air)."""
         base = gains_from_params(self._params)
         scale = gain_scale(speed_mps, self._params["AIRSPEED_CRUISE"])
         gains = replace(base, k_path=base.k_path * scale, k_orbit=base.k_orbit * scale)

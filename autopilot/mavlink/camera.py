@@ -1,4 +1,7 @@
-"""The messages of one camera shot: CAMERA_TRIGGER, CAMERA_FEEDBACK and CAMERA_IMAGE_CAPTURED."""
+"""The survey camera on the wire: the messages of one shot (CAMERA_TRIGGER, CAMERA_FEEDBACK,
+CAMERA_IMAGE_CAPTURED), and the camera protocol's answers for a camera attached to the autopilot
+(compid 1, camera_device_id 1): CAMERA_INFORMATION, CAMERA_SETTINGS and CAMERA_CAPTURE_STATUS, which
+MAVSDK's camera plugin asks the autopilot for before ``take_photo`` (IMAGE_START_CAPTURE, one image)."""
 
 from __future__ import annotations
 
@@ -40,3 +43,43 @@ def euler_to_quat(roll: float, pitch: float, yaw: float) -> list[float]:
         cr * sp * cy + sr * cp * sy,
         cr * cp * sy - sr * sp * cy,
     ]
+
+
+#: the camera of an autopilot-attached camera (MAVLink: camera_device_id 1..6 under the autopilot)
+CAMERA_DEVICE_ID = 1
+CAMERA_MESSAGES = frozenset(
+    {
+        mav.MAVLINK_MSG_ID_CAMERA_INFORMATION,
+        mav.MAVLINK_MSG_ID_CAMERA_SETTINGS,
+        mav.MAVLINK_MSG_ID_CAMERA_CAPTURE_STATUS,
+    }
+)
+
+
+def camera_message(msg_id: int, time_s: float, shots: int):
+    """One of :data:`CAMERA_MESSAGES` at HIL time ``time_s`` (s) after ``shots`` shots."""
+    boot_ms = int(time_s * 1000) & 0xFFFFFFFF
+    if msg_id == mav.MAVLINK_MSG_ID_CAMERA_INFORMATION:
+        return mav.MAVLink_camera_information_message(
+            boot_ms, list(b"cropwing".ljust(32, b"\0")), list(b"survey camera".ljust(32, b"\0")),
+            0, 0.0, 0.0, 0.0, 0, 0, 0, mav.CAMERA_CAP_FLAGS_CAPTURE_IMAGE, 0, b"", 0, CAMERA_DEVICE_ID,
+        )  # fmt: skip
+    if msg_id == mav.MAVLINK_MSG_ID_CAMERA_SETTINGS:
+        return mav.MAVLink_camera_settings_message(boot_ms, mav.CAMERA_MODE_IMAGE, 0, 0, CAMERA_DEVICE_ID)
+    return mav.MAVLink_camera_capture_status_message(boot_ms, 0, 0, 0.0, 0, 0.0, shots, CAMERA_DEVICE_ID)
+
+
+def request_camera_message(vehicle, link: int, r) -> int:
+    """A camera message asked by REQUEST_MESSAGE or its older commands: sent after the ack."""
+    vehicle.after_ack(camera_message(r.msg_id, vehicle.time_s, vehicle.camera.shots))
+    return mav.MAV_RESULT_ACCEPTED
+
+
+def image_capture(vehicle, link: int, r) -> int:
+    """IMAGE_START_CAPTURE: one image (total 1) is a shot at the next board tick; an interval or
+    a series is not offered (the survey's shots are by distance, DO_SET_CAM_TRIGG_DIST)."""
+    if r.total != 1:
+        vehicle.statustext("IMAGE_START_CAPTURE: only single images (total 1); use CAM_TRIGG_DIST")
+        return mav.MAV_RESULT_UNSUPPORTED
+    vehicle.camera.trigger_once()
+    return mav.MAV_RESULT_ACCEPTED

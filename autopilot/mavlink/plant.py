@@ -3,7 +3,8 @@
 :class:`TickAssembler` (pure) turns the link's bytes into board ticks (HIL_GPS when due,
 HIL_STATE_QUATERNION, then HIL_SENSOR closing it); :class:`PlantLink` is the socket around it, which
 sends exactly one HIL_ACTUATOR_CONTROLS per tick, lockstep flag set. The autopilot's clock is the
-tick's time_usec. Reconnects when the connection drops.
+tick's time_usec. Reconnects when the connection drops. With a signing key it signs what it sends (the
+sim started with the same key lets only signed frames step the plant).
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ from autopilot.control.api import ActuatorCommand
 from autopilot.estimator import TruthSample
 from autopilot.link.hilcodec import FrameReader
 from autopilot.link.mavconn import TlogFile, new_codec
+from autopilot.link.signing import LinkSigning, SigningKey
+from autopilot.link.signing import apply as apply_signing
 from autopilot.link.transport import Serial
 from mavwire.dialect import mav
 from mavwire.hil import ELEVON_LEFT, ELEVON_RIGHT, SURFACE_FULL_SCALE_RAD, THROTTLE
 from mavwire.links import LinkUrl
 
 RECONNECT_S = 0.5
+PLANT_SIGNING_LINK_ID = 0  # the plant link is its own signing channel: the sim sees no other link
 
 MSG_HIL_SENSOR = mav.MAVLINK_MSG_ID_HIL_SENSOR
 MSG_HIL_GPS = mav.MAVLINK_MSG_ID_HIL_GPS
@@ -102,9 +106,10 @@ class TickAssembler:
 
 
 class PlantLink:
-    """Client side of the HIL link. ``tlog``: optional TlogFile recording both directions."""
+    """Client side of the HIL link. ``tlog``: optional TlogFile recording both directions;
+    ``signing``: the key to sign with (None: unsigned)."""
 
-    def __init__(self, url: LinkUrl, tlog: TlogFile | None = None) -> None:
+    def __init__(self, url: LinkUrl, tlog: TlogFile | None = None, signing: SigningKey | None = None) -> None:
         self.url = url
         self.tlog = tlog
         self.sock: socket.socket | None = None
@@ -114,6 +119,8 @@ class PlantLink:
         self._next_try = 0.0
         self._ticks = TickAssembler()
         self._encoder = new_codec()
+        # pymavlink steps the timestamp per frame; a restart starts again from the wall clock
+        apply_signing(self._encoder, LinkSigning(signing, PLANT_SIGNING_LINK_ID) if signing else None)
 
     def fileno(self) -> int:
         if self._serial is not None:

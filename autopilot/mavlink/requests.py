@@ -12,10 +12,17 @@ import math
 from dataclasses import dataclass
 
 from autopilot.mavlink import telemetry as tm
+from autopilot.mavlink.camera import CAMERA_MESSAGES
 from autopilot.modes import Identity, Mode, decode_custom_mode, decode_do_set_mode
 from mavwire.dialect import mav
 from mavwire.mission import FRAME_RELATIVE, FRAME_TERRAIN
 
+#: the older camera commands that each name one camera message
+_CAMERA_REQUESTS = {
+    mav.MAV_CMD_REQUEST_CAMERA_INFORMATION: mav.MAVLINK_MSG_ID_CAMERA_INFORMATION,
+    mav.MAV_CMD_REQUEST_CAMERA_SETTINGS: mav.MAVLINK_MSG_ID_CAMERA_SETTINGS,
+    mav.MAV_CMD_REQUEST_CAMERA_CAPTURE_STATUS: mav.MAVLINK_MSG_ID_CAMERA_CAPTURE_STATUS,
+}
 ARM_FORCE_MAGIC = 21196  # param2 of ARM_DISARM that skips the pre-arm checks (as ArduPilot)
 
 
@@ -106,6 +113,48 @@ class SetMissionCurrentRequest:
     seq: float
 
 
+@dataclass(frozen=True, slots=True)
+class LoiterUnlimRequest:
+    """NAV_LOITER_UNLIM as a command: LOITER where the aircraft is (as ArduPlane)."""
+
+
+@dataclass(frozen=True, slots=True)
+class PauseContinueRequest:
+    pause: bool  # True: hold the mission (param1 0), False: continue it (param1 1)
+
+
+@dataclass(frozen=True, slots=True)
+class LandStartRequest:
+    """DO_LAND_START as a command: fly the mission from its nearest DO_LAND_START marker."""
+
+
+@dataclass(frozen=True, slots=True)
+class SetServoRequest:
+    servo: float
+    pwm_us: float
+
+
+@dataclass(frozen=True, slots=True)
+class DigicamRequest:
+    shoot: bool  # param5 (shoot) is 1: one shot now
+
+
+@dataclass(frozen=True, slots=True)
+class FlightTerminationRequest:
+    """DO_FLIGHTTERMINATION with param1 > 0.5."""
+
+
+@dataclass(frozen=True, slots=True)
+class CameraMessageRequest:
+    msg_id: int  # one of autopilot.mavlink.camera.CAMERA_MESSAGES
+
+
+@dataclass(frozen=True, slots=True)
+class ImageCaptureRequest:
+    total: float  # images to take (1: one), param3
+    interval_s: float  # param2
+
+
 def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
@@ -151,7 +200,13 @@ def decode_command(msg, identity: Identity):
             return Refused(mav.MAV_RESULT_DENIED)
         return MessageIntervalRequest(int(p[0]), p[1])
     if c == mav.MAV_CMD_REQUEST_MESSAGE:
+        if p[0] in CAMERA_MESSAGES:
+            return CameraMessageRequest(int(p[0]))
         return RequestMessageRequest(int(p[0]) if math.isfinite(p[0]) else None)
+    if c in _CAMERA_REQUESTS:
+        return CameraMessageRequest(_CAMERA_REQUESTS[c])
+    if c == mav.MAV_CMD_IMAGE_START_CAPTURE:
+        return ImageCaptureRequest(p[2], p[1])
     if c == mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
         return RequestMessageRequest(tm.AUTOPILOT_VERSION)
     if c == mav.MAV_CMD_GET_HOME_POSITION:
@@ -164,6 +219,27 @@ def decode_command(msg, identity: Identity):
         return SetHomeRequest(False, lat, lon, z)
     if c == mav.MAV_CMD_DO_SET_MISSION_CURRENT:
         return SetMissionCurrentRequest(p[0])
+    if c == mav.MAV_CMD_NAV_LOITER_UNLIM:
+        return LoiterUnlimRequest()
+    if c == mav.MAV_CMD_DO_PAUSE_CONTINUE:
+        if p[0] not in (0, 1):
+            return Refused(mav.MAV_RESULT_DENIED, f"DO_PAUSE_CONTINUE: param1 {p[0]!r} is not 0 or 1")
+        return PauseContinueRequest(p[0] == 0)
+    if c == mav.MAV_CMD_DO_LAND_START:
+        return LandStartRequest()
+    if c == mav.MAV_CMD_DO_SET_SERVO:
+        return SetServoRequest(p[0], p[1])
+    if c == mav.MAV_CMD_DO_DIGICAM_CONTROL:
+        shoot = msg.x if msg.get_type() == "COMMAND_INT" else msg.param5  # param5, not a position
+        return DigicamRequest(shoot == 1)
+    if c == mav.MAV_CMD_DO_FLIGHTTERMINATION:
+        if not math.isfinite(p[0]):
+            return Refused(mav.MAV_RESULT_DENIED, f"DO_FLIGHTTERMINATION: param1 {p[0]!r} invalid")
+        if p[0] <= 0.5:
+            return Refused(mav.MAV_RESULT_ACCEPTED)  # 0: do not terminate, nothing to do
+        return FlightTerminationRequest()
+    if c in (mav.MAV_CMD_DO_SET_ROI_LOCATION, mav.MAV_CMD_DO_SET_ROI):
+        return Refused(mav.MAV_RESULT_UNSUPPORTED, f"command {c} (region of interest): no gimbal to point")
     return Refused(mav.MAV_RESULT_UNSUPPORTED)
 
 

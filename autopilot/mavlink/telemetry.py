@@ -32,6 +32,9 @@ BATTERY_STATUS = mav.MAVLINK_MSG_ID_BATTERY_STATUS
 AUTOPILOT_VERSION = mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION
 HOME_POSITION = mav.MAVLINK_MSG_ID_HOME_POSITION
 EXTENDED_SYS_STATE = mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
+WIND = mav.MAVLINK_MSG_ID_WIND  # ArduPilot's; MAVSDK telemetry.wind reads WIND_COV
+WIND_COV = mav.MAVLINK_MSG_ID_WIND_COV
+FLIGHT_INFORMATION = mav.MAVLINK_MSG_ID_FLIGHT_INFORMATION
 
 #: default stream intervals (s)
 DEFAULT_INTERVALS = {
@@ -49,6 +52,9 @@ DEFAULT_INTERVALS = {
     EXTENDED_SYS_STATE: 1.0,
     BATTERY_STATUS: 1.0,
     LOCAL_POSITION_NED: 0.2,
+    WIND: 1.0,
+    WIND_COV: 1.0,
+    FLIGHT_INFORMATION: 1.0,
 }
 #: messages that may be streamed or requested
 BUILDABLE = frozenset(DEFAULT_INTERVALS) | {AUTOPILOT_VERSION}
@@ -60,7 +66,7 @@ DATA_STREAMS = {
     mav.MAV_DATA_STREAM_POSITION: (GLOBAL_POSITION_INT, LOCAL_POSITION_NED),
     mav.MAV_DATA_STREAM_EXTRA1: (ATTITUDE,),
     mav.MAV_DATA_STREAM_EXTRA2: (VFR_HUD,),
-    mav.MAV_DATA_STREAM_EXTRA3: (BATTERY_STATUS, EXTENDED_SYS_STATE),
+    mav.MAV_DATA_STREAM_EXTRA3: (BATTERY_STATUS, EXTENDED_SYS_STATE, WIND, WIND_COV, FLIGHT_INFORMATION),
 }
 
 _GYRO = mav.MAV_SYS_STATUS_SENSOR_3D_GYRO
@@ -70,12 +76,14 @@ _BARO = mav.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
 _DIFF = mav.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
 _GPS = mav.MAV_SYS_STATUS_SENSOR_GPS
 _MOTORS = mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-_GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE
 _AHRS = mav.MAV_SYS_STATUS_AHRS
 _BATTERY = mav.MAV_SYS_STATUS_SENSOR_BATTERY
 _PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
+_GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE
 _SENSORS = _GYRO | _ACCEL | _MAG | _BARO | _DIFF | _GPS | _AHRS
-SENSORS_PRESENT = _SENSORS | _MOTORS | _GEOFENCE | _BATTERY | _PREARM
+#: no fence is present or enabled (there is none); its health bit is set as ArduPilot sets it
+#: (healthy = not breached), since MAVProxy announces "fence breach" for a cleared one
+SENSORS_PRESENT = _SENSORS | _MOTORS | _BATTERY | _PREARM
 
 #: flight_sw_version 0.1.0, type official (255)
 FLIGHT_SW_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255
@@ -86,6 +94,7 @@ _CAPS = (
     | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
     | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
     | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mav.MAV_PROTOCOL_CAPABILITY_FTP  # read-only (autopilot/mavlink/ftp.py)
 )
 CAPABILITIES = {
     Identity.ARDUPILOT: _CAPS | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
@@ -169,6 +178,7 @@ class Snapshot:
     plant_ok: bool = False
     prearm_ok: bool = False
     actuators: ActuatorCommand | None = None
+    servo_pwm: dict[int, int] = field(default_factory=dict)  # DO_SET_SERVO's auxiliary outputs (us)
     nav: NavStatus = field(default_factory=NavStatus)
     mission_seq: int = 0
     mission_total: int = 0
@@ -178,6 +188,7 @@ class Snapshot:
     wall_unix_s: float = 0.0
     hil: bool = True
     crashed: bool = False  # down on the ground after a crash (landed state ON_GROUND)
+    armed_unix_s: float | None = None  # when it armed (Unix s on the autopilot's HIL clock), None disarmed
 
 
 def landed_state(snap: Snapshot) -> int:
@@ -277,6 +288,10 @@ def build(msg_id: int, snap: Snapshot):
         return mav.MAVLink_mission_current_message(
             snap.mission_seq, total, snap.mission_state, snap.mission_mode
         )
+    if msg_id == FLIGHT_INFORMATION:
+        # this SITL is airborne when it arms, so the take-off time is the arming time
+        armed_us = int(snap.armed_unix_s * 1e6) if snap.armed_unix_s is not None else 0
+        return mav.MAVLink_flight_information_message(boot_ms, armed_us, armed_us, armed_us, 0)
     if msg_id == BATTERY_STATUS:
         volts = int(11100 + 1500 * snap.battery_remaining)
         return mav.MAVLink_battery_status_message(
@@ -315,6 +330,17 @@ def build(msg_id: int, snap: Snapshot):
             int(round(vd * 100)),
             hdg_cdeg,
         )
+    if msg_id == WIND:
+        wn, we, wd = est.wind_ned
+        # direction the wind comes from, degrees clockwise from north (ArduPilot's convention)
+        from_deg = math.degrees(math.atan2(-we, -wn)) % 360.0
+        return mav.MAVLink_wind_message(from_deg, math.hypot(wn, we), wd)  # speed_z down +, as ArduPilot
+    if msg_id == WIND_COV:
+        wn, we, wd = est.wind_ned
+        nan = float("nan")  # the estimator keeps no variance: unknown, as the message allows
+        return mav.MAVLink_wind_cov_message(
+            int(s.time_s * 1e6), wn, we, wd, nan, nan, est.alt_amsl_m, nan, nan
+        )
     if msg_id == LOCAL_POSITION_NED:
         return mav.MAVLink_local_position_ned_message(boot_ms, s.north_m, s.east_m, -s.altitude_m, vn, ve, vd)
     if msg_id == ATTITUDE:
@@ -340,17 +366,15 @@ def build(msg_id: int, snap: Snapshot):
         )
     if msg_id == SERVO_OUTPUT_RAW:
         a = snap.actuators or ActuatorCommand(0.0, 0.0, 0.0)
+        aux = snap.servo_pwm  # servos 3 and 5..16 (autopilot/outputs.py); 3 rests at 1500
         return mav.MAVLink_servo_output_raw_message(
             int(s.time_s * 1e6) & 0xFFFFFFFF,
             0,
             surface_pwm(a.elevon_right_rad),
             surface_pwm(a.elevon_left_rad),
-            1500,
+            aux.get(3, 1500),
             int(round(1000 + 1000 * a.throttle)),
-            0,
-            0,
-            0,
-            0,
+            *(aux.get(n, 0) for n in range(5, 17)),
         )
     return None
 

@@ -2,40 +2,40 @@
 
 from __future__ import annotations
 
-from autopilot.modes import Identity, Mode
-from autopilot.navigator.base import CurrentChanged, ItemReached, NavMode, NavStep, Text
+from autopilot.guidance import Orbit, PathTarget
+from autopilot.modes import Mode
+from autopilot.navigator.base import CurrentChanged, ItemReached, NavMode, NavStep, Terminate, Text
 from mavwire.dialect import mav
 
 
 class AutoMode(NavMode):
+    """``paused``: DO_PAUSE_CONTINUE(0) holds the mission, circling where it paused, until a
+    continue (or any entry into AUTO) resumes the current item from where the aircraft is."""
+
     number = Mode.AUTO
 
+    def __init__(self) -> None:
+        self.paused = False
+
+    def pause(self, nav, here) -> NavStep:
+        self.paused = True
+        orbit = Orbit(here.position, nav.params["WP_LOITER_RAD"])
+        return NavStep(PathTarget(orbit, here.alt_m), None, [CurrentChanged()])
+
     def enter(self, nav, here):
+        self.paused = False
         start = None
         if not nav.mission_started or nav.mission.complete:
-            start = first_seq(nav)
+            start = 0  # under the ArduPilot identity seq 0 is home: the run goes on at 1
         done = nav.mission.start(start, here.position, here.alt_m)
         nav.mission_started = True
         return outcome(nav, None, done)
 
     def step(self, nav, step):
+        if self.paused:
+            return NavStep()
         target, done = nav.mission.step(step)
         return outcome(nav, target, done)
-
-
-def first_seq(nav) -> int:
-    """Where a fresh mission starts: seq 1 under the ArduPilot identity with MIS_SKIP_HOME when
-    item 0 is a frame-0 waypoint (ArduPilot's home slot), else 0."""
-    items = [n.item for n in nav.mission.items]
-    if (
-        nav.identity is Identity.ARDUPILOT
-        and nav.params["MIS_SKIP_HOME"] == 1
-        and len(items) > 1
-        and items[0].command == mav.MAV_CMD_NAV_WAYPOINT
-        and items[0].frame == mav.MAV_FRAME_GLOBAL
-    ):
-        return 1
-    return 0
 
 
 def outcome(nav, target, done) -> NavStep:
@@ -48,7 +48,11 @@ def outcome(nav, target, done) -> NavStep:
         nav.camera.set_distance(fx.camera_distance_m)
     if fx.trigger_now:
         nav.camera.trigger_once()
+    for servo, pwm in fx.servos:
+        nav.outputs.set(servo, pwm)
     reports: list = [ItemReached(seq) for seq in done.reached]
+    if fx.terminate:
+        reports.append(Terminate())
     reports += [Text(mav.MAV_SEVERITY_WARNING, text) for text in done.warnings]
     if done.current_changed or done.complete:
         reports.append(CurrentChanged())

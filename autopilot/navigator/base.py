@@ -41,6 +41,11 @@ class Text:
     text: str
 
 
+@dataclass(frozen=True, slots=True)
+class Terminate:
+    """A mission item asked for flight termination (autopilot/termination.py)."""
+
+
 @dataclass
 class NavStep:
     """The navigator's answer to an entry or a step: the path target (None: keep the one flown), the

@@ -12,20 +12,23 @@ from autopilot.navigator.commands import handler_for
 from autopilot.navigator.commands.base import NavItem, StepInput
 from autopilot.navigator.mission import MissionRun
 from autopilot.navigator.registry import MODES
+from autopilot.outputs import AuxOutputs
 from mavwire.dialect import mav
 from mavwire.mission import FRAME_GLOBAL, FRAME_RELATIVE, FRAME_TERRAIN
 
 
 class Navigator:
-    """``params``: the parameter store; ``camera``: the distance trigger mission items drive."""
+    """``params``: the parameter store; ``camera``: the distance trigger mission items drive;
+    ``outputs``: the auxiliary servos DO_SET_SERVO items set (autopilot/outputs.py)."""
 
-    def __init__(self, params, camera, identity: Identity) -> None:
+    def __init__(self, params, camera, identity: Identity, outputs: AuxOutputs | None = None) -> None:
         self.params = params
         self.camera = camera
+        self.outputs = outputs if outputs is not None else AuxOutputs()
         self.identity = identity
         self.modes = {MODES[name].number: MODES[name]() for name in MODES}
         self._names = {MODES[name].number: name.upper() for name in MODES}
-        self.mission = MissionRun()
+        self.mission = MissionRun(home_slot=identity is Identity.ARDUPILOT)
         self.mission_started = False
         #: DO_CHANGE_SPEED's airspeed (m/s), or None for AIRSPEED_CRUISE
         self.speed_mps: float | None = None
@@ -49,6 +52,17 @@ class Navigator:
         step = self.modes[mode].enter(self, here)
         self.target = step.target
         return step
+
+    def pause(self, estimate) -> NavStep:
+        """Hold the mission (AUTO stays the mode), circling where the aircraft is."""
+        s = estimate.state
+        step = self.modes[Mode.AUTO].pause(self, Here((s.north_m, s.east_m), s.altitude_m, s.course_rad))
+        self.target = step.target
+        return step
+
+    @property
+    def paused(self) -> bool:
+        return self.modes[Mode.AUTO].paused
 
     def step(self, mode: int, estimate) -> NavStep:
         """One guidance step of ``mode``; the caller keeps ``self.target`` unless the answer has one."""
@@ -104,7 +118,9 @@ class Navigator:
             return mav.MISSION_STATE_COMPLETE, 1 if in_auto else 0
         if not self.mission_started:
             return mav.MISSION_STATE_NOT_STARTED, 0
-        return (mav.MISSION_STATE_ACTIVE, 1) if in_auto else (mav.MISSION_STATE_PAUSED, 2)
+        if in_auto and not self.paused:
+            return mav.MISSION_STATE_ACTIVE, 1
+        return mav.MISSION_STATE_PAUSED, 2
 
     def _place(self, items, frame) -> list[NavItem]:
         """Mission items in the home frame: items without a position take the last one's; altitudes

@@ -2,7 +2,9 @@
 
 Modelled on ArduPilot's AP_Mission: one list, one current index; NAV items are flown (their
 handler's start, then verify each guidance step until done), DO items run at once when the sequence
-reaches them. Pure: positions come in the home NED frame (north, east m; altitude m above home).
+reaches them. With a home slot (the ArduPilot identity) seq 0 is home: it may be current, but it is
+never flown or run, the mission goes on at seq 1 (PX4: seq 0 is an item like any other). Pure:
+positions come in the home NED frame (north, east m; altitude m above home).
 """
 
 from __future__ import annotations
@@ -30,9 +32,11 @@ class MissionStep:
 
 
 class MissionRun:
-    """Runs the mission list (already placed in the home frame)."""
+    """Runs the mission list (already placed in the home frame). ``home_slot``: seq 0 is home and
+    is never flown (ArduPilot's rule)."""
 
-    def __init__(self) -> None:
+    def __init__(self, home_slot: bool = False) -> None:
+        self.home_slot = home_slot
         self.items: list[NavItem] = []
         self.seq = 0
         self.active = False
@@ -69,8 +73,20 @@ class MissionRun:
         self.prev_point = here
         self._begin_item()
         out = MissionStep(current_changed=True)
+        self._leave_home(out)
         self._run_do_items(out)
         return out
+
+    def _leave_home(self, out: MissionStep) -> None:
+        """On the home slot, go on at seq 1 (a mission of home alone is complete at once)."""
+        if not self.home_slot or self.seq != 0 or self.complete or not self.items:
+            return  # (no items: no mission placed yet, nothing to leave)
+        if len(self.items) < 2:
+            self.complete = out.complete = True
+            return
+        self.seq = 1
+        out.current_changed = True
+        self._begin_item()
 
     def _begin_item(self) -> None:
         self._state = None
@@ -96,6 +112,7 @@ class MissionRun:
         out = MissionStep()
         if not self.active or self.complete or not self.items:
             return None, out
+        self._leave_home(out)
         self._run_do_items(out)
         if self.complete:
             return None, out
@@ -144,6 +161,7 @@ class MissionRun:
                 self.seq = jump
                 out.current_changed = True
                 self._begin_item()
+                self._leave_home(out)
                 continue
             if self.seq + 1 >= len(self.items):
                 self.complete = out.complete = True

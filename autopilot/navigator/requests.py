@@ -1,5 +1,6 @@
 """Requests the navigator side answers (routed by autopilot/requests.py): where to fly (reposition,
-home, the current mission item), how fast, and the camera's trigger distance.
+home, the current mission item, loiter, pause/continue, the landing sequence), how fast, the camera
+(trigger distance, one shot) and the auxiliary servos.
 
 Each takes the vehicle (autopilot.requests.RequestContext), the link id and the typed request
 (autopilot/mavlink/requests.py) and returns the MAV_RESULT. Positions arrive in degrees and metres
@@ -10,9 +11,12 @@ from __future__ import annotations
 
 import math
 
-from autopilot.commander import ACCEPTED, DENIED, TEMPORARILY_REJECTED, request_mode
+from autopilot.commander import ACCEPTED, DENIED, FAILED, TEMPORARILY_REJECTED, request_mode
 from autopilot.geo import LocalFrame
 from autopilot.modes import Mode
+from mavwire.dialect import mav
+
+INFO = mav.MAV_SEVERITY_INFO
 
 
 def change_speed(vehicle, link: int, r) -> int:
@@ -77,4 +81,71 @@ def set_mission_current(vehicle, link: int, r) -> int:
         return DENIED
     vehicle.set_current(int(seq))
     vehicle.send_mission_current()
+    return ACCEPTED
+
+
+def loiter_unlim(vehicle, link: int, r) -> int:
+    """NAV_LOITER_UNLIM as a command: LOITER here, as ArduPlane does."""
+    return request_mode(vehicle, Mode.LOITER)
+
+
+def pause_continue(vehicle, link: int, r) -> int:
+    """DO_PAUSE_CONTINUE: hold the mission circling here (AUTO only), or resume its current item.
+    Repeats are accepted (MAVSDK re-sends a command with the same bytes)."""
+    nav = vehicle.navigator
+    in_auto = vehicle.commander.mode == Mode.AUTO
+    if r.pause:
+        if not in_auto or vehicle.estimate is None:
+            vehicle.statustext("DO_PAUSE_CONTINUE: no mission flown to pause")
+            return FAILED
+        if not nav.paused:
+            nav.pause(vehicle.estimate)
+            vehicle.statustext("mission paused", INFO)
+            vehicle.send_mission_current()
+        return ACCEPTED
+    if in_auto and nav.paused:
+        vehicle.switch(Mode.AUTO)  # AUTO's entry resumes the current item from here
+        vehicle.statustext("mission continued", INFO)
+        return ACCEPTED
+    if not in_auto:
+        vehicle.statustext("DO_PAUSE_CONTINUE: not in AUTO, nothing to continue")
+        return FAILED
+    return ACCEPTED
+
+
+def land_start(vehicle, link: int, r) -> int:
+    """DO_LAND_START as a command: make the nearest DO_LAND_START marker current and fly AUTO."""
+    items = vehicle.store.items
+    markers = [it for it in items if it.command == mav.MAV_CMD_DO_LAND_START]
+    if not markers or vehicle.frame is None or vehicle.estimate is None:
+        vehicle.statustext("DO_LAND_START: no landing sequence in the mission")
+        return FAILED
+    s, frame = vehicle.estimate.state, vehicle.frame
+
+    def distance(it) -> float:
+        if it.x == 0 and it.y == 0:
+            return math.inf
+        n, e, _ = frame.to_ned(it.lat_deg, it.lon_deg, frame.alt_m)
+        return math.hypot(n - s.north_m, e - s.east_m)
+
+    nearest = min(markers, key=distance)  # the first of them when none has a position
+    if vehicle.commander.mode == Mode.AUTO:
+        vehicle.set_current(nearest.seq)
+        vehicle.send_mission_current()
+        return ACCEPTED
+    vehicle.set_current(nearest.seq)
+    return request_mode(vehicle, Mode.AUTO)
+
+
+def set_servo(vehicle, link: int, r) -> int:
+    problem = vehicle.outputs.set(r.servo, r.pwm_us)
+    if problem:
+        vehicle.statustext(f"DO_SET_SERVO: {problem}")
+        return DENIED
+    return ACCEPTED
+
+
+def digicam_control(vehicle, link: int, r) -> int:
+    if r.shoot:
+        vehicle.camera.trigger_once()
     return ACCEPTED

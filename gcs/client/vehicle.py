@@ -290,6 +290,12 @@ class Vehicle:
         hb = self.heartbeat
         return modes.mode_name(hb.custom_mode, self.autopilot) if hb else "UNKNOWN"
 
+    @property
+    def home_lla(self) -> tuple[float, float, float] | None:
+        """Home from the last HOME_POSITION: (lat, lon deg, alt m AMSL), or None before one came."""
+        h = self.home
+        return None if h is None else (h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3)
+
     # ----------------------------------------------------------------- commands
     def _command_long_msg(self, command: int, params: list[float]):
         p = list(params) + [0.0] * (7 - len(params))

@@ -21,6 +21,8 @@ Python API (what ``cropwing plan`` and ``cropwing fly`` use)::
                       #   in several parts "parts" (lanes, bearing, area of each, in flown order)
 
     load_scenario(path) -> Scenario; dataclasses.replace(scenario, altitude_m=..., angle_deg=...)
+    dataclasses.replace(scenario, wind=WindForecast(north, east))  # plan for a wind forecast (m/s NED,
+        #   margins 2 m/s / 30 deg); plan.summary["wind"] says what it assumed and made of it
     read_fields(path) -> [FieldRecord(name, geometry, attributes, no_fly)], all (lon, lat), from
         .shp/.gpkg/.geojson/.kml (pyogrio, any CRS), ISOXML TASKDATA.XML/.zip, .wkt, .plan
     select(records, path, name) -> the one field named so; read_field(path, name) its geometry
@@ -44,6 +46,7 @@ from gcs.planning.items import MissionItem
 from gcs.planning.outputs import output_files
 from gcs.planning.planner import SurveyPlan, plan_survey, turn_radius_m
 from gcs.planning.scenario import Scenario, default_scenario, load_scenario, missions_dir
+from gcs.planning.wind import WindForecast
 
 __all__ = [
     "Field",
@@ -65,4 +68,5 @@ __all__ = [
     "read_waypoints",
     "select",
     "turn_radius_m",
+    "WindForecast",
 ]

@@ -9,6 +9,7 @@ import math
 import sys
 from pathlib import Path
 
+from gcs.planning import wind as wind_mod
 from gcs.planning.errors import PlanningError
 from gcs.planning.field_files import file_stems, read_fields, select
 from gcs.planning.formats import write_files
@@ -55,9 +56,24 @@ def _parser() -> argparse.ArgumentParser:
     alt.add_argument("--gsd", type=float, metavar="CM", help="target GSD in cm/px (camera sensors)")
     alt.add_argument("--alt", type=float, metavar="M", help="flight altitude above home (m)")
     p.add_argument(
-        "--angle", metavar="DEG|auto", help="lane bearing in degrees clockwise from north, or auto"
+        "--angle",
+        metavar="DEG|auto|wind",
+        help="lane bearing in degrees clockwise from north, auto (weighs the wind forecast), or wind "
+        "(lanes along the forecast wind)",
     )
-    p.add_argument("--wind", type=float, metavar="M/S", help="largest expected wind speed (m/s)")
+    p.add_argument(
+        "--wind",
+        metavar="N,E,D|M/S",
+        help="wind forecast, m/s NED the way the air moves, as `cropwing fly --wind` (negative: "
+        "--wind=-4,2,0): turns, lead-in, lane spacing for the crab, trigger distance and bearing are "
+        "planned for it; or a speed alone, which sizes the turns only",
+    )
+    p.add_argument(
+        "--wind-margins",
+        metavar="M/S,DEG",
+        help="forecast error the plan survives: speed and direction either side "
+        f"(default {wind_mod.SPEED_MARGIN_MPS:g},{wind_mod.DIRECTION_MARGIN_DEG:g})",
+    )
     p.add_argument(
         "--home", metavar="LAT,LON,ALT", help="home (deg, deg, m AMSL); default: field's SW corner"
     )
@@ -87,15 +103,19 @@ def _overrides(args) -> dict:
     if args.angle is not None:
         if args.angle == "auto":
             out["angle_deg"] = None
+        elif args.angle == "wind":
+            out["angle_wind"] = True
         else:
             try:
                 out["angle_deg"] = float(args.angle)
             except ValueError:
-                raise PlanningError(f"--angle {args.angle!r} is not 'auto' or a number of degrees") from None
+                raise PlanningError(
+                    f"--angle {args.angle!r} is not 'auto', 'wind' or a number of degrees"
+                ) from None
     if args.wind is not None:
-        if not (math.isfinite(args.wind) and args.wind >= 0):
-            raise PlanningError(f"--wind {args.wind!r} must be a wind speed of 0 m/s or more")
-        out["max_wind_mps"] = args.wind
+        out.update(_wind(args.wind, args.wind_margins))
+    elif args.wind_margins is not None:
+        raise PlanningError("--wind-margins needs a wind forecast (--wind N,E,D)")
     if args.home is not None:
         try:
             lat, lon, h = (float(v) for v in args.home.split(","))
@@ -114,6 +134,32 @@ def _overrides(args) -> dict:
     return out
 
 
+def _wind(text: str, margins_text: str | None) -> dict:
+    """Scenario overrides for ``--wind`` (N,E,D forecast or a speed) and ``--wind-margins``."""
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        raise PlanningError(f"--wind {text} is not N,E,D in m/s or a wind speed") from None
+    if not all(math.isfinite(v) for v in values) or len(values) not in (1, 3):
+        raise PlanningError(f"--wind {text} is not N,E,D in m/s or a wind speed")
+    if len(values) == 1:
+        if values[0] < 0:
+            raise PlanningError(f"--wind {values[0]!r} must be a wind speed of 0 m/s or more")
+        if margins_text is not None:
+            raise PlanningError("--wind-margins needs a wind forecast with a direction (--wind N,E,D)")
+        return {"max_wind_mps": values[0]}
+    margins = {}
+    if margins_text is not None:
+        try:
+            speed, direction = (float(v) for v in margins_text.split(","))
+        except ValueError:
+            raise PlanningError(f"--wind-margins {margins_text!r} is not M/S,DEG") from None
+        margins = {"speed_margin_mps": speed, "direction_margin_deg": direction}
+    # the vertical component moves no ground track: the plan needs the horizontal wind only
+    return {"wind": wind_mod.WindForecast(values[0], values[1], **margins)}
+
+
 def _human(summary: dict, files: list[Path]) -> str:
     pl = summary["path_length_m"]
     lines = [
@@ -123,9 +169,22 @@ def _human(summary: dict, files: list[Path]) -> str:
         f"path {pl['survey']:.0f} m survey + {pl['transit']:.0f} m in + {pl['return']:.0f} m home, "
         f"about {summary['estimated_time_s']['total']:.0f} s; {summary['photos']} photos every "
         f"{summary['trigger']['distance_m']:g} m; turn radius {summary['turns']['radius_m']:.1f} m",
+        *_wind_line(summary.get("wind")),
         *[f"wrote {f}" for f in files],
     ]
     return "\n".join(lines)
+
+
+def _wind_line(wind: dict | None) -> list[str]:
+    if wind is None:
+        return []
+    f = wind["forecast"]
+    return [
+        f"planned for wind {f['speed_mps']:g} m/s from {f['from_deg']:g} deg "
+        f"(+{f['speed_margin_mps']:g} m/s, +-{f['direction_margin_deg']:g} deg): "
+        f"crab up to {max(wind['crab_deg']):g} deg, lead-in "
+        f"{wind['lead_in_m']:g} m, fastest ground speed {wind['max_ground_speed_mps']:g} m/s"
+    ]
 
 
 def _plans(scenario, args) -> list[tuple[str | None, object, dict]]:

@@ -11,7 +11,7 @@ import json
 import math
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from gcs.planning import items as it
@@ -93,6 +93,34 @@ def waypoints_text(mission: list[it.MissionItem], home: tuple[float, float, floa
             )
         )
     return "\n".join(lines) + "\n"
+
+
+def home_item(home: tuple[float, float, float]) -> it.MissionItem:
+    """The home line at seq 0 (``home``: lat, lon deg, alt m AMSL): a frame-0 NAV_WAYPOINT, current."""
+    return it.MissionItem(
+        0, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_NAV_WAYPOINT, 1, 1, 0.0, 0.0, 0.0, 0.0,
+        it.deg_to_e7(home[0]), it.deg_to_e7(home[1]), float(home[2]),
+    )  # fmt: skip
+
+
+def for_autopilot(
+    mission: list[it.MissionItem], home: tuple[float, float, float], autopilot: int
+) -> list[it.MissionItem]:
+    """The list to upload for ``mission`` (seq 0..n-1) to a vehicle whose HEARTBEAT says ``autopilot``
+    (MAV_AUTOPILOT). ArduPilot's seq 0 is home and never flown, so under ArduPilot the home line goes
+    first and the mission follows from seq 1 (DO_JUMP targets with it), as MAVProxy's ``wp load`` and
+    MAVSDK's QGC import do; any other autopilot flies seq 0, so it gets the mission as it is."""
+    if autopilot != mav.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        return list(mission)
+    return it.renumber([replace(home_item(home), seq=-1), *mission])
+
+
+def mission_proper(items: list[it.MissionItem], autopilot: int) -> list[it.MissionItem]:
+    """The mission in a list downloaded from ``autopilot``: under ArduPilot without seq 0 (home),
+    renumbered from 0 (:func:`for_autopilot` undone). ValueError if a DO_JUMP targets home."""
+    if autopilot != mav.MAV_AUTOPILOT_ARDUPILOTMEGA or not items:
+        return list(items)
+    return it.renumber(items[1:])
 
 
 def _e7(text: str, what: str, line_no: int, path) -> int:

@@ -208,6 +208,16 @@ def lanes_at(
     return out
 
 
+def extended(lane: Lane, margin_m: float) -> Lane:
+    """The lane lengthened by ``margin_m`` (m) at both ends, along its own direction."""
+    if margin_m <= 0.0:
+        return lane
+    dx, dy = lane.end[0] - lane.start[0], lane.end[1] - lane.start[1]
+    length = max(math.hypot(dx, dy), 1e-12)
+    ux, uy = dx / length * margin_m, dy / length * margin_m
+    return Lane(lane.strip, (lane.start[0] - ux, lane.start[1] - uy), (lane.end[0] + ux, lane.end[1] + uy))
+
+
 def swath(lane: Lane, swath_m: float) -> Polygon:
     """Ground strip (m, ENU) the sensor sees along a lane: the lane +- swath_m/2 across it."""
     dx, dy = lane.end[0] - lane.start[0], lane.end[1] - lane.start[1]

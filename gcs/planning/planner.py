@@ -3,6 +3,8 @@
 Holes in the field are ground without crop: lanes fly straight over them and the coverage counts the
 crop around them. No-fly zones (the scenario's, or a field file's obstacles) are kept out of by
 lanes, turns and the transit in, by ``no_fly_margin_m``; a plan that cannot do so is refused.
+With a wind forecast (``Scenario.wind``) turns, lead-in, lane spacing, lane ends, trigger distance and
+bearing follow :mod:`gcs.planning.wind`; without one (or with a calm one) the plan is the still-air one.
 
 Frames: local ENU metres at the field centroid (x east, y north); headings counter-clockwise from
 east inside, lane angles as compass bearings (degrees clockwise from north) at the edges. Altitudes
@@ -13,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -24,6 +26,7 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 from gcs.planning import dubins, items
 from gcs.planning import lanes as lanes_mod
 from gcs.planning import order as order_mod
+from gcs.planning import wind as wind_mod
 from gcs.planning.camera import Camera, Coverage, coverage, trigger_check
 from gcs.planning.errors import PlanningError
 from gcs.planning.field_files import read_fields, select
@@ -83,6 +86,58 @@ def turn_radius_m(airspeed_mps: float, wind_mps: float, max_bank_deg: float) -> 
     return (airspeed_mps + wind_mps) ** 2 / (g * math.tan(math.radians(max_bank_deg)))
 
 
+@dataclass(frozen=True)
+class _Design:
+    """How lanes are laid out and flown: the turn radius, lead-in and run-out (m), and per lane
+    bearing the spacing, usable swath and trigger distance (:meth:`lanes_for`).
+
+    Without a wind forecast every bearing gets the sensor's own spacing, swath and trigger distance
+    (the still-air plan); with one, :func:`gcs.planning.wind.lane_geometry`'s.
+    """
+
+    scenario: Scenario
+    cov: Coverage
+    radius: float
+    lead_in: float
+    run_out: float
+    wind: wind_mod.WindForecast | None
+
+    def lanes_for(self, bearing_deg: float) -> wind_mod.LaneGeometry:
+        s, cov = self.scenario, self.cov
+        if self.wind is None:
+            return wind_mod.LaneGeometry(
+                cov.lane_spacing_m,
+                cov.footprint_side_m,
+                cov.trigger_distance_m,
+                0.0,
+                s.airspeed_mps + s.max_wind_mps,
+            )
+        return wind_mod.lane_geometry(
+            self.wind,
+            bearing_deg,
+            s.airspeed_mps,
+            cov.altitude_m,
+            (cov.footprint_side_m, cov.footprint_front_m),
+            (s.side_overlap_pct / 100.0, s.front_overlap_pct / 100.0),
+            cov.trigger_distance_m,
+            s.min_trigger_interval_s,
+        )
+
+
+def _design(scenario: Scenario, cov: Coverage) -> _Design:
+    """The still-air design, or the wind recipe when the scenario has a forecast of some wind."""
+    wind = scenario.wind if scenario.wind is not None and scenario.wind.speed_mps > 0 else None
+    if wind is None:
+        if scenario.angle_wind:
+            raise PlanningError("lanes along the wind (--angle wind) need a wind forecast (--wind N,E,D)")
+        radius = turn_radius_m(scenario.airspeed_mps, scenario.max_wind_mps, scenario.max_bank_deg)
+        return _Design(scenario, cov, radius, scenario.band_m, scenario.band_m, None)
+    wind.check(scenario.airspeed_mps, scenario.max_bank_deg)
+    radius = wind_mod.turn_radius_m(scenario.airspeed_mps, wind, scenario.max_bank_deg)
+    lead = max(scenario.band_m, wind_mod.lead_in_m())
+    return _Design(scenario, cov, radius, lead, scenario.band_m, wind)
+
+
 @dataclass
 class _Route:
     bearing_deg: float
@@ -100,9 +155,24 @@ class _Route:
             float(np.hypot(*(self.exits[k, :2] - self.entries[k, :2]))) for k in self.nodes
         )
 
+    def time_s(self, airspeed_mps: float, wind: wind_mod.WindForecast) -> float:
+        """Estimated time (s) in the forecast wind: lanes at their ground speed, turns and transits
+        at the airspeed (over a whole turn the wind roughly averages out)."""
+        turns = order_mod.path_cost(self.nodes, self.cost, self.start_cost, self.end_cost)
+        lanes = np.array([np.vstack([self.entries[k, :2], self.exits[k, :2]]) for k in self.nodes])
+        seg = lanes[:, 1] - lanes[:, 0]
+        vg = wind_mod.ground_speed_mps(
+            airspeed_mps, (wind.north_mps, wind.east_mps), np.arctan2(seg[:, 1], seg[:, 0])
+        )
+        return turns / airspeed_mps + float(np.sum(np.hypot(seg[:, 0], seg[:, 1]) / vg))
 
-def lane_states(lanes: list[lanes_mod.Lane], band_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Entry (lead-in start) and exit (run-out end) states of every node 2*i + d."""
+
+def lane_states(
+    lanes: list[lanes_mod.Lane], band_m: float, run_out_m: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Entry (lead-in start, ``band_m`` before the lane) and exit (run-out end, ``run_out_m``
+    after it; default ``band_m``) states of every node 2*i + d."""
+    run_out_m = band_m if run_out_m is None else run_out_m
     entries, exits = [], []
     for lane in lanes:
         a, b = np.asarray(lane.start), np.asarray(lane.end)
@@ -110,7 +180,7 @@ def lane_states(lanes: list[lanes_mod.Lane], band_m: float) -> tuple[np.ndarray,
         for p, q, v in ((a, b, u), (b, a, -u)):
             h = math.atan2(v[1], v[0])
             entries.append((*(p - band_m * v), h))
-            exits.append((*(q + band_m * v), h))
+            exits.append((*(q + run_out_m * v), h))
     return np.asarray(entries), np.asarray(exits)
 
 
@@ -151,11 +221,11 @@ def _route(
     start_state,
     home_xy,
     radius: float,
-    band: float,
+    band: tuple[float, float],
     keep_out,
     entry_point,
 ) -> _Route:
-    entries, exits = lane_states(lanes, band)
+    entries, exits = lane_states(lanes, *band)
     n = len(entries)
     cost = dubins.lengths(exits[:, None, :], entries[None, :, :], radius)
     idx = np.arange(n)
@@ -255,8 +325,8 @@ def plan_survey(
         raise PlanningError(
             f"the field is {narrow:.1f} m across at its narrowest, narrower than one lane ({spacing:.1f} m)"
         )
-    radius = turn_radius_m(scenario.airspeed_mps, scenario.max_wind_mps, scenario.max_bank_deg)
-    band = scenario.band_m
+    design = _design(scenario, cov)
+    radius = design.radius
 
     if scenario.home is not None:
         home = scenario.home
@@ -276,20 +346,28 @@ def plan_survey(
     start_state = (hx, hy, math.pi / 2.0)  # airborne over home heading north (the sim's start)
 
     keep_out = None if zones is None else zones.buffer(scenario.no_fly_margin_m)
-    clearance = band + radius + TURN_SLACK_M
+    clearance = max(design.lead_in, design.run_out) + radius + TURN_SLACK_M
     entry = _entry_point(scenario.entry, poly)
     # a field in several parts: each part planned on its own (its own bearing), parts in transit order
     parts = _part_order(poly, (hx, hy))
     state, routes = start_state, []
     for i, part in enumerate(parts):
         end_xy = (hx, hy) if i == len(parts) - 1 else _nearest_xy(parts[i + 1], part)
-        lane_set = (spacing, swath, radius, band, clearance)
-        route = _best_route(part, scenario, lane_set, state, end_xy, keep_out, entry if i == 0 else None)
+        route = _best_route(part, design, clearance, state, end_xy, keep_out, entry if i == 0 else None)
         routes.append(route)
         state = tuple(route.exits[route.nodes[-1]])
     best = routes[0] if len(routes) == 1 else _joined(routes)
+    geometries = [design.lanes_for(r.bearing_deg) for r in routes]
+    if design.wind is not None:
+        # one trigger distance for the whole mission: the shortest any part needs (more photos only help)
+        cov = replace(
+            cov,
+            lane_spacing_m=min(geo.spacing_m for geo in geometries),
+            trigger_distance_m=min(geo.trigger_m for geo in geometries),
+        )
+    swath = min(geo.swath_m for geo in geometries)
     flown, path, mission, lengths = _assemble(
-        best, fld, start_state, radius, band, altitude, cov, scenario, home
+        best, fld, start_state, radius, scenario.band_m, altitude, cov, scenario, home
     )
     no_fly_summary = None
     if keep_out is not None:
@@ -305,15 +383,16 @@ def plan_survey(
             )
         free = [
             lane
-            for part, r in zip(parts, routes, strict=True)
-            for lane in lanes_mod.lanes_at(part, r.bearing_deg, spacing, swath)
+            for part, r, geo in zip(parts, routes, geometries, strict=True)
+            for lane in lanes_mod.lanes_at(part, r.bearing_deg, geo.spacing_m, geo.count_swath_m)
         ]
         no_fly_summary = _no_fly_summary(poly, zones, flown, free, swath)
-    trig = trigger_check(cov, scenario.airspeed_mps + scenario.max_wind_mps, scenario.min_trigger_interval_s)
+    fastest = max(geo.ground_speed_max_mps for geo in geometries)
+    trig = trigger_check(cov, fastest, scenario.min_trigger_interval_s)
     if not trig["ok"]:
         warnings.append(
             f"trigger every {cov.trigger_distance_m:.1f} m is {trig['interval_s']:.2f} s at "
-            f"{scenario.airspeed_mps + scenario.max_wind_mps:g} m/s ground speed, below the camera's "
+            f"{fastest:g} m/s ground speed, below the camera's "
             f"{scenario.min_trigger_interval_s:g} s; front overlap <= "
             f"{trig['max_front_overlap_pct']:.1f} % would work"
         )
@@ -332,6 +411,9 @@ def plan_survey(
         warnings,
         swath,
     )
+    summary["wind"] = None
+    if design.wind is not None:
+        summary.update(_wind_summary(design, geometries, path, lengths, (hx, hy)))
     if no_fly_summary is not None:
         summary["no_fly"] = no_fly_summary
     if len(routes) > 1:
@@ -348,6 +430,42 @@ def plan_survey(
     )
 
 
+def _wind_summary(design: _Design, geometries, path, lengths, home_xy) -> dict:
+    """What the plan assumed of the wind and what it made of it; the time estimate in that wind."""
+    wind, v = design.wind, design.scenario.airspeed_mps
+    flown = wind_mod.path_time_s(path, v, wind)
+    back = wind_mod.path_time_s(np.vstack([path[-1], home_xy]), v, wind)
+    transit = lengths["transit"] / v
+    fastest = max(geo.ground_speed_max_mps for geo in geometries)
+    trigger = min(geo.trigger_m for geo in geometries)
+    bank = math.degrees(math.atan((v + wind.design_speed_mps) ** 2 / (g * design.radius)))
+    return {
+        "wind": {
+            "forecast": wind.as_dict(),
+            "design_speed_mps": round(wind.design_speed_mps, 3),
+            "turn_radius_m": round(design.radius, 3),
+            "bank_reserve_deg": wind_mod.BANK_MARGIN_DEG,
+            "lead_in_m": round(design.lead_in, 2),
+            "lane_spacing_m": [round(geo.spacing_m, 3) for geo in geometries],
+            "swath_m": [round(geo.swath_m, 3) for geo in geometries],
+            "crab_deg": [round(geo.crab_deg, 2) for geo in geometries],
+            "roll_margin_deg": wind_mod.ROLL_MARGIN_DEG,
+            "lane_end_margin_m": [round(geo.end_margin_m, 2) for geo in geometries],
+            "trigger_distance_m": round(trigger, 3),
+            "max_ground_speed_mps": round(fastest, 3),
+            "interval_at_max_ground_speed_s": round(trigger / fastest, 3),
+        },
+        "estimated_time_s": {"survey": round(flown - transit, 1), "total": round(flown + back, 1)},
+        "turns": {
+            "radius_m": round(design.radius, 3),
+            "max_bank_deg": design.scenario.max_bank_deg,
+            "bank_at_max_wind_deg": round(bank, 3),
+            "bank_ok": bank <= design.scenario.max_bank_deg + 1e-9,
+            "u_turns_need_skip": min(geo.spacing_m for geo in geometries) < 2 * design.radius,
+        },
+    }
+
+
 def _no_fly_summary(poly, zones, flown, free, swath) -> dict:
     """What the no-fly zones cost: the crop inside them and the coverage lost against the same lanes
     planned without any zone."""
@@ -361,24 +479,52 @@ def _no_fly_summary(poly, zones, flown, free, swath) -> dict:
     }
 
 
-def _best_route(part, scenario: Scenario, lane_set, start_state, end_xy, keep_out, entry) -> _Route:
-    """The ordered route over one connected part of the field at its best bearing.
+def _best_route(part, design: _Design, clearance, start_state, end_xy, keep_out, entry) -> _Route:
+    """The ordered route over one connected part of the field at its best bearing: the shortest, or
+    in a wind forecast the quickest in that wind.
 
-    lane_set: (spacing, swath, turn radius, band, no-fly clearance), metres.
+    clearance: how far lanes stop short of a no-fly zone (m).
     """
-    spacing, swath, radius, band, clearance = lane_set
-    if scenario.angle_deg is not None:
+    scenario, wind, radius = design.scenario, design.wind, design.radius
+    band = (design.lead_in, design.run_out)
+    if scenario.angle_wind:
+        bearings = [_along_wind_deg(wind)]
+    elif scenario.angle_deg is not None:
         bearings = [float(np.mod(scenario.angle_deg, 180.0))]
     else:
-        bearings = _candidate_bearings(part, spacing, swath, radius, band)
-    routes = []
+        # the quick estimate ranks bearings with the still-air spacing; each is then planned in full
+        cov = design.cov
+        bearings = _candidate_bearings(part, cov.lane_spacing_m, cov.footprint_side_m, radius, design.lead_in)
+        if wind is not None:
+            along = _along_wind_deg(wind)
+            for b in (along, np.mod(along + 90.0, 180.0)):
+                if all(min(abs(b - c), 180 - abs(b - c)) >= 1.0 for c in bearings):
+                    bearings.append(float(b))
+    routes, refused = [], []
     for b in bearings:
-        pieces = lanes_mod.lanes_at(part, b, spacing, swath, keep_out, clearance)
+        try:
+            geo = design.lanes_for(b)
+        except PlanningError as exc:  # a bearing too crabbed for the sensor: another may do
+            refused.append(exc)
+            continue
+        reach = clearance + geo.end_margin_m
+        pieces = lanes_mod.lanes_at(part, b, geo.spacing_m, geo.count_swath_m, keep_out, reach)
+        pieces = [lanes_mod.extended(lane, geo.end_margin_m) for lane in pieces]
         routes.append(_route(pieces, b, start_state, end_xy, radius, band, keep_out, entry))
-    best = min(routes, key=lambda r: r.length_m)
+    if not routes:
+        raise refused[0]
+    if wind is None:
+        best = min(routes, key=lambda r: r.length_m)
+    else:
+        best = min(routes, key=lambda r: r.time_s(scenario.airspeed_mps, wind))
     strips = [lane.strip for lane in best.lanes]
     best.nodes = order_mod.order(best.cost, best.start_cost, best.end_cost, strips)
     return best
+
+
+def _along_wind_deg(wind: wind_mod.WindForecast) -> float:
+    """The lane bearing (deg, [0, 180)) along the forecast wind."""
+    return float(np.mod(wind.from_deg, 180.0))
 
 
 def _part_order(poly, home_xy) -> list[Polygon]:

@@ -9,11 +9,16 @@ A scenario file has three tables (see ``missions/olcenengo.toml`` for the paper'
                                focal_length_mm, landscape
               side_overlap_pct, front_overlap_pct, min_trigger_interval_s
     [flight]  altitude_m or gsd_cm, max_altitude_m, airspeed_mps, max_bank_deg, max_wind_mps, band_m,
-              angle_deg ("auto" or a lane bearing, degrees clockwise from north), entry
+              angle_deg ("auto", "wind" for lanes along the [wind] forecast, or a lane bearing,
+              degrees clockwise from north), entry
               ("auto", "sw", "se", "nw", "ne"), home = [lat, lon, alt_amsl], takeoff, end ("rtl" or
               "loiter"), speed_type ("groundspeed" or "airspeed"), no_fly_margin_m
     [[no_fly]] name (optional), points = [[lat, lon], ...] (>= 3, degrees): a polygon the aircraft
               must not enter, lanes and turns alike (any number of these tables)
+    [wind]    the forecast the plan is made for (gcs.planning.wind): speed_mps and from_deg (where it
+              blows from, degrees clockwise from north), or north_mps and east_mps (where the air
+              moves, NED); speed_margin_mps (default 2) and direction_margin_deg (default 30) for
+              its error. Without it, [flight] max_wind_mps alone sizes the turns (no direction).
 
 Degrees and percent live only here, at the edge; :class:`Scenario` holds them as given and the
 planner converts.
@@ -30,6 +35,7 @@ from shapely.geometry import Polygon
 
 from gcs.planning.camera import Camera, FootprintSensor
 from gcs.planning.errors import PlanningError, read_input
+from gcs.planning.wind import WindForecast
 
 ENTRIES = ("auto", "sw", "se", "nw", "ne")
 ENDS = ("rtl", "loiter")
@@ -67,6 +73,10 @@ class Scenario:
     no_fly_margin_m: float = 5.0
     #: which field of a file holding several (see gcs.planning.field_files.select)
     field_name: str | None = None
+    #: the wind forecast the plan is made for; None (or a calm one) plans for still air
+    wind: WindForecast | None = None
+    #: lanes along the forecast wind (``angle_deg = "wind"``, ``--angle wind``)
+    angle_wind: bool = False
 
     def __post_init__(self):
         _check(self)
@@ -95,6 +105,8 @@ def _check(s: Scenario) -> None:
         raise PlanningError(f"band_m {s.band_m!r} must be >= 0")
     if not (isinstance(s.no_fly_margin_m, int | float) and s.no_fly_margin_m >= 0):
         raise PlanningError(f"no_fly_margin_m {s.no_fly_margin_m!r} must be a number >= 0")
+    if s.wind is not None and s.wind.speed_mps > 0:
+        s.wind.check(s.airspeed_mps, s.max_bank_deg)
     if s.min_trigger_interval_s < 0:
         raise PlanningError(f"min_trigger_interval_s {s.min_trigger_interval_s!r} must be >= 0")
     if (s.altitude_m is None) == (s.gsd_cm is None):
@@ -221,11 +233,35 @@ def _no_fly(tables) -> tuple:
     return tuple(zones)
 
 
+_WIND_KEYS = ("speed_mps", "from_deg", "north_mps", "east_mps", "speed_margin_mps", "direction_margin_deg")
+
+
+def _wind(table) -> WindForecast | None:
+    """A [wind] table -> a forecast (see the module docstring); None without the table."""
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise PlanningError(f"[wind] must be a table, got {table!r}")
+    unknown = set(table) - set(_WIND_KEYS)
+    if unknown:
+        raise PlanningError(f"unknown wind setting {sorted(unknown)[0]!r} (known: {', '.join(_WIND_KEYS)})")
+    values = {k: _number(f"wind {k}", v) for k, v in table.items()}
+    margins = {k: values[k] for k in ("speed_margin_mps", "direction_margin_deg") if k in values}
+    polar, vector = {"speed_mps", "from_deg"} & set(values), {"north_mps", "east_mps"} & set(values)
+    if polar and vector:
+        raise PlanningError("[wind] takes speed_mps and from_deg, or north_mps and east_mps, not both")
+    if vector:
+        return WindForecast(values.get("north_mps", 0.0), values.get("east_mps", 0.0), **margins)
+    if values.get("speed_mps", 0.0) > 0 and "from_deg" not in values:
+        raise PlanningError("[wind] speed_mps needs from_deg (where the wind blows from, deg)")
+    return WindForecast.blowing_from(values.get("speed_mps", 0.0), values.get("from_deg", 0.0), **margins)
+
+
 def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML tables; relative field paths resolve from ``base_dir``."""
     if not isinstance(data, dict):
         raise PlanningError(f"a scenario is a table of tables, not {type(data).__name__}")
-    known = {"field", "sensor", "flight", "name", "no_fly"}
+    known = {"field", "sensor", "flight", "name", "no_fly", "wind"}
     extra = set(data) - known
     if extra:
         raise PlanningError(
@@ -245,9 +281,11 @@ def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
     if "gsd_cm" in kwargs and "altitude_m" not in kwargs:
         kwargs["altitude_m"] = None
     angle = flight_t.get("angle_deg", "auto")
-    if angle != "auto":
+    if angle == "wind":
+        kwargs["angle_wind"] = True
+    elif angle != "auto":
         if not isinstance(angle, int | float) or isinstance(angle, bool):
-            raise PlanningError(f"angle_deg {angle!r} is not 'auto' or a number of degrees")
+            raise PlanningError(f"angle_deg {angle!r} is not 'auto', 'wind' or a number of degrees")
         kwargs["angle_deg"] = float(angle)
     if "home" in flight_t:
         home = flight_t["home"]
@@ -263,6 +301,7 @@ def scenario_from_dict(data: dict, base_dir: Path) -> Scenario:
         min_trigger_interval_s=_number("min_trigger_interval_s", sensor_t.get("min_trigger_interval_s", 0.0)),
         name=str(data.get("name", Path(path).stem if path else "survey")),
         no_fly=_no_fly(data.get("no_fly", [])),
+        wind=_wind(data.get("wind")),
         field_name=None if field_t.get("name") is None else str(field_t["name"]),
         **kwargs,
     )

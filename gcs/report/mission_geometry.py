@@ -46,13 +46,15 @@ def item_altitude(item: MissionItem, home_alt_amsl: float) -> float:
 def legs(
     items: list[MissionItem], home: tuple[float, float, float], skip_home_item: bool = False
 ) -> list[Leg]:
-    """The mission's legs in flight order (``skip_home_item``: seq 0 is ArduPilot's home line)."""
+    """The mission's legs in flight order (``skip_home_item``: seq 0 is ArduPilot's home slot). A
+    seq 0 that is a home line (a NAV_WAYPOINT in an AMSL frame, which ArduPilot ground stations and
+    cropwing's own uploads to ArduPilot put there) is never a leg's start either: it is not flown."""
     out: list[Leg] = []
     previous = None
     trigger = 0.0
     speed: float | None = None
     for item in items:
-        if skip_home_item and item.seq == 0:
+        if item.seq == 0 and (skip_home_item or is_home_line(item)):
             continue
         if item.command == mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST:
             trigger = max(item.param1, 0.0)
@@ -80,6 +82,11 @@ def legs(
             )
         previous = (item.seq, point)
     return out
+
+
+def is_home_line(item: MissionItem) -> bool:
+    """True for the home line at seq 0: a NAV_WAYPOINT with an AMSL altitude."""
+    return item.seq == 0 and item.command == mav.MAV_CMD_NAV_WAYPOINT and item.frame in FRAME_GLOBAL
 
 
 def active_leg_index(legs_: list[Leg], seq: np.ndarray) -> np.ndarray:

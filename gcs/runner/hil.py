@@ -19,6 +19,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from gcs.client import Vehicle, VehicleError
 from gcs.client.mission_transfer import TransferFailed
 from gcs.delay import DelayProxy, ticks_for
+from gcs.planning.formats import for_autopilot
 from gcs.processes import ChildFailed, Children, cropwing_argv
 from gcs.runner.crash import CrashWatch
 from gcs.runner.settings import Settings
@@ -49,6 +50,8 @@ def sim_argv(s: Settings) -> list[str]:
     }
     if s.home is not None:
         options["home"] = ",".join(repr(v) for v in s.home)
+    if s.signing_key is not None:
+        options["signing-key"] = str(s.signing_key)  # only the signed autopilot steps the plant
     return cropwing_argv("sim", *(f"--{name}={value}" for name, value in options.items()))
 
 
@@ -81,6 +84,10 @@ def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list
         argv += ["--set", f"{name}={value!r}"]
     if s.artifact is not None:
         argv += ["--artifact", str(s.artifact)]
+    if s.signing_key is not None:
+        argv += ["--signing-key", str(s.signing_key)]
+    for url in s.links:
+        argv += ["--link", url]
     return argv
 
 
@@ -115,7 +122,7 @@ def run_flight(
     start = time.monotonic()
     error = None
     proxy = None
-    vehicle = Vehicle("udpin:127.0.0.1:0", tlog=str(tlog), record=record)
+    vehicle = Vehicle("udpin:127.0.0.1:0", tlog=str(tlog), record=record, signing_key=s.signing_secret)
     watch = CrashWatch()
     vehicle.add_listener(watch.see)
     crashed = False
@@ -130,7 +137,9 @@ def run_flight(
                 "autopilot", autopilot_argv(s, port, vehicle.local_port, out), out / "autopilot.log"
             )
             vehicle.wait_ready(timeout=READY_TIMEOUT_S)
-            vehicle.upload_mission(items)
+            # under ArduPilot seq 0 is home (never flown): the mission follows from seq 1
+            uploaded = for_autopilot(items, vehicle.home_lla, vehicle.autopilot)
+            vehicle.upload_mission(uploaded)
             vehicle.set_current(0)
             # AUTO before arming: the lockstep plant waits for an armed autopilot, so the mission
             # starts on the first tick, as in an in-process SIL run (gcs.sil)
@@ -140,7 +149,7 @@ def run_flight(
                 vehicle,
                 watch,
                 children,
-                len(items),
+                len(uploaded),
                 s.timeout_s - (time.monotonic() - start),
                 budget_s(planned_s),
                 console,

@@ -15,6 +15,8 @@ from pathlib import Path
 from autopilot.control.artifact import artifact_path
 from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
 from gcs.inputs import BadInput, choice, number, parameter_settings
+from mavwire.links import BadLink, parse_link
+from mavwire.signing import read_key_file
 
 #: decimals of a degree a home is given to (the sim's own default home is given so, sim/plant.py)
 HOME_DECIMALS = 9
@@ -56,6 +58,22 @@ class Settings:
     home: tuple[float, float, float] | None = None
     #: which field of a file holding several (name or attribute value, ``KEY=VALUE``); None = the only one
     field_name: str | None = None
+    #: the MAVLink 2 key file the autopilot signs with (``--signing-key``) and its secret, which the
+    #: runner's own link signs with; None: unsigned
+    signing_key: Path | None = None
+    signing_secret: bytes | None = field(default=None, repr=False)
+    #: more autopilot links for the flight (``--link``: another ground station, a fuzzer), as URLs
+    links: tuple[str, ...] = ()
+    #: the wind (m/s NED) a field is planned for when it differs from the wind flown (``--plan-wind``);
+    #: None = plan for the wind flown (:meth:`plan_forecast`)
+    plan_wind: tuple[float, float, float] | None = None
+
+    def plan_forecast(self) -> tuple[float, float, float] | None:
+        """The wind (m/s NED) to plan a field for: ``--plan-wind``, else the wind flown when there is
+        one; None = the scenario's own ``[wind]`` forecast (still air without one)."""
+        if self.plan_wind is not None:
+            return self.plan_wind
+        return self.wind if any(self.wind[:2]) else None
 
     def choice_params(self) -> dict[str, int]:
         """The autopilot parameters that select the chosen variant, backend and weights (by number)."""
@@ -100,7 +118,14 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
         "--wind",
         default="0,0,0",
         metavar="N,E,D",
-        help="steady wind, m/s NED, the way the air moves (default 0,0,0; negative: --wind=-4,2,0)",
+        help="steady wind, m/s NED, the way the air moves (default 0,0,0; negative: --wind=-4,2,0); "
+        "a field is planned for it",
+    )
+    p.add_argument(
+        "--plan-wind",
+        metavar="N,E,D",
+        help="plan the field for this wind forecast (m/s NED) instead of the wind flown, e.g. a "
+        "forecast that is off (0,0,0: the still-air plan); a .plan / .waypoints is flown as it is",
     )
     p.add_argument(
         "--home",
@@ -127,6 +152,21 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
     )
     p.add_argument("--timeout", default="900", metavar="S", help="give up after this many wall seconds (900)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
+    p.add_argument(
+        "--signing-key",
+        metavar="FILE",
+        help="MAVLink 2 signing: the autopilot signs its links with this key file (64 hex digits or a "
+        "passphrase) and refuses unsigned state changes; the flight's own link signs with it too, and the "
+        "sim lets only signed frames step the plant",
+    )
+    p.add_argument(
+        "--link",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="another autopilot link for the flight, e.g. udpin:127.0.0.1:14551 for a second ground "
+        "station (repeatable)",
+    )
     return p
 
 
@@ -137,6 +177,12 @@ def settings_from(args: argparse.Namespace, now: time.struct_time, command: str 
     if len(parts) != 3:
         raise BadInput(f"--wind must be N,E,D in m/s, got {args.wind!r}")
     wind = tuple(number(v, "--wind") for v in parts)
+    plan_wind = None
+    if getattr(args, "plan_wind", None) is not None:
+        plan_parts = args.plan_wind.split(",")
+        if len(plan_parts) != 3:
+            raise BadInput(f"--plan-wind must be N,E,D in m/s, got {args.plan_wind!r}")
+        plan_wind = tuple(number(v, "--plan-wind") for v in plan_parts)
     spread = number(args.spread, "--spread")
     if not 0.0 <= spread <= 0.5:
         raise BadInput(f"--spread {args.spread!r} must be within 0..0.5")
@@ -167,6 +213,8 @@ def settings_from(args: argparse.Namespace, now: time.struct_time, command: str 
     for path, name in ((args.target, "FIELD|PLAN"), (args.scenario, "--scenario")):
         if path is not None and not Path(path).is_file():
             raise BadInput(f"{name} file {path!r} does not exist")
+    if command == "campaign" and (args.signing_key or args.link):
+        raise BadInput("--signing-key and --link: a campaign flies in this process, with no MAVLink link")
     params = parameter_settings(args.set)
     home = parse_home(args.home) if args.home is not None else None
     out = Path(args.out) if args.out else Path("flights") / time.strftime(f"{command}-%Y%m%d-%H%M%S", now)
@@ -190,7 +238,30 @@ def settings_from(args: argparse.Namespace, now: time.struct_time, command: str 
         params,
         home=home,
         field_name=args.field,
+        signing_key=Path(args.signing_key) if args.signing_key else None,
+        signing_secret=_secret(args.signing_key),
+        links=tuple(_link(u) for u in args.link),
+        plan_wind=plan_wind,
     )
+
+
+def _secret(path: str | None) -> bytes | None:
+    """The secret of ``--signing-key`` (None without one); BadInput naming the file if unusable."""
+    if path is None:
+        return None
+    try:
+        return read_key_file(path)
+    except ValueError as exc:
+        raise BadInput(f"--signing-key: {exc}") from None
+
+
+def _link(url: str) -> str:
+    """A ``--link`` URL the autopilot takes; BadInput naming it otherwise."""
+    try:
+        parse_link(url, ("udpout", "udpin", "tcpin", "serial"))
+    except BadLink as exc:
+        raise BadInput(f"--link: {exc}") from None
+    return url
 
 
 def parse_home(text: str) -> tuple[float, float, float]:

@@ -41,7 +41,7 @@ def start_pair(sim, autopilot, tmp_path, api=None, gcs_port=None, extra=()):
     return sim_proc, ap_proc, port, truth
 
 
-async def _mavsdk_flight(url: str, items):
+async def _mavsdk_flight(url: str, items, home):
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.mission import MissionAsync
@@ -56,7 +56,17 @@ async def _mavsdk_flight(url: str, items):
             plan_items.append([it.x * 1e-7, it.y * 1e-7, it.z, it.param2, None])
         elif it.command == 206 and plan_items:
             plan_items[-1][4] = it.param1
-    mission_items = []
+    # ArduPilot's seq 0 is home and never flown, and MAVSDK's Mission plugin puts its first item
+    # there: an ArduPilot user starts the plan with a placeholder at home (MAVSDK issues #2023, #1893)
+    placeholder = MissionItem(
+        latitude_deg=home[0],
+        longitude_deg=home[1],
+        relative_altitude_m=100.0,
+        speed_m_s=speed,
+        is_fly_through=True,
+        acceptance_radius_m=10.0,
+    )
+    mission_items = [placeholder]
     for lat, lon, alt, radius, cam in plan_items:
         kwargs = {}
         if cam is not None:
@@ -155,12 +165,12 @@ def mavsdk_flight(tmp_path_factory):
             str(tmp / "plant.tlog"),
         ]
         ap_proc = Proc(CROPWING + ap_args, r"ready")
-        result = asyncio.run(_mavsdk_flight(f"udpin://0.0.0.0:{api_port}", items))
+        home = planning.plan_survey(planning.default_scenario()).home
+        result = asyncio.run(_mavsdk_flight(f"udpin://0.0.0.0:{api_port}", items, home))
     finally:
         if ap_proc is not None:
             ap_proc.stop()
         sim_proc.stop()
-    home = planning.plan_survey(planning.default_scenario()).home
     yield dict(
         zip(("plan", "downloaded", "seen", "finished"), result, strict=True),
         items=items,
@@ -207,7 +217,11 @@ def test_lane_cross_track_goal(mavsdk_flight):
 def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
     from pymavlink.dialects.v20 import ardupilotmega as mav
 
-    items = default_survey()
+    import gcs.planning as planning
+    from gcs.planning.formats import for_autopilot
+
+    home = planning.plan_survey(planning.default_scenario()).home
+    items = for_autopilot(default_survey(), home, mav.MAV_AUTOPILOT_ARDUPILOTMEGA)  # seq 0: home
     sim_proc, ap_proc, port, truth = start_pair(sim, autopilot, tmp_path, extra=("--controller", "trmpc"))
     conn = gcs_connection(port)
     conn.mav.mission_count_send(1, 1, len(items), 0)
@@ -257,7 +271,7 @@ def test_pymavlink_flies_default_survey_then_rtl(sim, autopilot, tmp_path):
     assert last is not None and last.mission_state == 5 and last.seq == len(items) - 1
     done = wait_msg(conn, "GLOBAL_POSITION_INT", 5)  # its time_boot_ms is HIL time: the mission's end
     assert done is not None
-    assert reached == set(range(len(items)))
+    assert reached == set(range(1, len(items)))  # every item but home
     assert shots >= 8 * 8  # 8 lanes, every 20 m over 200 m
     # after the mission it loiters; RTL from mavutil returns home
     conn.set_mode_rtl()

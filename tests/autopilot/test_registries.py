@@ -23,7 +23,7 @@ class Straight:
     def __init__(self, params) -> None:
         self.params = params
 
-    def follow(self, path, p, speed_mps, course_rad):
+    def follow(self, path, p, speed_mps, course_rad, wind_ne=(0.0, 0.0), airspeed_mps=None):
         return GuidanceOutput(1.0, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -74,7 +74,7 @@ def registered():
 
 def test_a_registered_guidance_law_is_flown_when_selected(registered):
     registered(LAWS, "straight", Straight)
-    flight = Flight(guidance="straight")
+    flight = Flight(guidance="straight", sets={"GUID_LAW": 0})  # 0: the law built in
     flight.arm()
     flight.tick()
     assert isinstance(flight.vehicle.guidance, Straight)
@@ -115,8 +115,8 @@ def test_a_registered_mission_command_is_validated_and_run(registered):
     flight.send(mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, 10, 0, 0, 0, 0, 0))
     flight.arm()
     FlyThrough.started.clear()
-    for _ in range(200):  # 10 s: past wp 0 (30 m north), 1 s of the dummy, then on to wp 2
+    for _ in range(200):  # 10 s: 1 s of the dummy (seq 0 is ArduPilot's home, not flown), then wp 2
         flight.tick()
     reached = [m.seq for m in flight.sent if m.get_type() == "MISSION_ITEM_REACHED"]
-    assert FlyThrough.started == [1] and reached[:2] == [0, 1]
+    assert FlyThrough.started == [1] and reached[:1] == [1]
     assert flight.vehicle.navigator.mission.seq == 2

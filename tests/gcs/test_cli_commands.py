@@ -58,7 +58,9 @@ def test_params_and_mode_and_arm(link):
     bad = cropwing("mode", "HOVER", "--connect", url)
     assert bad.returncode == 2 and "'HOVER'" in bad.stderr
     assert cropwing("arm", "--connect", url).returncode == 0
-    assert cropwing("arm", "--disarm", "--connect", url).returncode == 0
+    in_flight = cropwing("arm", "--disarm", "--connect", url)  # airborne: refused unless forced
+    assert in_flight.returncode == 1, in_flight.stderr
+    assert cropwing("arm", "--disarm", "--force", "--connect", url).returncode == 0
 
 
 @pytest.mark.parametrize(

@@ -89,6 +89,7 @@ class SimulatedLink:
 
     def _transmit(self, direction, msg, encoder):
         data = msg.pack(encoder)
+        encoder.seq = (encoder.seq + 1) % 256  # as MAVLink.send numbers the packets of a sender
         for delay in self.model.delays(direction):
             self.line.put(self.now, delay, direction, data)
 

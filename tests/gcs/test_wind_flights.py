@@ -1,6 +1,7 @@
 """Seeded survey flights in wind, in-process (gcs.runner.in_process, the same core and plant as `fly`):
-the still-air plan flown in 5-8 m/s with light turbulence completes without a crash and without
-losing more than 15 m of height; the envelope protection is what brings the PID baseline through."""
+the field planned for the wind flown (as `cropwing fly --wind` plans it) in 5-8 m/s with light
+turbulence completes without a crash or height loss, on its lanes and with the field covered; the
+envelope protection is what brings the PID baseline through."""
 
 from __future__ import annotations
 
@@ -17,8 +18,15 @@ from gcs.runner.in_process import fly_in_process
 from gcs.runner.settings import Settings
 
 
-def _fly(controller: str, wind: tuple[float, float, float], turbulence: str = "light", params=None):
-    source = mission_source.load(None, None)
+def _fly(
+    controller: str,
+    wind: tuple[float, float, float],
+    turbulence: str = "light",
+    params=None,
+    plan_wind: tuple[float, float, float] | None = None,
+):
+    """Plan the paper's field for ``plan_wind`` (None: the wind flown) and fly it in ``wind``."""
+    source = mission_source.load(None, None, None, wind if plan_wind is None else plan_wind)
     s = Settings(
         target=None,
         scenario=None,
@@ -46,21 +54,29 @@ def _fly(controller: str, wind: tuple[float, float, float], turbulence: str = "l
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "controller, wind",
-    [("trmpc", (0.0, 5.0, 0.0)), ("trmpc", (5.0, 0.0, 0.0)), ("lqr", (0.0, -8.0, 0.0))],
+    "controller, wind, coverage_pct, cte_rms_m",
+    [
+        # benchmarks/wind_matrix.py (seed 1) measures 99.7-100 % and 0.02-0.07 m at 5 m/s light;
+        # a south wind across east-west lanes: the aircraft crabs 22 deg on every lane
+        ("trmpc", (5.0, 0.0, 0.0), 99.0, 0.5),
+        ("lqr", (0.0, -8.0, 0.0), 97.0, 1.0),
+    ],
 )
-def test_the_still_air_plan_in_wind_completes_without_crash_or_height_loss(controller, wind):
+def test_the_plan_for_the_wind_flown_covers_the_field_on_its_lanes(controller, wind, coverage_pct, cte_rms_m):
     sil, summary, lost, crash = _fly(controller, wind)
     assert sil.complete and crash is None
     assert lost <= 15.0
     assert summary["lanes_flown"] == summary["lanes"]
+    assert summary["coverage_pct"] >= coverage_pct
+    assert summary["cte_lane_rms_m"] <= cte_rms_m
 
 
 @pytest.mark.slow
 def test_a_pid_flight_the_envelope_brings_through_crashes_without_it():
     wind = (0.0, 5.0, 0.0)  # 5 m/s from the west, light turbulence
-    sil, _, lost, crash = _fly("pid", wind)
+    calm = (0.0, 0.0, 0.0)  # the still-air plan: the envelope, not the plan, is on trial here
+    sil, _, lost, crash = _fly("pid", wind, plan_wind=calm)
     assert sil.complete and crash is None and lost <= 15.0
     off = {"ENV_HGT_MIN": 0.0, "ENV_ROLL_MAX": 70.0, "ENV_SPD_MIN": 5.0}
-    sil, _, lost, crash = _fly("pid", wind, params=off)
+    sil, _, lost, crash = _fly("pid", wind, params=off, plan_wind=calm)
     assert not sil.complete and crash is not None and crash.text.startswith("CRASH")

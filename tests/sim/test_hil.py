@@ -230,6 +230,7 @@ def _sim_cli(*args):
         (["--board-period", "0.033"], "0.033"),
         (["--home", "95,8,100"], "95"),
         (["--log", "out.txt"], "out.txt"),
+        (["--signing-key", "no-such-key.txt"], "no-such-key.txt"),
     ],
 )
 def test_bad_server_options_exit_2_naming_the_value(args, needle):

@@ -10,7 +10,7 @@ upload refuses what its handler could not run.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from autopilot.guidance import PathTarget
 from mavwire.dialect import mav
@@ -65,6 +65,9 @@ class DoEffects:
     speed_mps: float | None = None
     camera_distance_m: float | None = None
     trigger_now: bool = False
+    #: (servo number, PWM us) of each DO_SET_SERVO, in order
+    servos: list[tuple[int, int]] = field(default_factory=list)
+    terminate: bool = False
 
 
 def check_position(item: MissionItem, here_allowed: bool) -> tuple[int, str]:

@@ -35,3 +35,12 @@ def test_output_is_clipped_and_does_not_wind_up_in_saturation():
     assert pi.integral == 0.4  # pushing further into saturation: frozen
     pi.step(-0.15, 0.0, 0.05)
     assert pi.integral == pytest.approx(0.4 - 0.15 * 0.05)  # driving back out: integrates
+
+
+def test_the_guidance_law_bank_limit_clips_below_the_roll_limit():
+    pi = CoursePI(kp=2.0, ki=1.0, roll_limit_rad=math.radians(35))
+    limit = math.radians(31)
+    assert pi.step(0.5, 0.0, 0.05, math.radians(20), limit) == pytest.approx(limit)
+    assert pi.step(-0.5, 0.0, 0.05, -math.radians(20), limit) == pytest.approx(-limit)
+    # a looser law limit leaves the controller's own
+    assert pi.step(0.5, 0.0, 0.05, 0.0, math.radians(60)) == pytest.approx(math.radians(35))

@@ -21,5 +21,5 @@ def test_mission_validation_results():
         check_mission([MissionItem(0, 3, 84, 0, 1, 0, 0, 0, 0, 1, 1, 10)])[0] == mav.MAV_MISSION_UNSUPPORTED
     )
     assert check_mission([wp(1, 10, 0)])[0] == mav.MAV_MISSION_INVALID_SEQUENCE
-    unknown_do = MissionItem(2, 2, 203, 0, 1, 0, 0, 0, 0, 0, 0, 0)
+    unknown_do = MissionItem(2, 2, 195, 0, 1, 0, 0, 0, 0, 0, 0, 0)  # DO_SET_ROI_LOCATION: no gimbal
     assert check_mission(good + [unknown_do])[0] == mav.MAV_MISSION_UNSUPPORTED  # never skipped silently

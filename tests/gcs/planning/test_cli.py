@@ -150,7 +150,7 @@ def test_gsd_above_the_maximum_altitude(tmp_path, capsys, write_geojson, shapes)
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--angle", "north"], "--angle 'north' is not 'auto' or a number"),
+        (["--angle", "north"], "--angle 'north' is not 'auto', 'wind' or a number"),
         (["--alt", "-5"], "altitude_m must be a positive number, got -5.0"),
         (["--wind", "20"], "max_wind_mps 20.0 must be >= 0 and below the airspeed"),
         (["--scenario", "nope.toml"], "scenario file 'nope.toml' does not exist"),

@@ -1,0 +1,96 @@
+"""The state of one partner's mission upload on the vehicle: what came, what was asked, and what
+the partner will answer next (pure; seconds, wall clock).
+
+Two kinds of clients upload. A *sequential* one sends only items we asked for (MAVSDK,
+QGroundControl, a window-1 client). MAVSDK keeps one position, the item it sent last plus one: it
+answers a request at or below it (one below moves it back and counts as a re-send of one item, of
+which it allows a few; one at it resets that count) and ignores a request above it. Its position
+is read off the MAVLink packet numbers of its items: the radio reorders and duplicates packets, the
+numbers do not lie. A client that sends items ahead of our requests (cropwing's) takes any request.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from mavwire.mission import MissionItem
+
+
+@dataclass
+class UploadState:
+    count: int
+    mission_type: int
+    received: dict[int, MissionItem] = field(default_factory=dict)
+    heard_s: float = 0.0  # last new item received
+    sequential: bool = True
+    max_asked: int = 0  # the highest seq requested so far
+    asked_s: dict[int, float] = field(default_factory=dict)  # seq -> when we last requested it
+    asked_once: dict[int, float] = field(default_factory=dict)  # seq -> send time, if requested once
+    unanswered: dict[int, float] = field(default_factory=dict)  # seq -> when asked, until it comes
+    latest_item: int = -1  # the item in the partner's latest packet
+    latest_packet: int | None = None  # that packet's number
+    attempt: int = 0  # re-requests by the timer since the last new item
+    deadline: float = 0.0  # when the timer next re-requests
+
+    def note_request(self, seq: int, wall_s: float) -> None:
+        """We request ``seq`` now. Karn's rule: only a seq requested once gives a round trip."""
+        if seq in self.asked_s:
+            self.asked_once.pop(seq, None)
+        else:
+            self.asked_once[seq] = wall_s
+        self.asked_s[seq] = wall_s
+        self.unanswered[seq] = wall_s
+        self.max_asked = max(self.max_asked, seq)
+
+    def note_item(self, seq: int, packet_seq: int, wall_s: float) -> tuple[bool, float | None]:
+        """Item ``seq`` came in the packet numbered ``packet_seq`` (MAVLink's 8-bit sequence of the
+        sender). Returns (news, round trip or None). It is news if the packet is numbered after the
+        latest one so far; the same number again is the radio's copy, unless it carries another item
+        (messages built without a real number fall back to arrival order)."""
+        if seq > self.max_asked:
+            self.sequential = False  # it sends ahead of our requests: it takes any request
+        self.unanswered.pop(seq, None)
+        sent = self.asked_once.pop(seq, None)
+        ahead = None if self.latest_packet is None else (packet_seq - self.latest_packet) % 256
+        news = ahead is None or 0 < ahead < 128 or (ahead == 0 and seq != self.latest_item)
+        if news:
+            self.latest_packet, self.latest_item = packet_seq, seq
+        return news, (None if sent is None else wall_s - sent)
+
+    @property
+    def complete(self) -> bool:
+        """Every item is here, and a sequential client sent the last one last: it counts the upload
+        done only then (an ACCEPTED at another position is an error to it)."""
+        if len(self.received) < self.count:
+            return False
+        return not self.sequential or self.latest_item == self.count - 1
+
+    def next_to_ask(self) -> int:
+        """The lowest missing item, but for a sequential client no further than its position."""
+        lowest = self.lowest_missing()
+        return min(lowest, self.latest_item + 1) if self.sequential else lowest
+
+    def timer_requests(self, gaps: int) -> list[int]:
+        """What to ask for when the timer runs out.
+
+        A client that sends ahead: the lowest missing item and the other gaps below the highest
+        received, at most ``gaps``. A sequential one stands at its position, or one further if its
+        latest item was lost: ask for the lowest missing item and for the position (a request there
+        resets its count of re-sends), or for the lowest and the one after it when the two are the
+        same (our request lost, or its answer). Every third time one lower: it may stand lower than we
+        know (the news of a step back was lost), and the request it answers walks it forward again."""
+        lowest = self.lowest_missing()
+        if not self.sequential:
+            top = max(self.received, default=-1)
+            return [seq for seq in range(top) if seq not in self.received][:gaps] or [lowest]
+        position = self.latest_item + 1
+        if self.attempt % 3 == 0 and position > 0:
+            position -= 1
+        wanted = {lowest, position} if position != lowest else {lowest, lowest + 1}
+        return sorted(seq for seq in wanted if 0 <= seq < self.count)
+
+    def lowest_missing(self) -> int:
+        seq = 0
+        while seq in self.received:
+            seq += 1
+        return seq

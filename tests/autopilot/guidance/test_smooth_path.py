@@ -1,0 +1,57 @@
+"""The smooth path through a waypoint polyline: fillet arcs tangent to both legs, continuous course,
+the closest point and its signed error."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from autopilot.guidance.paths import wrap_pi
+from autopilot.guidance.smooth_path import closest, course_at, piece_at, pieces
+from tests.autopilot.guidance.kinematic import arc_points
+
+R = 32.2
+# a lane east, a left U-turn sampled every 30 deg as the planner does, the next lane west
+U_TURN = tuple([(0.0, 0.0), *arc_points((R, 300.0), R, math.pi, -math.pi), (2 * R, 0.0)])
+
+
+def test_pieces_join_with_continuous_position_and_course():
+    ps = pieces(U_TURN)
+    for a, b in zip(ps[:-1], ps[1:], strict=True):
+        end, course_end = piece_at(a, a.length)
+        start, course_start = piece_at(b, 0.0)
+        assert math.dist(end, start) < 1e-9
+        assert abs(wrap_pi(course_end - course_start)) < 1e-9
+        assert b.s0 == pytest.approx(a.s0 + a.length)
+
+
+def test_a_turn_sampled_at_equal_chords_is_one_radius_through_the_chord_midpoints():
+    chord = 2 * R * math.sin(math.radians(15.0))
+    inner = [p for p in pieces(U_TURN) if p.curvature != 0.0][1:-1]  # the ends meet the lanes
+    assert inner
+    for p in inner:
+        assert abs(1.0 / p.curvature) == pytest.approx((chord / 2) / math.tan(math.radians(15.0)))
+        assert p.curvature < 0  # a left turn
+
+
+def test_course_is_continuous_along_the_path():
+    total = pieces(U_TURN)[-1].s0 + pieces(U_TURN)[-1].length
+    steps = [course_at(U_TURN, 0.25 * i) for i in range(int(total / 0.25))]
+    jumps = [abs(wrap_pi(b - a)) for a, b in zip(steps[:-1], steps[1:], strict=True)]
+    assert max(jumps) < 0.25 * (1.0 / 28.0) + 1e-6  # no more than the tightest arc turns in 0.25 m
+
+
+def test_closest_point_error_is_positive_right_of_the_path():
+    lane = ((0.0, 0.0), (0.0, 300.0))  # east
+    right = closest(lane, (-5.0, 100.0), (0.0, 300.0))  # south of an eastbound lane: its right
+    assert right.error == pytest.approx(5.0) and right.s == pytest.approx(100.0)
+    assert closest(lane, (3.0, 50.0), (0.0, 300.0)).error == pytest.approx(-3.0)
+    # outside a left turn is its right
+    out = closest(U_TURN, (R, 300.0 + R + 4.0), (0.0, math.inf))
+    assert out.error > 3.0 and out.curvature < 0
+
+
+def test_a_path_needs_two_distinct_points():
+    with pytest.raises(ValueError):
+        pieces(((1.0, 2.0), (1.0, 2.0)))
