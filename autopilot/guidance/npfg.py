@@ -248,6 +248,7 @@ class Npfg:
         if all(math.dist(q, path.a) < 1e-6 for q in points):
             return GuidanceOutput(bearing, 0.0, 0.0, dist, bearing)  # a point: fly to it
         # the leg's own stretch of the path: from the corner at a to the corner at b
-        pp = closest(points, p, (vertex_s(points, path.a), vertex_s(points, path.b)))
+        a_index = 0 if self._behind is None else 1
+        pp = closest(points, p, (vertex_s(points, a_index), vertex_s(points, a_index + 1)))
         course, roll, limit = steer(pp, lambda ds: course_at(points, pp.s + ds), vg, wind_ne, va, gains)
         return GuidanceOutput(course, roll, pp.error, dist, bearing, limit)

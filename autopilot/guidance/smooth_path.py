@@ -164,7 +164,12 @@ def course_at(points: tuple[tuple[float, float], ...], s: float) -> float:
 
 
 @functools.lru_cache(maxsize=64)
-def vertex_s(points: tuple[tuple[float, float], ...], vertex: tuple[float, float]) -> float:
-    """Arc length (m) at which the path passes ``vertex`` (one of ``points``): the vertex projected
-    onto the whole path, the middle of its fillet (cached per leg)."""
-    return closest(points, vertex, (-math.inf, math.inf)).s
+def vertex_s(points: tuple[tuple[float, float], ...], index: int) -> float:
+    """Arc length (m) at which the path passes ``points[index]``: the vertex projected onto the path
+    up to the leg after it, the middle of its fillet (cached per leg). Only that stretch is searched
+    because a pattern flown again (a second lap) lies on the same lines, and the vertex projected onto
+    the whole path could land on a later lap."""
+    stretch = points[: index + 2]
+    if len(_dedupe(stretch)) < 2:
+        return 0.0
+    return closest(stretch, points[index], (-math.inf, math.inf)).s

@@ -72,11 +72,10 @@ def test_the_plan_for_the_wind_flown_covers_the_field_on_its_lanes(controller, w
 
 
 @pytest.mark.slow
-def test_a_pid_flight_the_envelope_brings_through_crashes_without_it():
+def test_the_pid_baseline_flies_a_still_air_plan_through_a_5_mps_wind():
+    # its roll loop once fed back the air-relative sideslip, which a gust moves directly: the
+    # aircraft diverged and crashed here; the envelope's own recoveries are tests/autopilot/test_envelope.py
     wind = (0.0, 5.0, 0.0)  # 5 m/s from the west, light turbulence
-    calm = (0.0, 0.0, 0.0)  # the still-air plan: the envelope, not the plan, is on trial here
+    calm = (0.0, 0.0, 0.0)  # the still-air plan: the wider turns it needs in this wind are not planned
     sil, _, lost, crash = _fly("pid", wind, plan_wind=calm)
     assert sil.complete and crash is None and lost <= 15.0
-    off = {"ENV_HGT_MIN": 0.0, "ENV_ROLL_MAX": 70.0, "ENV_SPD_MIN": 5.0}
-    sil, _, lost, crash = _fly("pid", wind, params=off, plan_wind=calm)
-    assert not sil.complete and crash is not None and crash.text.startswith("CRASH")

@@ -159,7 +159,9 @@ def test_speed_factor_paces_to_wall_clock(sim_process, hil_client):
     for _ in range(20):  # 1 s of sim time
         client.actuators(client.next_tick()[-1].time_usec)
     elapsed = time.monotonic() - start
-    assert 0.2 <= elapsed < 3.0
+    # paced, not free-running (20 unpaced ticks take ~10 ms); the exact pacing is tests/sim/test_pacer.py
+    # on a stepped clock, since a shared machine's wall clock can make any tight bound fail
+    assert elapsed >= 0.1
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz"])

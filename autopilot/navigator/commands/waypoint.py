@@ -53,9 +53,23 @@ class Waypoint(NavCommand):
 
 
 def passed(line: Line, p) -> bool:
-    """True once ``p`` is beyond the perpendicular to the line through its end ``b``."""
+    """True once ``p`` is beyond the bisector of the corner at the line's end ``b`` (the
+    perpendicular through ``b`` where the path runs straight on, or ends). Guidance rounds a corner
+    on an arc tangent to both legs, which crosses the bisector at its middle but may never cross the
+    perpendicular."""
     dn, de = line.b[0] - line.a[0], line.b[1] - line.a[1]
-    return bool(dn or de) and (p[0] - line.b[0]) * dn + (p[1] - line.b[1]) * de > 0.0
+    length = math.hypot(dn, de)
+    if not length:
+        return False
+    normal = (dn / length, de / length)
+    if line.ahead:
+        nn, ne = line.ahead[0][0] - line.b[0], line.ahead[0][1] - line.b[1]
+        after = math.hypot(nn, ne)
+        if after:
+            bisector = (normal[0] + nn / after, normal[1] + ne / after)
+            if math.hypot(*bisector) > 1e-6:  # a U-turn keeps the perpendicular
+                normal = bisector
+    return (p[0] - line.b[0]) * normal[0] + (p[1] - line.b[1]) * normal[1] > 0.0
 
 
 def turn_fraction(line: Line) -> float:

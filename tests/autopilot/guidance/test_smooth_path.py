@@ -7,8 +7,9 @@ import math
 
 import pytest
 
-from autopilot.guidance.paths import wrap_pi
-from autopilot.guidance.smooth_path import closest, course_at, piece_at, pieces
+from autopilot.guidance.paths import Line, wrap_pi
+from autopilot.guidance.smooth_path import closest, course_at, piece_at, pieces, vertex_s
+from autopilot.navigator.commands.waypoint import passed
 from tests.autopilot.guidance.kinematic import arc_points
 
 R = 32.2
@@ -55,3 +56,19 @@ def test_closest_point_error_is_positive_right_of_the_path():
 def test_a_path_needs_two_distinct_points():
     with pytest.raises(ValueError):
         pieces(((1.0, 2.0), (1.0, 2.0)))
+
+
+def test_a_corner_flown_again_on_a_later_lap_is_found_on_this_lap():
+    square = [(300.0, 0.0), (300.0, 300.0), (0.0, 300.0), (0.0, 0.0)]
+    points = tuple([(0.0, 0.0), *square, *square])
+    first_lap_corner = vertex_s(points, 1)
+    assert first_lap_corner < pieces(points)[3].s0  # the first fillet, not the same corner a lap on
+    assert abs(closest(points, (300.0, 0.0), (-math.inf, math.inf)).s - first_lap_corner) < 1e-6
+
+
+def test_a_waypoint_where_the_path_turns_is_passed_at_the_corner_bisector():
+    corner = Line((0.0, 0.0), (100.0, 0.0), ((100.0, 100.0),))
+    # the fillet tangent to both legs crosses the bisector, never the perpendicular through the corner
+    assert passed(corner, (95.0, 10.0)) and not passed(corner, (95.0, 2.0))
+    straight_on = Line((0.0, 0.0), (100.0, 0.0), ((200.0, 0.0),))
+    assert passed(straight_on, (100.5, 30.0)) and not passed(straight_on, (99.5, 30.0))
