@@ -6,7 +6,7 @@ only for timers.
 
 Built for a bad radio (loss, duplicates, reordering, 0.1-0.6 s round trips) and for both kinds of
 uploading clients (:mod:`autopilot.mavlink.mission_upload`): re-requests wait for the partner's
-measured round trip (:mod:`autopilot.mavlink.round_trip`), back off gently and always fire;
+measured round trip (:mod:`mavwire.retransmit`), back off gently and always fire;
 duplicates are harmless; a client that counts its re-sends (MAVSDK) is asked in the order it keeps
 and gets the final ACCEPTED again until it starts something new. Downloads are answered statelessly,
 with copies and the next item pushed after the requested one.
@@ -18,11 +18,11 @@ import math
 from dataclasses import dataclass
 
 from autopilot.mavlink.mission_upload import UploadState
-from autopilot.mavlink.round_trip import RoundTrip
 from autopilot.mission.checks import MAX_ITEMS, check_item, check_mission
 from autopilot.mission.store import MissionStore
 from mavwire.dialect import mav
 from mavwire.mission import MissionItem
+from mavwire.retransmit import RetransmitTimer
 
 MISSION = mav.MAV_MISSION_TYPE_MISSION
 #: an upload whose partner has sent no new item for this long is abandoned (s, wall clock)
@@ -43,7 +43,14 @@ DOWNLOAD_PUSH_AFTER = 1.5
 FINAL_ACKS = 4
 
 
-_UNMEASURED = RoundTrip()
+def partner_timer() -> RetransmitTimer:
+    """A partner's re-request timer: at least twice its mean round trip (a round trip of two uniform
+    one-way delays reaches about twice its mean, and a re-request sent while the answer is still on
+    its way costs a client that counts re-sends one of them), 0.3-2.5 s, 0.6 s before any sample."""
+    return RetransmitTimer(initial_s=0.6, min_s=0.3, max_s=2.5, srtt_multiple=2.0, backoff_max=1.6)
+
+
+_UNMEASURED = partner_timer()
 
 
 @dataclass
@@ -98,7 +105,7 @@ class MissionProtocol:
         #: partner -> the last item it asked for in a download, to send again unasked
         self._downloads: dict[object, _Download] = {}
         #: partner -> its measured round trip, kept from one upload to the next
-        self._rtt: dict[object, RoundTrip] = {}
+        self._rtt: dict[object, RetransmitTimer] = {}
 
     # -- inbound -------------------------------------------------------------------------------
     def handle(self, msg, partner, sysid: int, compid: int, wall_s: float) -> list[Reply]:
@@ -111,14 +118,14 @@ class MissionProtocol:
     def _ack(self, key, result: int, mission_type: int) -> Reply:
         return Reply(key[0], mav.MAVLink_mission_ack_message(key[1], key[2], result, mission_type))
 
-    def _round_trip(self, key) -> RoundTrip:
+    def _round_trip(self, key) -> RetransmitTimer:
         """The partner's round trip; one never measured (not stored: any sender may ask)."""
         return self._rtt.get(key) or _UNMEASURED
 
     def _ask(self, key, up: UploadState, seq: int, wall_s: float, copies: int = 1) -> list[Reply]:
         """Request ``seq`` (``copies`` times) and arm the timer for the current attempt."""
         up.note_request(seq, wall_s)
-        up.deadline = wall_s + self._round_trip(key).timeout_s(up.attempt)
+        up.deadline = wall_s + self._round_trip(key).backed_off(up.attempt)
         msg = mav.MAVLink_mission_request_int_message(key[1], key[2], seq, up.mission_type)
         return [Reply(key[0], msg)] * copies
 
@@ -126,7 +133,7 @@ class MissionProtocol:
         """Request ``seq`` unless we did within a round trip and it has not come since: its answer
         may still be on the way, and answering every copy of an item with a request would keep each
         copy circulating (the client answers the request with the item again)."""
-        if wall_s - up.unanswered.get(seq, -math.inf) < self._round_trip(key).timeout_s(0):
+        if wall_s - up.unanswered.get(seq, -math.inf) < self._round_trip(key).backed_off(0):
             return []
         return self._ask(key, up, seq, wall_s, SEQUENTIAL_COPIES if up.sequential else 1)
 
@@ -171,7 +178,7 @@ class MissionProtocol:
             return self._ask_unless_just_asked(key, up, up.lowest_missing(), wall_s)
         news, rtt = up.note_item(msg.seq, msg.get_seq(), wall_s)
         if rtt is not None:
-            self._rtt.setdefault(key, RoundTrip()).sample(rtt)
+            self._rtt.setdefault(key, partner_timer()).sample(rtt)
         if msg.seq in up.received:
             return self._progress(key, up, wall_s)
         before = up.lowest_missing()
@@ -201,7 +208,7 @@ class MissionProtocol:
         ACCEPTED, and only once no request of ours for an earlier item may still reach it."""
         if not up.complete:
             return self._ask_unless_just_asked(key, up, up.next_to_ask(), wall_s)
-        wait = self._round_trip(key).timeout_s()
+        wait = self._round_trip(key).backed_off(0)
         late = [t for seq, t in up.unanswered.items() if seq < up.count - 1 and wall_s - t < wait]
         if up.sequential and late:
             up.deadline = max(late) + wait  # the timer finishes it
@@ -245,7 +252,7 @@ class MissionProtocol:
             return [self._ack(key, mav.MAV_MISSION_INVALID_SEQUENCE, mtype)]
         last = self._downloads.get(key)
         if last is None or msg.seq != last.seq:
-            wait = self._round_trip(key).timeout_s()
+            wait = self._round_trip(key).backed_off(0)
             self._downloads[key] = _Download(msg.seq, mtype, as_int, wall_s + DOWNLOAD_PUSH_AFTER * wait)
         return self._items_from(key, msg.seq, mtype, as_int)
 
@@ -310,7 +317,7 @@ class MissionProtocol:
         for key, done in self._done.items():
             if done.sequential and done.acks_sent < FINAL_ACKS and wall_s >= done.next_ack_s:
                 done.acks_sent += 1
-                done.next_ack_s = wall_s + self._round_trip(key).timeout_s(done.acks_sent)
+                done.next_ack_s = wall_s + self._round_trip(key).backed_off(done.acks_sent)
                 out.append(self._ack(key, mav.MAV_MISSION_ACCEPTED, done.mission_type))
         for key, down in list(self._downloads.items()):
             if wall_s < down.next_push_s:
@@ -319,7 +326,7 @@ class MissionProtocol:
                 del self._downloads[key]
                 continue
             down.pushes += 1
-            down.next_push_s = wall_s + DOWNLOAD_PUSH_AFTER * self._round_trip(key).timeout_s(down.pushes)
+            down.next_push_s = wall_s + DOWNLOAD_PUSH_AFTER * self._round_trip(key).backed_off(down.pushes)
             out += self._items_from(key, down.seq, down.mission_type, down.as_int)
         for key, up in list(self._uploads.items()):
             if wall_s - up.heard_s >= UPLOAD_IDLE_S:

@@ -6,7 +6,7 @@ retries). Each returns the messages to send. Time is passed in (seconds, any mon
 
 Built for a bad radio (loss, duplicates, reordering, 0.1-0.6 s round trips):
 
-- Retransmit timers follow the link's measured round trip (:class:`gcs.client.link_timing.
+- Retransmit timers follow the link's measured round trip (:class:`mavwire.retransmit.
   RetransmitTimer`, shared by every transfer of one link): conservative before the first answer,
   then ``srtt + 4 rttvar``, backed off by half per re-send of the same request.
 - A transfer fails only after ``stall_s`` seconds without progress (a new item requested or
@@ -27,8 +27,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gcs.client.link_timing import RetransmitTimer
 from gcs.mavlink import mavlink
+from mavwire.retransmit import RetransmitTimer
 
 
 def mission_result_name(code: int) -> str:

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 import struct
 
-from gcs.client.link_timing import RetransmitTimer
 from gcs.mavlink import mavlink
+from mavwire.retransmit import RetransmitTimer
 
 INT_TYPES = {
     mavlink.MAV_PARAM_TYPE_UINT8,

@@ -22,12 +22,12 @@ from collections.abc import AsyncIterator, Callable, Iterable
 from dataclasses import dataclass, field
 
 from gcs.client import modes
-from gcs.client.link_timing import RetransmitTimer
 from gcs.client.mission_transfer import MissionDownload, MissionUpload, Target, TransferFailed
 from gcs.client.params import ParamListCollector, ParamRequest, decode, encode
 from gcs.client.urls import parse_url
 from gcs.mavlink import mavlink, mavutil
 from gcs.tlog import TlogWriter
+from mavwire.retransmit import RetransmitTimer
 
 #: MAV_CMD_COMPONENT_ARM_DISARM param2 that asks the vehicle to skip its pre-arm checks (MAVLink common)
 FORCE_ARM_MAGIC = 21196

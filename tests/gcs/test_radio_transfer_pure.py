@@ -8,12 +8,12 @@ import pytest
 
 from autopilot.mavlink.mission import MissionProtocol
 from autopilot.mission.store import MissionStore
-from gcs.client.link_timing import RetransmitTimer
 from gcs.client.mission_transfer import MissionDownload, MissionUpload, Target
 from gcs.client.params import ParamRequest
 from gcs.mavlink import mavlink
 from gcs.mission_source import load
 from gcs.radio import DOWN, UP, DelayLine, RadioModel, RadioSettings
+from mavwire.retransmit import RetransmitTimer
 
 
 # ---------------------------------------------------------------- radio model

@@ -10,9 +10,13 @@ import math
 
 import pytest
 
-from autopilot.mavlink import round_trip
-from autopilot.mavlink.mission import DOWNLOAD_PUSHES, FINAL_ACKS, UPLOAD_IDLE_S, MissionProtocol
-from autopilot.mavlink.round_trip import RoundTrip
+from autopilot.mavlink.mission import (
+    DOWNLOAD_PUSHES,
+    FINAL_ACKS,
+    UPLOAD_IDLE_S,
+    MissionProtocol,
+    partner_timer,
+)
 from autopilot.mission.store import MissionStore
 from mavwire.dialect import mav
 from tests.autopilot.mission_items import wp
@@ -45,20 +49,20 @@ def _acks(replies):
 
 
 def test_round_trip_timeout_adapts_with_a_floor_a_gentle_backoff_and_a_cap():
-    rtt = RoundTrip()
-    assert rtt.timeout_s() == round_trip.INITIAL_S
+    rtt = partner_timer()
+    assert rtt.backed_off(0) == partner_timer().initial_s
     for sample in [0.30, 0.40, 0.35, 0.32, 0.38] * 10:
         rtt.sample(sample)
-    assert 0.6 < rtt.timeout_s() < 1.0  # about twice the mean: the answer is not cut short
-    assert rtt.timeout_s(3) > rtt.timeout_s(0)
-    assert rtt.timeout_s(1000) <= round_trip.MAX_S  # backed off, never unbounded
+    assert 0.6 < rtt.backed_off(0) < 1.0  # about twice the mean: the answer is not cut short
+    assert rtt.backed_off(3) > rtt.backed_off(0)
+    assert rtt.backed_off(1000) <= partner_timer().max_s  # backed off, never unbounded
     rtt.sample(math.nan)
     rtt.sample(-1.0)
     assert rtt.samples == 50
-    fast = RoundTrip()
+    fast = partner_timer()
     for _ in range(20):
         fast.sample(0.001)
-    assert fast.timeout_s() == round_trip.MIN_S
+    assert fast.backed_off(0) == partner_timer().min_s
 
 
 def test_a_silent_partner_is_asked_again_at_bounded_intervals_until_the_upload_is_abandoned():
@@ -74,7 +78,7 @@ def test_a_silent_partner_is_asked_again_at_bounded_intervals_until_the_upload_i
             times.append(now)
         acks += _acks(replies)
     gaps = [b - a for a, b in zip(times, times[1:], strict=False)]
-    assert len(times) > 5 and max(gaps) <= round_trip.MAX_S + 0.02
+    assert len(times) > 5 and max(gaps) <= partner_timer().max_s + 0.02
     assert acks == [mav.MAV_MISSION_ERROR]
 
 
@@ -89,7 +93,7 @@ def test_a_client_moved_back_by_a_late_request_is_walked_forward():
     assert _requests(proto.handle(_item(1), *GCS, 255, 0.6)) == [2, 2]
     # our request for 3 before it stepped back may still arrive: the timer asks for 3 again
     proto.handle(_item(2), *GCS, 255, 0.7)
-    assert 3 in _requests(proto.poll(0.5 + round_trip.INITIAL_S * round_trip.BACKOFF_MAX))
+    assert 3 in _requests(proto.poll(0.5 + partner_timer().backed_off(1000)))
     replies = proto.handle(_item(3), *GCS, 255, 1.7)
     assert _acks(replies) == [mav.MAV_MISSION_ACCEPTED]
     assert [it.seq for it in proto.store.items] == [0, 1, 2, 3]
