@@ -1,7 +1,8 @@
 """Upload (and optionally start and follow) a mission through MAVSDK-Python, the `mavsdk` package.
 
-Items go verbatim through the MissionRaw plugin; arming uses the Action plugin; progress comes from
-MissionRaw's mission_progress, as a MAVSDK user's script would do it.
+Items go through the MissionRaw plugin as :func:`gcs.planning.formats.for_autopilot` lays them out for
+the autopilot MAVSDK found (ArduPilot: home at seq 0, which it never flies); arming uses the Action
+plugin; progress comes from MissionRaw's mission_progress, as a MAVSDK user's script would do it.
 """
 
 from __future__ import annotations
@@ -10,6 +11,9 @@ import asyncio
 import ctypes
 import math
 from collections.abc import Callable
+
+from gcs.planning.formats import for_autopilot
+from mavwire.dialect import mav
 
 
 def raw_items(items: list):
@@ -33,6 +37,14 @@ def raw_items(items: list):
         )
         for i, it in enumerate(items)
     ]
+
+
+def heartbeat_autopilot(kind) -> int:
+    """The HEARTBEAT's MAV_AUTOPILOT for MAVSDK's autopilot type ``kind`` (``mavsdk.autopilot.Autopilot``)."""
+    from mavsdk.autopilot import Autopilot
+
+    known = {Autopilot.ARDUPILOT: mav.MAV_AUTOPILOT_ARDUPILOTMEGA, Autopilot.PX4: mav.MAV_AUTOPILOT_PX4}
+    return known.get(kind, mav.MAV_AUTOPILOT_GENERIC)
 
 
 def set_transfer_timeout(mavsdk, seconds: float) -> None:
@@ -78,7 +90,10 @@ async def _run(
                     return
 
         await asyncio.wait_for(healthy(), timeout=min(timeout_s, 60.0))
-        await mission.upload_mission(raw_items(items))
+        home = await telemetry.home()
+        autopilot = heartbeat_autopilot(await system.autopilot_type())
+        home_lla = (home.latitude_deg, home.longitude_deg, home.absolute_altitude_m)
+        await mission.upload_mission(raw_items(for_autopilot(items, home_lla, autopilot)))
         result = {"uploaded": len(items), "started": False, "finished": False}
         if not start:
             return result

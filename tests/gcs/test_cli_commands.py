@@ -105,6 +105,15 @@ def test_upload_start_and_fly_the_default_survey(tmp_path, via):
             "finished": True,
             "via": via,
         }
+        # the vehicle holds the survey after its home line (ArduPilot's seq 0), whichever client uploaded
+        out = tmp_path / "stored.waypoints"
+        down = cropwing("download", "--connect", f"udpout:127.0.0.1:{gcs_port}", str(out), timeout=120)
+        assert down.returncode == 0, down.stderr[-2000:]
+
+        def key(items):
+            return [(i.command, i.x, i.y) for i in items]
+
+        assert key(read_mission(out).items) == key(load(None, None).items)
 
 
 def test_monitor_shows_position_mode_and_mission(link):
