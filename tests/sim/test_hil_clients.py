@@ -121,6 +121,7 @@ def test_without_a_key_garbage_and_other_systems_queued_first_do_not_hold_the_pl
     real = hil_client(port)
     real.heartbeat()
     _fly(real, 10, 0, lambda t: _fake_answers(ground_station, t))
+    real.next_tick()  # the 11th tick proves the sim read the 10th answer before it is stopped
     rc, err = sim.stop()
     assert rc == 0, err
     assert _counter(err, "answers") == 10 and _counter(err, "stale") == 0, err
