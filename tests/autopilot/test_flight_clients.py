@@ -5,10 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import math
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +23,7 @@ from tests.autopilot.ap_helpers import (
     read_truth,
     wait_msg,
 )
+from tests.autopilot.mavproxy_console import MavProxy
 
 pytestmark = pytest.mark.slow
 
@@ -366,41 +364,25 @@ def test_mavproxy_wp_load_mode_auto_arm(sim, autopilot, tmp_path):
         sim, autopilot, tmp_path, api=f"udpout:127.0.0.1:{watch_port}", gcs_port=gcs_port
     )
     assert watch.wait_heartbeat(timeout=10) is not None
-    mavproxy = Path(sys.executable).with_name("mavproxy.py")
-    proc = subprocess.Popen(
-        [sys.executable, str(mavproxy), f"--master=udpin:127.0.0.1:{gcs_port}", "--cmd", "set moddebug 0"],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        cwd=tmp_path,
-    )
+    mavproxy = MavProxy(gcs_port, tmp_path)
     try:
-
-        def say(line: str) -> None:
-            proc.stdin.write(line + "\n")
-            proc.stdin.flush()
-
         time.sleep(4)
-        say(f"wp load {wp}")
+        mavproxy.say(f"wp load {wp}")
         # the watcher sees the new mission by MISSION_CURRENT's total
         total = len(plan.items) + 1
         got = wait_msg(watch, "MISSION_CURRENT", 30, lambda m: m.total == total)
         assert got is not None, "mission never loaded"
-        say("mode AUTO")
+        mavproxy.say("mode AUTO")
         assert wait_msg(watch, "HEARTBEAT", 10, lambda h: h.custom_mode == 10) is not None
-        say("arm throttle")
+        mavproxy.say("arm throttle")
         assert wait_msg(watch, "HEARTBEAT", 10, lambda h: h.base_mode & 128) is not None
         seqs = {m.seq for m in collect(watch, ["MISSION_CURRENT"], 3.0)}
         assert max(seqs) >= 10, f"MISSION_CURRENT did not advance: {sorted(seqs)}"
+        assert mavproxy.wait_for("TYPE_MISSION: ACCEPTED", 5) or "Loaded" in mavproxy.text, mavproxy.text[
+            -3000:
+        ]
     finally:
-        proc.terminate()
-        try:
-            out, _ = proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
-    assert "Got MISSION_ACK: TYPE_MISSION: ACCEPTED" in out or "Loaded" in out, out[-3000:]
+        mavproxy.stop()
     ap_proc.stop()
     sim_proc.stop()
 

@@ -6,9 +6,6 @@ processes."""
 from __future__ import annotations
 
 import asyncio
-import subprocess
-import sys
-import threading
 import time
 from pathlib import Path
 
@@ -17,6 +14,7 @@ from MAVProxy.modules.lib import param_ftp
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from tests.autopilot.ap_helpers import free_port, gcs_connection, wait_msg
+from tests.autopilot.mavproxy_console import MavProxy
 
 WIND_NED = (3.0, -4.0, 0.0)
 
@@ -98,47 +96,6 @@ def test_mavsdk_ftp_logs_and_wind(sim, autopilot, tmp_path):
     data = log_path.read_bytes()
     assert len(data) == entries[0].size_bytes
     assert tlog.read_bytes()[: len(data)] == data
-
-
-class MavProxy:
-    """MAVProxy on ``udpin`` ``port``, its console read by a thread (a quiet console never blocks)."""
-
-    def __init__(self, port: int, cwd: Path) -> None:
-        mavproxy = Path(sys.executable).with_name("mavproxy.py")
-        self.proc = subprocess.Popen(
-            [sys.executable, str(mavproxy), f"--master=udpin:127.0.0.1:{port}", "--cmd", "set moddebug 0"],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            cwd=cwd,
-        )
-        self.lines: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        for line in self.proc.stdout:
-            self.lines.append(line)
-
-    @property
-    def text(self) -> str:
-        return "".join(self.lines)
-
-    def say(self, line: str) -> None:
-        self.proc.stdin.write(line + "\n")
-        self.proc.stdin.flush()
-
-    def wait_for(self, needle: str, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if needle in self.text:
-                return True
-            time.sleep(0.1)
-        return False
-
-    def stop(self) -> None:
-        self.proc.kill()  # it keeps nothing worth a clean exit, and may sit on SIGTERM for seconds
-        self.proc.wait()
 
 
 def test_mavproxy_loads_parameters_over_ftp_at_connect_and_downloads_the_log(sim, autopilot, tmp_path):
