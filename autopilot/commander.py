@@ -11,8 +11,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from autopilot.mavlink import telemetry as tm
 from autopilot.modes import Mode
+from autopilot.navigator.phases import LANDING, TAKING_OFF, Phase
 from mavwire.dialect import mav
 
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
@@ -27,6 +27,10 @@ GCS_LOSS_ACTIONS = {1: Mode.RTL, 2: Mode.LOITER}
 
 #: a fixed wing flies far faster than this (m/s): slower, near the ground, it is down
 REST_SPEED_MPS = 1.0
+#: above this height over home (m) the aircraft is airborne (launched, or flying since the start)
+AIRBORNE_M = 1.0
+#: a speed lost within one board tick this large (m/s; 10 g at 0.05 s) is an impact, not a landing
+IMPACT_DROP_MPS = 5.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,6 +74,10 @@ class Commander:
         self.armed = False
         #: the aircraft hit the ground (see :meth:`check_crash`); it stays down, disarmed
         self.crashed = False
+        #: in the air (or sliding after a touchdown) rather than at rest on the ground; None before
+        #: the first estimate (see :meth:`track_ground`)
+        self.airborne: bool | None = None
+        self._last_speed_mps: float | None = None
         #: the plant counts as up on its first tick, not on a connect
         self.plant_ok = False
         self._gcs_last_s: float | None = None
@@ -103,17 +111,49 @@ class Commander:
         self.mode = mode
         return changed
 
-    # -- crash ---------------------------------------------------------------------------------
-    def check_crash(self, height_above_home_m: float, speed_mps: float, crash_agl_m: float) -> bool:
-        """True once, when an armed aircraft is at rest (inertial ``speed_mps`` below
-        :data:`REST_SPEED_MPS`) at or below ``crash_agl_m`` above home: the ground is flat at home
-        altitude and nothing here lands, so it has crashed (the plant puts a crashed aircraft down at
-        rest). It is disarmed now."""
-        if not self.armed or self.crashed or height_above_home_m > crash_agl_m or speed_mps >= REST_SPEED_MPS:
+    # -- crash, ground and landed state ---------------------------------------------------------
+    def check_crash(
+        self, height_above_home_m: float, speed_mps: float, crash_agl_m: float, expect_ground: bool = False
+    ) -> bool:
+        """True once, when an armed aircraft that was airborne comes down at or below ``crash_agl_m``
+        above home (the ground is flat at home altitude) and either stops (inertial ``speed_mps``
+        below :data:`REST_SPEED_MPS`) where no landing was flown (``expect_ground``: a landing's
+        roll-out, or waiting for a launch) or stops by an impact (:data:`IMPACT_DROP_MPS` lost in
+        one tick: the plant puts a crashed aircraft down at rest at once). It is disarmed now."""
+        impact = self._last_speed_mps is not None and self._last_speed_mps - speed_mps >= IMPACT_DROP_MPS
+        self._last_speed_mps = speed_mps
+        if not self.armed or self.crashed or not self.airborne or height_above_home_m > crash_agl_m:
+            return False
+        if speed_mps >= REST_SPEED_MPS or (expect_ground and not impact):
             return False
         self.crashed = True
         self.armed = False
         return True
+
+    def track_ground(self, height_above_home_m: float, speed_mps: float, crash_agl_m: float) -> None:
+        """Airborne above :data:`AIRBORNE_M`; on the ground once at rest at or below ``crash_agl_m``;
+        the first estimate decides by its speed in between."""
+        if height_above_home_m > AIRBORNE_M:
+            self.airborne = True
+        elif speed_mps < REST_SPEED_MPS and height_above_home_m <= crash_agl_m:
+            self.airborne = False
+        elif self.airborne is None:
+            self.airborne = speed_mps >= REST_SPEED_MPS
+
+    def landed_state(self, phase: Phase | None, has_estimate: bool) -> int:
+        """MAV_LANDED_STATE from the take-off or landing ``phase`` flown (None: neither) and whether
+        the aircraft is airborne."""
+        if self.crashed:
+            return mav.MAV_LANDED_STATE_ON_GROUND
+        if not has_estimate or self.airborne is None:
+            return mav.MAV_LANDED_STATE_UNDEFINED
+        if phase in TAKING_OFF and self.armed:
+            return mav.MAV_LANDED_STATE_TAKEOFF
+        if phase in LANDING:
+            return mav.MAV_LANDED_STATE_LANDING
+        if phase is Phase.LANDED or not self.airborne:
+            return mav.MAV_LANDED_STATE_ON_GROUND
+        return mav.MAV_LANDED_STATE_IN_AIR
 
     # -- GCS loss ------------------------------------------------------------------------------
     def gcs_heartbeat(self, wall_s: float) -> None:
@@ -194,12 +234,8 @@ def arm(vehicle, link: int, r) -> int:
 
 
 def _flying(vehicle) -> bool:
-    """In the air by the landed state ground stations see (EXTENDED_SYS_STATE)."""
-    return tm.landed_state(vehicle.snapshot()) in (
-        mav.MAV_LANDED_STATE_IN_AIR,
-        mav.MAV_LANDED_STATE_TAKEOFF,
-        mav.MAV_LANDED_STATE_LANDING,
-    )
+    """In the air, or sliding after a touchdown (not yet at rest on the ground)."""
+    return bool(vehicle.commander.airborne)
 
 
 def set_mode(vehicle, link: int, r) -> int:
@@ -236,5 +272,13 @@ def takeoff(vehicle, link: int, r) -> int:
 
 
 def land(vehicle, link: int, r) -> int:
-    vehicle.statustext("NAV_LAND: no landing in this airborne SITL; use RTL")
-    return DENIED
+    """MAV_CMD_NAV_LAND (MAVSDK ``action.land``): fly the mission's landing sequence from its nearest
+    DO_LAND_START if it has one (as ArduPlane does), else the LAND mode (straight ahead)."""
+    if not vehicle.commander.airborne:
+        vehicle.statustext("NAV_LAND: on the ground already")
+        return DENIED
+    if any(it.command == mav.MAV_CMD_DO_LAND_START for it in vehicle.store.items):
+        from autopilot.navigator.requests import land_start
+
+        return land_start(vehicle, link, r)
+    return request_mode(vehicle, Mode.LAND)

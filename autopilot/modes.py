@@ -14,6 +14,7 @@ class Mode(enum.IntEnum):
 
     MANUAL = 0
     FBWA = 5
+    LAND = 9  # ArduPlane has no number for a fixed-wing landing mode; 9 is unused there
     AUTO = 10
     RTL = 11
     LOITER = 12
@@ -39,6 +40,7 @@ _PX4 = {
     Mode.RTL: (_PX4_MAIN_AUTO, 5),
     Mode.LOITER: (_PX4_MAIN_AUTO, 3),
     Mode.TAKEOFF: (_PX4_MAIN_AUTO, 2),
+    Mode.LAND: (_PX4_MAIN_AUTO, 6),
     Mode.GUIDED: (_PX4_MAIN_AUTO, 3),
 }
 _PX4_REVERSE = {v: k for k, v in _PX4.items() if k is not Mode.GUIDED}

@@ -47,6 +47,16 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("WP_LOITER_RAD", 60.0, 20.0, 500.0, "loiter radius for LOITER, RTL and loiter items (m)"),
     _f("RTL_ALT", 100.0, 10.0, 1000.0, "altitude above home for RTL (m)"),
     _f("TKOFF_ALT", 100.0, 10.0, 1000.0, "altitude above home that completes a take-off (m)"),
+    # take-off and landing (autopilot/navigator/commands/takeoff.py, autopilot/navigator/landing.py),
+    # with ArduPlane's names where it has them
+    _f("TKOFF_LVL_PITCH", 15.0, 0.0, 30.0, "climb-out pitch of a take-off whose item gives none (deg)"),
+    _f("TKOFF_THR_MINSPD", 10.0, 0.0, 30.0, "ground speed at which a launch counts as made (m/s)"),
+    _f("LAND_ARSPD", 13.0, 9.0, 25.0, "airspeed reference of a landing approach (m/s)"),
+    _f("LAND_SLOPE", 5.0, 2.0, 15.0, "glide slope of a landing with no approach leg before it (deg)"),
+    _f("LAND_FLARE_ALT", 1.0, 0.5, 10.0, "height above the land point at which the flare begins (m)"),
+    _f("LAND_FLARE_SINK", 0.5, 0.1, 2.0, "sink rate the flare's altitude reference descends at (m/s)"),
+    _f("LAND_PITCH_DEG", 4.0, -5.0, 15.0, "pitch held in the flare (deg)"),
+    _f("LAND_DISARMDELAY", 3.0, 0.0, 60.0, "time at rest after touchdown before the auto-disarm (s)"),
     _f(
         "HOME_AGL",
         100.0,
@@ -108,14 +118,35 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("EST_WIND_TAU", 5.0, 0.5, 120.0, "estimator: wind estimate time constant (s)"),
     _f("SR_WALL_MAX", 50.0, 0.0, 1000.0, "cap on each stream's wall-clock rate per link (Hz, 0 none)"),
     _f("BATT_ENDURANCE", 3600.0, 60.0, 36000.0, "battery endurance when armed (s)"),
-    # the plant's ground is flat at home altitude and this SITL never lands: an armed aircraft this
-    # low has hit it
+    # the plant's ground is flat at home altitude: an armed aircraft at rest this low, other than after
+    # a landing or before a launch, has hit it
     _f("CRASH_AGL", 0.5, 0.0, 10.0, "height above home at or below which an armed aircraft has crashed (m)"),
     # envelope protection (autopilot/envelope.py), above the mission: airspeed > height > bank > path
     _f("ENV_SPD_MIN", 9.0, 5.0, 20.0, "envelope: airspeed below which it recovers speed first (m/s)"),
     _f("ENV_ROLL_MAX", 45.0, 20.0, 70.0, "envelope: bank above which the aircraft is rolled level (deg)"),
     _f("ENV_HGT_MIN", 30.0, 0.0, 500.0, "envelope: minimum height above home outside landing (m, 0 off)"),
     _f("ENV_HGT_MARGIN", 10.0, 1.0, 100.0, "envelope: climb above ENV_HGT_MIN, floor of the mission (m)"),
+    # the geofence (autopilot/fence.py, autopilot/fence_guard.py), with ArduPlane's names and defaults;
+    # off until enabled, so a vehicle without a fence flies as before
+    _i("FENCE_ENABLE", 0, 0, 1, "1: the geofence is checked and its breach action taken"),
+    _i(
+        "FENCE_TYPE",
+        4,
+        0,
+        15,
+        "fence checks (bits): 1 max altitude, 2 circle around home, 4 uploaded zones, 8 min altitude",
+    ),
+    _i(
+        "FENCE_ACTION",
+        1,
+        0,
+        7,
+        "fence breach action: 0 report only, 6 or 7 GUIDED to the return point (else the nearest rally "
+        "point, else home), any other RTL (1, ArduPlane's default)",
+    ),
+    _f("FENCE_ALT_MAX", 100.0, 10.0, 1000.0, "fence: maximum altitude above home (m, FENCE_TYPE bit 1)"),
+    _f("FENCE_ALT_MIN", -10.0, -100.0, 100.0, "fence: minimum altitude above home (m, FENCE_TYPE bit 8)"),
+    _f("FENCE_RADIUS", 300.0, 30.0, 10000.0, "fence: radius of the circle around home (m, FENCE_TYPE bit 2)"),
 )
 
 #: PID gain parameters -> PidGains field (autopilot.control.artifact); defaults come from the design

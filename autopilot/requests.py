@@ -16,6 +16,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from autopilot import commander as cmdr
+from autopilot import fence_guard
 from autopilot.mavlink import camera as cam
 from autopilot.mavlink import requests as rq
 from autopilot.mavlink import telemetry as tm
@@ -81,6 +82,7 @@ ROUTES = {
     rq.SetServoRequest: nav.set_servo,
     rq.DigicamRequest: nav.digicam_control,
     rq.FlightTerminationRequest: terminate,
+    rq.FenceEnableRequest: fence_guard.fence_enable,
     rq.CameraMessageRequest: cam.request_camera_message,
     rq.ImageCaptureRequest: cam.image_capture,
     rq.MessageIntervalRequest: tm.message_interval,

@@ -20,9 +20,10 @@ from autopilot import commander as cmdr
 from autopilot.camera import DistanceTrigger
 from autopilot.commander import Commander, Health, PlantVerdict
 from autopilot.control.api import ActuatorCommand, Controller, Setpoint
-from autopilot.control.figures import named_values, status_text
+from autopilot.control.figures import TubeErrorLog, named_values, status_text
 from autopilot.envelope import Envelope, Limits
 from autopilot.estimator import Estimate, Estimator
+from autopilot.fence_guard import FenceGuard, enforce
 from autopilot.geo import LocalFrame
 from autopilot.guidance import LAWS
 from autopilot.mavlink import requests as rq
@@ -35,13 +36,16 @@ from autopilot.mavlink.mission import MissionProtocol
 from autopilot.mavlink.params import ParamProtocol
 from autopilot.mavlink.plant import PlantTick, actuator_msg
 from autopilot.mavlink.statustext import StatusTexts
+from autopilot.mission.fence_store import FenceStore, RallyStore
 from autopilot.mission.store import MissionStore
 from autopilot.modes import Identity, Mode
 from autopilot.navigator import Navigator
-from autopilot.navigator.base import CurrentChanged, ItemReached, NavStep, Terminate, Text
+from autopilot.navigator.base import CurrentChanged, ItemReached, Landed, NavStep, Terminate, Text
+from autopilot.navigator.phases import ON_GROUND as ON_GROUND_PHASES
 from autopilot.onboard_logs import OnboardLogs
 from autopilot.outputs import AuxOutputs
 from autopilot.params import CONTROL_PARAMS, Params
+from autopilot.phase_control import cut_throttle, ground_command, phase_of, phase_setpoint
 from autopilot.requests import route
 from autopilot.restart import FlightRecord, Resume, resume
 from autopilot.termination import TERMINATED_OUTPUT
@@ -98,6 +102,12 @@ class FiguresReport:
         return False
 
 
+def _beside(mission_path, kind: str):
+    """The state file of ``kind`` beside the mission file (mission.json: mission.fence.json; None: in
+    memory only)."""
+    return None if mission_path is None else mission_path.with_name(f"{mission_path.stem}.{kind}.json")
+
+
 class Vehicle:
     """One MAVLink vehicle. ``make_controller(params) -> Controller`` rebuilds the controller when a
     control parameter changes; ``save_params()`` persists after a successful PARAM_SET;
@@ -140,7 +150,16 @@ class Vehicle:
         self.streams = {link: tm.StreamSet() for link in self.links}
         self._outbox: list[Out] = []
         self._after_ack: list = []  # replies to the command being answered, sent after its ack
-        self.mission = MissionProtocol(store, self.set_current, self.statustext)
+        #: the geofence and rally points (mission types FENCE and RALLY), persisted beside the mission
+        self.fence = FenceGuard(
+            FenceStore(_beside(store.path, "fence")), RallyStore(_beside(store.path, "rally"))
+        )
+        self.mission = MissionProtocol(
+            store,
+            self.set_current,
+            self.statustext,
+            {mav.MAV_MISSION_TYPE_FENCE: self.fence.fence, mav.MAV_MISSION_TYPE_RALLY: self.fence.rally},
+        )
         self.paramproto = ParamProtocol(params, identity, self._param_changed, self.statustext)
         #: the onboard logs (the shell adds its tlog); served by LOG_* and by MAVFTP under /logs
         self.onboard_logs = OnboardLogs()
@@ -159,12 +178,17 @@ class Vehicle:
         self._armed_time_s = 0.0
         self._qp_report = QpFallbackReport()
         self._figures_report = FiguresReport()
+        self._tube_log = TubeErrorLog()  # x - z per MPC tick, to the onboard log only
         self._controller_dirty = False
+        self._controller_idle = False  # the last tick was held on the ground (the controller not run)
         self._plant_connected = False
         self._pending_usec: int | None = None  # tick received, not yet answered
         self._save_flight = save_flight
         self._restored = restored  # consumed by the first tick
         self._flight_saved = restored
+        for problem in (self.fence.fence.load(), self.fence.rally.load()):
+            if problem:
+                self.statustext(f"{problem}; not loaded", WARNING)
 
     @property
     def plant_ok(self) -> bool:
@@ -283,6 +307,7 @@ class Vehicle:
         self._setpoint = None
         if mode == Mode.AUTO:
             self._sync_mission()
+        self.navigator.rally_points = self.fence.rally_points(self.frame, self.params["RTL_ALT"])
         self._nav_step(self.navigator.enter(mode, self.estimate))
         if changed:
             self.statustext(f"mode {self.navigator.mode_name(mode)}", INFO)
@@ -300,8 +325,22 @@ class Vehicle:
                 self.send_mission_current()
             elif isinstance(report, Terminate):
                 self.terminate_flight()
+            elif isinstance(report, Landed):
+                self._auto_disarm()
         if step.next_mode is not None:
             self.switch(step.next_mode)
+
+    def _auto_disarm(self) -> None:
+        """A landing came to rest: disarm (the plant is held from now on)."""
+        result, _ = self.commander.disarm(flying=False)
+        if result == mav.MAV_RESULT_ACCEPTED:
+            self.statustext("landed: disarmed", INFO)
+            self.heartbeat_now()
+
+    @property
+    def phase(self):
+        """The take-off or landing phase flown now (autopilot/navigator/phases.py), None: neither."""
+        return phase_of(self.navigator.target)
 
     def set_current(self, seq: int) -> int:
         self._sync_mission()
@@ -391,7 +430,9 @@ class Vehicle:
         sample = tick.truth
         taken = self._take_up_record(sample) if self._restored is not None else None
         if self.frame is None:
-            agl = self.params["HOME_AGL"]
+            # at rest at the first fix it is on the ground, and home is there (as ArduPilot sets it)
+            at_rest = math.sqrt(sum(v * v for v in sample.vel_ned)) < cmdr.REST_SPEED_MPS
+            agl = 0.0 if at_rest else self.params["HOME_AGL"]
             self.statustext(f"home set, {agl:g} m below the first fix", INFO)
             self.move_home(LocalFrame(sample.lat_deg, sample.lon_deg, sample.alt_amsl_m - agl))
         self.estimate = self.estimator.update(sample, self.frame)
@@ -401,8 +442,10 @@ class Vehicle:
         speed = math.sqrt(sum(v * v for v in state.velocity_ned_mps))
         if taken is not None:
             self._resume(taken)
-        if self.commander.check_crash(state.altitude_m, speed, self.params["CRASH_AGL"]):
+        expect_ground = self.phase in ON_GROUND_PHASES
+        if self.commander.check_crash(state.altitude_m, speed, self.params["CRASH_AGL"], expect_ground):
             self._report_crash()
+        self.commander.track_ground(state.altitude_m, speed, self.params["CRASH_AGL"])
         return self._drain()
 
     # ================================================================ surviving a restart
@@ -491,7 +534,18 @@ class Vehicle:
             except ValueError as exc:
                 self.statustext(f"controller kept: {exc}", WARNING)
         state = self.estimate.state
-        command = self.controller.step(state, self._setpoint)
+        phase = self.phase
+        command = ground_command(phase, bool(self.commander.airborne))
+        if command is not None:
+            self._controller_idle = True  # on the ground: no controller flies (nor winds up)
+        else:
+            if self._controller_idle:
+                self._controller_idle = False
+                self.controller.reset()
+            command = cut_throttle(phase, self.controller.step(state, self._setpoint))
+        for name, n, data in self._tube_log.samples(self.controller.status):
+            msg = mav.MAVLink_debug_float_array_message(int(state.time_s * 1e6), name.encode(), n, data)
+            self._outbox.append(Out(RECORD_LINK, None, msg))
         if self.terminated:
             command = TERMINATED_OUTPUT
         self.actuators = command
@@ -520,6 +574,7 @@ class Vehicle:
             self.statustext(status_text(status), INFO)
 
     def _guide(self) -> None:
+        enforce(self)  # a breach's action switches mode before this step is flown
         step = self.navigator.step(self.commander.mode, self.estimate)
         self._nav_step(step)
         if step.target is not None:
@@ -535,7 +590,12 @@ class Vehicle:
             target.path, (s.north_m, s.east_m), speed, s.course_rad, (wind[0], wind[1]), airspeed
         )
         wanted = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad, g.roll_limit_rad)
-        self._setpoint, texts = self.envelope.protect(s, wanted, Limits.from_params(self.params))
+        if phase_of(target) is not None:  # a take-off or landing: below the floor, near the stall
+            roll_max = math.radians(self.params["ENV_ROLL_MAX"])
+            self._setpoint, texts = phase_setpoint(target, wanted, roll_max), []
+            self.envelope.reset()
+        else:
+            self._setpoint, texts = self.envelope.protect(s, wanted, Limits.from_params(self.params))
         for text in texts:
             self.statustext(text, WARNING)
         self.nav = tm.NavStatus(
@@ -627,6 +687,7 @@ class Vehicle:
             mode=self.commander.mode,
             armed=self.commander.armed,
             crashed=self.commander.crashed,
+            landed_state=self.commander.landed_state(self.phase, self.estimate is not None),
             estimate=self.estimate,
             home=home,
             gps=self.gps,
@@ -644,4 +705,5 @@ class Vehicle:
             armed_unix_s=None
             if self._armed_at_s is None or not self.commander.armed
             else self._wall_unix_start + self._armed_at_s,
+            fence=self.fence.report(self.params, self.frame),
         )

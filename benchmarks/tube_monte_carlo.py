@@ -3,11 +3,16 @@ nonlinear plant, with the paper's additive W and a +-spread of airspeed, mass an
 
 Per controller and axis it prints what each measured at every MPC tick (autopilot/control/api.py
 AxisFigures): tube containment (x - z in the variant's own error set), ticks with the state outside
-X, with the demanded input outside U, and QP fallbacks. PID and LQR have no tube; their X figure is
-counted here from the same state deviations at every second board tick (the MPC's rate).
+X, with the demanded input outside U, QP fallbacks and ticks whose plan needed slack. PID and LQR
+have no tube (containment "-", not measured) and count X and U the same way
+(autopilot/control/bounds.py). "X-outside ticks" is counted here, independently of every
+controller, from the plant's truth at every second board tick (the MPC's rate; h excluded).
 
     python benchmarks/tube_monte_carlo.py [--runs 200] [--spread 0.1] [--wind 3] [--turbulence light]
-        [--weights default] [--json]
+        [--weights default] [--disturbance-gain L] [--json]
+
+``--disturbance-gain 0`` flies the TRMPC and the LQR without the offset-free disturbance estimate
+(autopilot/control/tracking.py), the comparison that shows what it removes.
 """
 
 from __future__ import annotations
@@ -65,6 +70,12 @@ def main(argv: list[str]) -> int:
     p.add_argument("--wind", type=float, default=0.0, help="steady wind from the north, m/s")
     p.add_argument("--turbulence", default="none")
     p.add_argument("--weights", default="default")
+    p.add_argument(
+        "--disturbance-gain",
+        type=float,
+        default=None,
+        help="observer gain L of the offset-free estimate (0: off; default the controller's)",
+    )
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     rng = np.random.default_rng(2024)
@@ -75,6 +86,8 @@ def main(argv: list[str]) -> int:
     out = {}
     for kind, variant in kinds:
         ctrl = make_controller(kind, variant=variant or "mayne", weights=args.weights)
+        if args.disturbance_gain is not None and hasattr(ctrl, "tracking"):
+            ctrl.tracking.gain = args.disturbance_gain
         totals: dict = {"x_outside_ticks": 0, "crashed": 0, "fallbacks": 0, "solves": 0}
         for seed, (dh, dv, phi) in enumerate(manoeuvres):
             ctrl.reset()
@@ -90,12 +103,15 @@ def main(argv: list[str]) -> int:
             totals["fallbacks"] += ctrl.status.qp_fallbacks
             totals["solves"] += ctrl.status.qp_solves
             for axis, f in ctrl.status.axes.items():
-                a = totals.setdefault(axis, {"tube_ticks": 0, "contained": 0, "x": 0, "u": 0, "fallbacks": 0})
+                a = totals.setdefault(
+                    axis, {"tube_ticks": 0, "contained": 0, "x": 0, "u": 0, "fallbacks": 0, "soft": 0}
+                )
                 a["tube_ticks"] += f.tube_ticks
                 a["contained"] += f.contained
                 a["x"] += f.x_violations
                 a["u"] += f.u_violations
                 a["fallbacks"] += f.fallbacks
+                a["soft"] += f.soft_ticks
         for axis in ("lon", "lat"):
             if axis in totals:
                 a = totals[axis]
@@ -109,7 +125,10 @@ def main(argv: list[str]) -> int:
             for axis in ("lon", "lat"):
                 if axis in totals:
                     a = totals[axis]
-                    line += f"  {axis}: tube {a['containment_pct']:.1f} % X {a['x']} U {a['u']}"
+                    pct = a["containment_pct"]
+                    tube = "-" if pct is None else f"{pct:.1f} %"
+                    line += f"  {axis}: tube {tube} X {a['x']} U {a['u']}"
+                    line += f" fb {a['fallbacks']} soft {a['soft']}"
             print(line)
     if args.json:
         print(json.dumps({"settings": vars(args), "controllers": out}))

@@ -13,8 +13,9 @@ weaker and from that many degrees clockwise of the one flown); a .plan given as 
 is. Per
 case it prints: completed, crashed, coverage (%), lane CTE RMS and max (m), height error max and the
 largest height lost below the start (m), flight time against the plan's estimate, the largest roll in
-the turns against the bank the plan assumed, and the high-passed (2 s window) differential elevon in
-the turns against on the lanes (RMS, deg, and their ratio).
+the turns between lanes against the bank the plan assumed, and the high-passed (2 s window)
+differential elevon in those turns against on the lanes (RMS, deg, and their ratio; the ratio over
+everything off the lanes, the transit from the start and the way home included, in brackets).
 """
 
 from __future__ import annotations
@@ -58,30 +59,45 @@ def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def turn_figures(flight, an) -> dict:
-    """Largest roll (deg) off the lanes, and the RMS (deg) of the high-passed differential elevon
-    (right - left) / 2 in the turns and on the lanes, from the flight's telemetry and its analysis."""
+    """Largest roll (deg) in the turns, and the RMS (deg) of the high-passed differential elevon
+    (right - left) / 2 in the turns and on the lanes, from the flight's telemetry and its analysis.
+
+    The turns are the legs between one lane and the next (after the first lane starts and before
+    the last one ends); the transit from the start state to the first lane and the way home are not
+    turns of the survey (the transit begins from wherever the aircraft is, with its capture). The
+    same two figures over everything off the lanes, transit and way home included, are given as
+    ``*_offlane``."""
     act, att = flight.actuators, flight.attitude
-    if not len(act["t"]) or not len(an.t):
-        return {
-            "turn_roll_max_deg": None,
-            "diff_elevon_hp_rms_turn_deg": None,
-            "diff_elevon_hp_rms_lane_deg": None,
-        }
+    none = {
+        "turn_roll_max_deg": None,
+        "diff_elevon_hp_rms_turn_deg": None,
+        "diff_elevon_hp_rms_lane_deg": None,
+        "turn_roll_max_offlane_deg": None,
+        "diff_elevon_hp_rms_offlane_deg": None,
+    }
+    if not len(act["t"]) or not len(an.t) or not an.on_lane.any():
+        return none
     lane_at = lambda t: an.on_lane[np.clip(np.searchsorted(an.t, t), 0, len(an.t) - 1)]  # noqa: E731
-    inside = (att["t"] >= an.t[0]) & (att["t"] <= an.t[-1])
-    roll_turn = np.abs(np.degrees(att["roll"][inside & ~lane_at(att["t"])]))
+    lanes = np.flatnonzero(an.on_lane)
+    survey = (an.t[lanes[0]], an.t[lanes[-1]])
+    between = lambda t: (t >= survey[0]) & (t <= survey[1])  # noqa: E731
+    flown = lambda t: (t >= an.t[0]) & (t <= an.t[-1])  # noqa: E731
+    t_att = att["t"]
+    roll = np.abs(np.degrees(att["roll"]))
+    off_att = ~lane_at(t_att)
     t = act["t"]
     diff = np.degrees(0.5 * (act["right"] - act["left"]))
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.05
     hp = diff - _moving_average(diff, max(2, round(HP_WINDOW_S / dt)))
-    within = (t >= an.t[0]) & (t <= an.t[-1])
-    lane = lane_at(t) & within
-    turn = ~lane_at(t) & within
+    off = ~lane_at(t)
     rms = lambda m: float(np.sqrt(np.mean(hp[m] ** 2))) if m.any() else None  # noqa: E731
+    top = lambda m: round(float(roll[m].max()), 2) if m.any() else None  # noqa: E731
     return {
-        "turn_roll_max_deg": round(float(roll_turn.max()), 2) if len(roll_turn) else None,
-        "diff_elevon_hp_rms_turn_deg": rms(turn),
-        "diff_elevon_hp_rms_lane_deg": rms(lane),
+        "turn_roll_max_deg": top(off_att & between(t_att)),
+        "diff_elevon_hp_rms_turn_deg": rms(off & between(t)),
+        "diff_elevon_hp_rms_lane_deg": rms(~off & flown(t)),
+        "turn_roll_max_offlane_deg": top(off_att & flown(t_att)),
+        "diff_elevon_hp_rms_offlane_deg": rms(off & flown(t)),
     }
 
 
@@ -173,16 +189,20 @@ def _fmt(v, spec=".2f") -> str:
     return format(v, spec) if isinstance(v, float) else str(v)
 
 
+def hp_ratio(row: dict, where: str) -> float | None:
+    """High-passed differential elevon RMS ``where`` ("turn" or "offlane") over that on the lanes."""
+    lane, there = row["diff_elevon_hp_rms_lane_deg"], row[f"diff_elevon_hp_rms_{where}_deg"]
+    return there / lane if lane and there is not None else None
+
+
 def print_table(rows: list[dict]) -> None:
     head = (
         "ctrl   W m/s from  turb      done crash cov%   CTErms CTEmax dHmax  lost  t/plan "
-        "roll_turn/plan  dElevHP turn/lane"
+        "roll_turn/plan  dElevHP turn/lane (ratio) [off-lane ratio]"
     )
     print(head)
     for r in rows:
-        ratio = None
-        if r["diff_elevon_hp_rms_turn_deg"] is not None and r["diff_elevon_hp_rms_lane_deg"]:
-            ratio = r["diff_elevon_hp_rms_turn_deg"] / r["diff_elevon_hp_rms_lane_deg"]
+        ratio, offlane = (hp_ratio(r, where) for where in ("turn", "offlane"))
         print(
             f"{r['controller']:<6} {r['speed']:>4.0f} {r['from_deg']:>5.0f}  {r['turbulence']:<9} "
             f"{_fmt(r['completed']):<4} {_fmt(r['crashed']):<5} {_fmt(r['coverage_pct'], '.1f'):>5} "
@@ -191,7 +211,7 @@ def print_table(rows: list[dict]) -> None:
             f"{_fmt(r['time_vs_plan']):>6} "
             f"{_fmt(r['turn_roll_max_deg'], '.1f'):>7}/{_fmt(r['planned_bank_deg'], '.0f'):<6} "
             f"{_fmt(r['diff_elevon_hp_rms_turn_deg']):>6}/{_fmt(r['diff_elevon_hp_rms_lane_deg'])} "
-            f"(x{_fmt(ratio, '.1f')})"
+            f"(x{_fmt(ratio, '.1f')}) [x{_fmt(offlane, '.1f')}]"
         )
 
 

@@ -7,6 +7,12 @@ for tick), run in ``--jobs`` local worker processes or, with ``--scheduler tcp:/
 dask.distributed cluster (each worker needs cropwing installed; the scheduler's workers decide the
 parallelism). Per-run summaries and the aggregate go to ``campaign.json``; the spread of the figures
 to ``campaign.png``.
+
+``--controllers trmpc-mayne,pid,...`` (or ``all``: every TRMPC variant, the PID and the LQR) flies
+each of them on the same seeds: ``controllers`` in the result holds one aggregate per controller
+(tube containment per axis, X and U violations and QP fallbacks, measured by each controller the
+same way; gcs.report.tube), drawn side by side in ``controllers.png``. Without it the one
+``--controller`` / ``--variant`` flies.
 """
 
 from __future__ import annotations
@@ -16,12 +22,14 @@ import sys
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from contextlib import ExitStack
+from dataclasses import replace
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from autopilot.control.registry import CONTROLLERS, VARIANTS
 from gcs.inputs import BadInput
-from gcs.report.campaign import aggregate, histograms
+from gcs.report.campaign import aggregate, controller_figures, histograms
 from gcs.runner import session
 from gcs.runner.hil import budget_s
 from gcs.runner.settings import Settings, parser, settings_from
@@ -53,6 +61,29 @@ def one_run(items: list, survey, seed: int, s: Settings, max_sim_s: float) -> di
     return {"seed": seed, **summary, "crashed": crash.as_dict() if crash else None}
 
 
+def controller_list(text: str | None, s: Settings) -> list[tuple[str, Settings]]:
+    """(label, settings) per controller to fly: ``text`` a comma list of ``trmpc-<variant>``,
+    ``trmpc``, ``pid``, ``lqr`` or ``all``; None: the one ``s`` names. BadInput naming a bad entry."""
+    if text is None:
+        label = s.controller if s.controller != "trmpc" or s.variant is None else f"trmpc-{s.variant}"
+        return [(label, s)]
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if names == ["all"]:
+        names = [f"trmpc-{v}" for v in VARIANTS.names] + [c for c in CONTROLLERS.names if c != "trmpc"]
+    out: list[tuple[str, Settings]] = []
+    for name in names:
+        kind, _, variant = name.partition("-")
+        if kind not in CONTROLLERS.names or (variant and (kind != "trmpc" or variant not in VARIANTS.names)):
+            known = [f"trmpc-{v}" for v in VARIANTS.names] + list(CONTROLLERS.names) + ["all"]
+            raise BadInput(f"--controllers entry {name!r} is not one of {', '.join(known)}")
+        if name in (label for label, _ in out):
+            raise BadInput(f"--controllers names {name!r} twice")
+        out.append((name, replace(s, controller=kind, variant=variant or s.variant)))
+    if not out:
+        raise BadInput(f"--controllers {text!r} names no controller")
+    return out
+
+
 def _runs_and_jobs(args) -> tuple[int, int]:
     """``--runs`` and ``--jobs`` as positive integers; BadInput naming both otherwise."""
     try:
@@ -69,6 +100,12 @@ def main(argv: list[str]) -> int:
     p.add_argument("--runs", required=True, metavar="N", help="number of flights (seeds SEED .. SEED+N-1)")
     p.add_argument("--jobs", default="1", metavar="J", help="local worker processes (default 1)")
     p.add_argument(
+        "--controllers",
+        metavar="LIST",
+        help="fly each of these on the same seeds: comma list of trmpc-<variant>, trmpc, pid, lqr, "
+        "or all (every variant, pid and lqr); default the one --controller / --variant",
+    )
+    p.add_argument(
         "--scheduler",
         metavar="tcp://HOST:PORT",
         help="run on this dask.distributed scheduler instead of local processes",
@@ -79,6 +116,7 @@ def main(argv: list[str]) -> int:
     def checked() -> Settings:
         s = settings_from(args, time.localtime(), "campaign")
         _runs_and_jobs(args)
+        controller_list(args.controllers, s)
         return s
 
     started = session.start(PROG, checked)
@@ -86,6 +124,7 @@ def main(argv: list[str]) -> int:
         return 2
     s, source = started
     runs, jobs = _runs_and_jobs(args)
+    flown = controller_list(args.controllers, s)
     s.out.mkdir(parents=True, exist_ok=True)
     budget = budget_s(source.estimated_time_s)
     results: list[dict] = []
@@ -98,19 +137,28 @@ def main(argv: list[str]) -> int:
             print(f"{PROG}: cannot reach scheduler {args.scheduler!r}: {exc}", file=sys.stderr)
             return 1
         progress = stack.enter_context(Progress(*columns, console=console))
-        task = progress.add_task("campaign", total=runs)
-        futures = [
-            pool.submit(one_run, source.items, source.survey, s.seed + i, s, budget) for i in range(runs)
-        ]
+        task = progress.add_task("campaign", total=runs * len(flown))
+        futures = {
+            pool.submit(one_run, source.items, source.survey, s.seed + i, fs, budget): label
+            for label, fs in flown
+            for i in range(runs)
+        }
         for future in as_completed(futures):
-            results.append(future.result())
+            results.append({"controller": futures[future], **future.result()})
             progress.advance(task)
-    results.sort(key=lambda r: r["seed"])
+    order = [label for label, _ in flown]
+    results.sort(key=lambda r: (order.index(r["controller"]), r["seed"]))
+    by_controller = {label: [r for r in results if r["controller"] == label] for label in order}
     title = "Monte Carlo campaign: paper disturbances, one +-spread draw per seed"
+    aggregates = {label: aggregate(rs) for label, rs in by_controller.items()}
     result = {
-        "aggregate": aggregate(results),
+        "aggregate": aggregates[order[0]],
+        "controllers": aggregates,
         "wall_time_s": round(time.monotonic() - start, 2),
-        "plot": str(histograms(results, s.out / "campaign.png", title)),
+        "plot": str(histograms(by_controller, s.out / "campaign.png", title)),
+        "controller_plot": str(
+            controller_figures(aggregates, s.out / "controllers.png", f"{title}: controller figures")
+        ),
         "out": str(s.out),
         "runs": results,
     }
@@ -118,6 +166,6 @@ def main(argv: list[str]) -> int:
     if s.json:
         print(json.dumps(result))
     else:
-        console.print_json(json.dumps(result["aggregate"]))
+        console.print_json(json.dumps(result["controllers"]))
         console.print(f"campaign written to {s.out}")
-    return 0 if result["aggregate"]["completed"] == runs else 1
+    return 0 if all(a["completed"] == runs for a in aggregates.values()) else 1

@@ -28,6 +28,7 @@ from gcs.report.table import print_summary
 from gcs.runner import session
 from gcs.runner.crash import find_crash
 from gcs.runner.hil import run_flight
+from gcs.runner.landing import landed
 from gcs.runner.settings import parser, settings_from
 from gcs.tlog import read_tlog
 
@@ -70,6 +71,7 @@ def main(argv: list[str]) -> int:
     result = {
         **summary,
         "crashed": crash.as_dict() if crash else None,
+        "landed": crash is None and landed(messages),
         **extra,
         "out": str(out),
         "tlog": str(onboard if use_onboard else run.tlog),

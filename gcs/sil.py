@@ -199,6 +199,7 @@ class SilResult:
     messages: list = field(default_factory=list)
     complete: bool = False
     crash: object | None = None  # the plant's sim.plant.Crash record, when the flight ended in one
+    touchdowns: list = field(default_factory=list)  # the plant's sim.plant.Touchdown records (landings)
 
 
 def run_sil(
@@ -217,12 +218,14 @@ def run_sil(
     max_sim_s: float = 900.0,
     on_tick: Callable[[float], None] | None = None,
     home: tuple[float, float, float] | None = None,
+    start: str = "air",
 ) -> SilResult:
     """Fly ``items`` (objects with MISSION_ITEM_INT fields) in-process until the mission completes, the
     plant crashes, or ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back
     that many board ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses).
     ``artifact``: a design artifact file the autopilot core flies instead of the shipped one. ``home``:
-    (lat deg, lon deg, ground alt m AMSL) where the plant starts (None: the sim's default home)."""
+    (lat deg, lon deg, ground alt m AMSL) where the plant starts (None: the sim's default home);
+    ``start``: "air" (airborne over home) or "ground" (at rest at home, sim.plant.PlantConfig)."""
     from autopilot.estimator import quat_to_euler
     from sim.airframe import load_airframe
     from sim.hil import Lockstep
@@ -230,7 +233,13 @@ def run_sil(
 
     where = {} if home is None else {"home": home}
     config = PlantConfig(
-        seed=seed, wind_ned=wind, turbulence=turbulence, disturbance=disturbance, spread=spread, **where
+        seed=seed,
+        wind_ned=wind,
+        turbulence=turbulence,
+        disturbance=disturbance,
+        spread=spread,
+        start=start,
+        **where,
     )
     plant = Plant(load_airframe(airframe), config)
     lockstep = Lockstep(plant, BOARD_PERIOD_S)
@@ -251,6 +260,7 @@ def run_sil(
         if driver.mission_complete or plant.crash is not None or now >= max_sim_s:
             result.complete = driver.mission_complete
             result.crash = plant.crash
+            result.touchdowns = list(plant.touchdowns)
             return result
         answer = driver.answer()
         answer.controls = line.push(list(answer.controls))

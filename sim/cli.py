@@ -99,6 +99,11 @@ def _server_parser() -> argparse.ArgumentParser:
     p.add_argument("--heading", type=float, default=0.0, help="initial heading, degrees from north")
     p.add_argument("--airspeed", type=float, default=13.5, help="initial airspeed, m/s")
     p.add_argument("--altitude", type=float, default=100.0, help="initial altitude above home, m")
+    p.add_argument(
+        "--start",
+        default="air",
+        help="air: airborne at trim, --altitude over home (default); ground: at rest on the belly at home",
+    )
     p.add_argument("--log", help="ground-truth log FILE.csv or FILE.npz (one row per board tick)")
     p.add_argument("--duration", type=float, help="stop after this many simulated seconds")
     p.add_argument("--resend", type=float, default=1.0, help="wall s before an unanswered tick is re-sent")
@@ -259,6 +264,7 @@ def _server_main(argv: list[str]) -> int:
         heading_rad=math.radians(args.heading),
         airspeed=args.airspeed,
         altitude=args.altitude,
+        start=args.start,
     )
     try:
         cfg.validate()
@@ -281,6 +287,7 @@ def _server_main(argv: list[str]) -> int:
         },
         "home": list(home),
         "heading_deg": args.heading,
+        "start": cfg.start,
         "board_period_s": args.board_period,
     }
     try:

@@ -86,6 +86,26 @@ from sim.airframe import (
     PROP_KMOTOR,
 )
 from sim.atmosphere import isa_density
+from sim.ground import (
+    CAUSE_NONE,
+    CAUSE_SINK,
+    CAUSE_SPEED,
+    CAUSE_STEEP,
+    G_C,
+    G_CLEAR,
+    G_K,
+    G_MU,
+    G_ON,
+    G_PITCH_MIN,
+    G_POINTS,
+    G_ROLL_MAX,
+    G_SINK_MAX,
+    G_SLIP,
+    G_SPEED_MAX,
+    N_CONTACT,
+    N_POINTS,
+    NO_GROUND,
+)
 
 N_STATE = 13
 MIN_AIRSPEED = 0.5  # below this the non-dimensional rate terms (b/2Va) are meaningless
@@ -96,23 +116,31 @@ N_GUST_STATE = 5
 
 
 @njit(cache=True)
+def rotation_body_to_ned(x):
+    """The body -> NED rotation matrix of state ``x`` (quaternion x[6:10]), row by row."""
+    e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
+    return (
+        e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3,
+        2.0 * (e1 * e2 - e3 * e0),
+        2.0 * (e1 * e3 + e2 * e0),
+        2.0 * (e1 * e2 + e3 * e0),
+        e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3,
+        2.0 * (e2 * e3 - e1 * e0),
+        2.0 * (e1 * e3 - e2 * e0),
+        2.0 * (e2 * e3 + e1 * e0),
+        e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2,
+    )
+
+
+@njit(cache=True)
 def forces(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, out, aux):
     """Total body force (N) and moment (N m) into ``out[0:6]`` = (fx, fy, fz, l, m, n).
 
     ``aux`` receives (Va, alpha, beta, sfx, sfy, sfz, thrust, rho): the specific force (what an
     accelerometer reads) is the aerodynamic plus propulsive force over mass.
     """
-    e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
     # body -> NED rotation; only its transpose is needed to carry the NED wind into body axes
-    r11 = e1 * e1 + e0 * e0 - e2 * e2 - e3 * e3
-    r12 = 2.0 * (e1 * e2 - e3 * e0)
-    r13 = 2.0 * (e1 * e3 + e2 * e0)
-    r21 = 2.0 * (e1 * e2 + e3 * e0)
-    r22 = e2 * e2 + e0 * e0 - e1 * e1 - e3 * e3
-    r23 = 2.0 * (e2 * e3 - e1 * e0)
-    r31 = 2.0 * (e1 * e3 - e2 * e0)
-    r32 = 2.0 * (e2 * e3 + e1 * e0)
-    r33 = e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation_body_to_ned(x)
     ur = x[3] - (r11 * wn + r21 * we + r31 * wd) - gu
     vr = x[4] - (r12 * wn + r22 * we + r32 * wd) - gv
     wr = x[5] - (r13 * wn + r23 * we + r33 * wd) - gw
@@ -184,9 +212,9 @@ def forces(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, out, aux):
         # the prop spins about +x (clockwise seen from behind); its reaction torque on the airframe is -x
         torque = -rho * n * n * d**5 * cq
 
-    gx = GRAVITY * 2.0 * (e1 * e3 - e0 * e2)
-    gy = GRAVITY * 2.0 * (e2 * e3 + e0 * e1)
-    gz = GRAVITY * (e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2)
+    gx = GRAVITY * r31
+    gy = GRAVITY * r32
+    gz = GRAVITY * r33
     out[0] = mass * gx + fax + thrust
     out[1] = mass * gy + fay
     out[2] = mass * gz + faz
@@ -229,9 +257,58 @@ def forces(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, out, aux):
 
 
 @njit(cache=True)
-def derivatives(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, xdot, fm, aux):
-    """State derivative of the 13-element state into ``xdot`` (``fm``, ``aux``: scratch, see forces)."""
+def contact_forces(x, gnd, mass, fm, aux):
+    """Add the ground's force on the belly points (sim.ground: spring-damper normal force, regularised
+    Coulomb friction) to ``fm`` (body N, N m) and its specific force to ``aux[3:6]``; returns the
+    deepest point's depth below the ground (m, negative when all are clear). ``gnd``: the ground
+    vector (G_*); without a ground (``gnd[G_ON] == 0``) nothing is added."""
+    if gnd[G_ON] == 0.0:
+        return -1.0e9
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = rotation_body_to_ned(x)
+    u, v, w = x[3], x[4], x[5]
+    p, q, r = x[10], x[11], x[12]
+    k, c, mu, slip = gnd[G_K], gnd[G_C], gnd[G_MU], gnd[G_SLIP]
+    deepest = -1.0e9
+    for i in range(N_POINTS):
+        rx, ry, rz = gnd[G_POINTS + 3 * i], gnd[G_POINTS + 3 * i + 1], gnd[G_POINTS + 3 * i + 2]
+        depth = x[2] + r31 * rx + r32 * ry + r33 * rz
+        deepest = max(deepest, depth)
+        if depth <= 0.0:
+            continue
+        # the point's inertial velocity: v + omega x r, in body axes, then NED
+        bx = u + q * rz - r * ry
+        by = v + r * rx - p * rz
+        bz = w + p * ry - q * rx
+        vn = r11 * bx + r12 * by + r13 * bz
+        ve = r21 * bx + r22 * by + r23 * bz
+        vd = r31 * bx + r32 * by + r33 * bz
+        normal = k * depth + c * vd
+        if normal <= 0.0:
+            continue  # the ground pushes, it never pulls
+        slide = math.sqrt(vn * vn + ve * ve)
+        scale = mu * normal / max(slide, slip)
+        fn, fe, fd = -scale * vn, -scale * ve, -normal
+        fbx = r11 * fn + r21 * fe + r31 * fd
+        fby = r12 * fn + r22 * fe + r32 * fd
+        fbz = r13 * fn + r23 * fe + r33 * fd
+        fm[0] += fbx
+        fm[1] += fby
+        fm[2] += fbz
+        fm[3] += ry * fbz - rz * fby
+        fm[4] += rz * fbx - rx * fbz
+        fm[5] += rx * fby - ry * fbx
+        aux[3] += fbx / mass
+        aux[4] += fby / mass
+        aux[5] += fbz / mass
+    return deepest
+
+
+@njit(cache=True)
+def derivatives(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, xdot, fm, aux, gnd):
+    """State derivative of the 13-element state into ``xdot`` (``fm``, ``aux``: scratch, see forces;
+    ``gnd``: the ground vector, :data:`sim.ground.NO_GROUND` for none)."""
     forces(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, fm, aux)
+    contact_forces(x, gnd, prm[P_MASS], fm, aux)
     u, v, w = x[3], x[4], x[5]
     e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
     p, q, r = x[10], x[11], x[12]
@@ -275,18 +352,18 @@ def derivatives(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, xdot, fm, a
 
 
 @njit(cache=True)
-def rk4_step(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, h, k1, k2, k3, k4, tmp, fm, aux):
+def rk4_step(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, h, k1, k2, k3, k4, tmp, fm, aux, gnd):
     """One classical RK4 step of length ``h`` (s), in place on ``x``; the quaternion is renormalised."""
-    derivatives(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k1, fm, aux)
+    derivatives(x, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k1, fm, aux, gnd)
     for i in range(N_STATE):
         tmp[i] = x[i] + 0.5 * h * k1[i]
-    derivatives(tmp, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k2, fm, aux)
+    derivatives(tmp, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k2, fm, aux, gnd)
     for i in range(N_STATE):
         tmp[i] = x[i] + 0.5 * h * k2[i]
-    derivatives(tmp, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k3, fm, aux)
+    derivatives(tmp, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k3, fm, aux, gnd)
     for i in range(N_STATE):
         tmp[i] = x[i] + h * k3[i]
-    derivatives(tmp, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k4, fm, aux)
+    derivatives(tmp, de, da, dt, prm, alt_ref, wn, we, wd, gu, gv, gw, k4, fm, aux, gnd)
     for i in range(N_STATE):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     norm = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
@@ -351,6 +428,32 @@ def dryden_output(g, va, h_agl_m, w20_mps, out):
 
 @njit(cache=True)
 def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise, n_steps, h, aux):
+    """:func:`integrate_ground` without a ground model: the aircraft's first contact with p_d = 0 ends
+    the integration."""
+    contact = np.zeros(N_CONTACT)
+    return integrate_ground(
+        x,
+        surf,
+        cmd,
+        prm,
+        alt_ref,
+        wind,
+        w20_mps,
+        gust_state,
+        gust,
+        noise,
+        n_steps,
+        h,
+        aux,
+        NO_GROUND,
+        contact,
+    )
+
+
+@njit(cache=True)
+def integrate_ground(
+    x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise, n_steps, h, aux, gnd, contact
+):
     """Advance the plant ``n_steps`` RK4 steps of ``h`` seconds, in place.
 
     x: state (13); surf: actual (right elevon rad, left elevon rad, throttle) after limits, updated;
@@ -358,8 +461,11 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
     slewed at no more than the rate limit; wind: steady NED wind (3, m/s); w20_mps: wind speed at 20 ft
     for Dryden turbulence (0 = off); gust_state (5) and gust (3, body m/s): the turbulence filter,
     updated; noise: (n_steps, 3) standard normals driving it; aux: forces() aux at the final state.
-    Returns the number of steps completed: fewer than ``n_steps`` when the aircraft reached the ground
-    (p_d >= 0) or the state stopped being finite in the next step; ``x`` is then the last good state
+    gnd: the ground vector (sim.ground; NO_GROUND: none); contact (N_CONTACT): [0] 1 while a belly
+    point touches (updated), [1] set to the CAUSE_* of a crash.
+    Returns the number of steps completed: fewer than ``n_steps`` when the aircraft crashed in the
+    next step (its centre of gravity reached the ground, p_d >= 0; or, with a ground, a touchdown
+    beyond the ground's limits) or the state stopped being finite; ``x`` is then the last good state
     (still finite and above the ground), for the caller to record and put down.
     """
     k1 = np.empty(N_STATE)
@@ -409,6 +515,7 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
             tmp,
             fm,
             aux,
+            gnd,
         )
         finite = True
         for i in range(N_STATE):
@@ -418,12 +525,64 @@ def integrate(x, surf, cmd, prm, alt_ref, wind, w20_mps, gust_state, gust, noise
             x[:] = prev
             done = k
             break
+        if gnd[G_ON] != 0.0:
+            cause = touchdown(prev, x, gnd, contact)
+            if cause != CAUSE_NONE:
+                contact[1] = cause
+                x[:] = prev
+                done = k
+                break
         if w20_mps > 0.0:
             dryden_step(gust_state, v_mean, -x[2], w20_mps, h, noise[k, 0], noise[k, 1], noise[k, 2])
     de = 0.5 * (surf[0] + surf[1])
     da = 0.5 * (surf[0] - surf[1])
     forces(x, de, da, surf[2], prm, alt_ref, wind[0], wind[1], wind[2], gust[0], gust[1], gust[2], fm, aux)
+    contact_forces(x, gnd, prm[P_MASS], fm, aux)
     return done
+
+
+@njit(cache=True)
+def deepest_depth(x, gnd):
+    """Depth (m) of the lowest belly point below the ground (negative: all clear)."""
+    e0, e1, e2, e3 = x[6], x[7], x[8], x[9]
+    r31 = 2.0 * (e1 * e3 - e2 * e0)
+    r32 = 2.0 * (e2 * e3 + e1 * e0)
+    r33 = e3 * e3 + e0 * e0 - e1 * e1 - e2 * e2
+    deepest = -1.0e9
+    for i in range(N_POINTS):
+        j = G_POINTS + 3 * i
+        deepest = max(deepest, x[2] + r31 * gnd[j] + r32 * gnd[j + 1] + r33 * gnd[j + 2])
+    return deepest
+
+
+@njit(cache=True)
+def touchdown(prev, x, gnd, contact):
+    """Track belly contact from ``prev`` to ``x`` (updating ``contact[0]``) and judge a touchdown (the
+    first contact after the belly was clear) by the state before it: CAUSE_NONE for a landing (or no
+    touchdown), else why it is a crash."""
+    deepest = deepest_depth(x, gnd)
+    if contact[0] == 0.0:
+        if deepest <= 0.0:
+            return CAUSE_NONE
+        contact[0] = 1.0
+        e0, e1, e2, e3 = prev[6], prev[7], prev[8], prev[9]
+        vn, ve, vd = body_to_ned(e0, e1, e2, e3, prev[3], prev[4], prev[5])
+        phi, theta, _ = quat_to_euler(e0, e1, e2, e3)
+        if math.sqrt(vn * vn + ve * ve) > gnd[G_SPEED_MAX]:
+            return CAUSE_SPEED
+        if vd > gnd[G_SINK_MAX]:
+            return CAUSE_SINK
+        if theta < gnd[G_PITCH_MIN] or abs(phi) > gnd[G_ROLL_MAX]:
+            return CAUSE_STEEP
+        contact[2] = 1.0
+        contact[3] = vd
+        contact[4] = math.sqrt(vn * vn + ve * ve)
+        contact[5] = theta
+        contact[6] = phi
+        return CAUSE_NONE
+    if deepest < -gnd[G_CLEAR]:
+        contact[0] = 0.0
+    return CAUSE_NONE
 
 
 @njit(cache=True)
@@ -477,6 +636,7 @@ def state_derivative(
         xdot,
         fm,
         aux,
+        NO_GROUND,
     )
     return xdot, aux
 

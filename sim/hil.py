@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 from scipy.constants import g as G
 
+from mavwire.dialect import mav
 from mavwire.hil import ELEVON_LEFT, ELEVON_RIGHT, SURFACE_FULL_SCALE_RAD, THROTTLE
 from mavwire.signing import LinkSigning
 from sim import mavframe as mf
@@ -44,6 +45,8 @@ from sim.truthlog import TruthLog
 SIM_SYSID = 1
 SIM_COMPID = 51
 RHO0 = 1.225
+#: MAV_MODE_FLAG_SAFETY_ARMED in HIL_ACTUATOR_CONTROLS.mode: the autopilot is armed (the launcher's cue)
+ARMED_FLAG = mav.MAV_MODE_FLAG_SAFETY_ARMED
 
 
 def _i16(v: float) -> int:
@@ -232,7 +235,7 @@ class Lockstep:
                 if time_usec < self.tick_usec:
                     self.stats.stale += 1
                     continue
-                self._apply(rest[:16])
+                self._apply(rest[:16], bool(rest[16] & ARMED_FLAG))
                 advanced = True
             elif mid == mf.MSG_HIL_ACTUATOR_CONTROLS and advanced:
                 self.stats.stale += 1  # a second answer in the same read: the tick is already taken
@@ -240,7 +243,7 @@ class Lockstep:
                 self.stats.unexpected += 1
         return advanced
 
-    def _apply(self, controls: list[float]) -> None:
+    def _apply(self, controls: list[float], armed: bool) -> None:
         right, left, thr = controls[ELEVON_RIGHT], controls[ELEVON_LEFT], controls[THROTTLE]
         if all(math.isfinite(v) for v in (right, left, thr)):
             self._cmd = (
@@ -250,7 +253,7 @@ class Lockstep:
             )
         else:
             self.stats.bad_controls += 1  # hold the last good command
-        self.plant.step(*self._cmd, duration=self.board_period)
+        self.plant.step(*self._cmd, duration=self.board_period, armed=armed)
         self.stats.answers += 1
 
 
@@ -525,6 +528,7 @@ def serve(
 def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, resend_s, stop) -> str:
     plant = core.plant
     crash_told = plant.crash is not None
+    touchdowns_told = len(plant.touchdowns)
     pending = False  # a tick is out and unanswered
     last_activity = time.monotonic()
     while not stop():
@@ -534,6 +538,9 @@ def _run_connection(core: Lockstep, endpoint, pacer: Pacer, log, duration_s, res
             pacer.wait(plant.truth.time_s, stop)
             fresh = core.tick_usec == plant.truth.time_usec
             data = core.tick_bytes if fresh else core.make_tick()
+            while touchdowns_told < len(plant.touchdowns):
+                print(f"sim: {plant.touchdowns[touchdowns_told].describe()}", file=sys.stderr, flush=True)
+                touchdowns_told += 1
             if plant.crash is not None and not crash_told:
                 # the flight is over; the link stays up, serving the aircraft where it came down
                 print(f"sim: {plant.crash.describe()}", file=sys.stderr, flush=True)

@@ -9,7 +9,12 @@ plant.sensors   # Sensors: the sample taken at the end of the last step (what HI
 
 The aircraft starts airborne at trim (of the nominal airframe, at the initial airspeed and the ISA
 density of home altitude + ``altitude``), ``altitude`` metres above ``home``, flying along
-``heading_rad``, with the surfaces and throttle at their trim values. All randomness comes from
+``heading_rad``, with the surfaces and throttle at their trim values; or, with ``start="ground"``, at
+rest on its belly at home, level, on ``heading_rad``, surfaces neutral and throttle off. The ground
+(sim/ground.py) is flat at home altitude: a touchdown within its limits is a landing (the belly slides
+to rest on the friction), beyond them a crash. Resting, the state is held exactly until the forces on
+it overcome static friction or lift it, or the launcher fires (armed, throttle up: see
+:meth:`Plant.step`). All randomness comes from
 ``seed`` through independent streams (spread, turbulence, disturbance, sensor noise), so one seed gives
 one trajectory and one byte-identical sensor stream whatever else is switched on.
 """
@@ -22,8 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim import dynamics as dyn
-from sim.airframe import Airframe
+from sim.airframe import P_MASS, Airframe
 from sim.geo import LocalFrame
+from sim.ground import CAUSES, N_CONTACT, GroundModel, Launcher, stall_speed
 from sim.observe import (
     T_ALT,
     T_COURSE,
@@ -54,6 +60,12 @@ KNOT = 0.514444
 #: MIL-F-8785C wind speed at 20 ft (m/s) per turbulence severity
 TURBULENCE_W20 = {"none": 0.0, "light": 15 * KNOT, "moderate": 30 * KNOT, "severe": 45 * KNOT}
 
+
+#: where a plant starts: airborne at trim, or at rest on the ground at home
+START_CHOICES = ("air", "ground")
+#: below these speeds (m/s, rad/s) a plant touching the ground has come to rest
+REST_SPEED_MPS = 0.05
+REST_RATE_RADPS = 0.05
 
 #: decimals of a degree a home is given to (1e-9 deg: 0.1 mm), so a home that went through a plan
 #: file or a planner's local frame and back is the same number the sim starts from
@@ -100,7 +112,9 @@ class PlantConfig:
     none/light/moderate/severe (MIL-F-8785C low altitude); disturbance none/paper; spread: half-width of
     the uniform relative draw of initial airspeed, mass and inertia (0.1 = the paper's +-10 %); home
     (lat deg, lon deg, ground altitude m AMSL); heading rad from north; airspeed m/s; altitude m above home;
-    turn_radius m: start in a steady coordinated turn of that radius (+ right; inf = straight and level).
+    turn_radius m: start in a steady coordinated turn of that radius (+ right; inf = straight and level);
+    start: "air" (airborne at trim, as above) or "ground" (at rest on the belly at home); ground and
+    launcher: the belly contact and the catapult (sim/ground.py).
     """
 
     seed: int = 1
@@ -113,6 +127,9 @@ class PlantConfig:
     airspeed: float = 13.5
     altitude: float = 100.0
     turn_radius: float = math.inf
+    start: str = "air"
+    ground: GroundModel = field(default_factory=GroundModel)
+    launcher: Launcher = field(default_factory=Launcher)
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad setting."""
@@ -137,6 +154,8 @@ class PlantConfig:
             raise ValueError(f"airspeed must be within 1..100 m/s, got {self.airspeed!r}")
         if not (1.0 <= self.altitude <= 3000.0):
             raise ValueError(f"altitude must be within 1..3000 m above home, got {self.altitude!r}")
+        if self.start not in START_CHOICES:
+            raise ValueError(f"start must be one of {', '.join(START_CHOICES)}, got {self.start!r}")
         if math.isnan(self.turn_radius) or abs(self.turn_radius) < 5.0:
             raise ValueError(
                 f"turn_radius must be at least 5 m in magnitude (inf = straight), got {self.turn_radius!r}"
@@ -218,6 +237,40 @@ _FAR_M = 1.0e6
 _CONTACT_BAND_M = 2.0
 
 
+@dataclass(frozen=True)
+class Touchdown:
+    """A landing's first contact: HIL time (s), sink rate and ground speed (m/s), pitch and roll (rad)
+    in the last state before it, and where (m north, east of home)."""
+
+    time_s: float
+    sink_mps: float
+    ground_speed_mps: float
+    pitch_rad: float
+    roll_rad: float
+    north_m: float
+    east_m: float
+
+    def describe(self) -> str:
+        return (
+            f"touchdown at t={self.time_s:.2f} s, {self.north_m:.1f} m N, {self.east_m:.1f} m E of home: "
+            f"sinking {self.sink_mps:.2f} m/s, {self.ground_speed_mps:.1f} m/s over the ground, "
+            f"pitch {math.degrees(self.pitch_rad):.1f} deg, roll {math.degrees(self.roll_rad):.1f} deg"
+        )
+
+
+@dataclass
+class _Stroke:
+    """The launcher's stroke in progress: rail start (NED m), heading and held pitch (rad), the speed
+    at the end (m/s), its length and the steps done (0.01 s each)."""
+
+    start: tuple[float, float, float]
+    heading_rad: float
+    pitch_rad: float
+    speed_mps: float
+    steps: int
+    done: int = 0
+
+
 @dataclass
 class _Streams:
     spread: np.random.Generator
@@ -265,6 +318,18 @@ class Plant:
         x[3:6] += dyn.ned_to_body(x[6], x[7], x[8], x[9], *self._wind)
         self._x = x
         self._surf = np.array([tr.elevon_right, tr.elevon_left, tr.throttle])
+        self._gnd = cfg.ground.vector(self.airframe)
+        self._contact = np.zeros(N_CONTACT)
+        self._resting = False
+        self._stroke: _Stroke | None = None
+        self._stall_mps: float | None = None
+        #: launches fired so far
+        self.launches = 0
+        #: every landing's touchdown, in order
+        self.touchdowns: list[Touchdown] = []
+        if cfg.start == "ground":
+            self._put_at_rest(cfg.heading_rad)
+            self._surf[:] = 0.0
         self._cmd = self._surf.copy()
         self._w20 = TURBULENCE_W20[cfg.turbulence]
         self._gust_state = np.zeros(dyn.N_GUST_STATE)
@@ -297,17 +362,39 @@ class Plant:
         return self._x.copy()
 
     @property
+    def on_ground(self) -> bool:
+        """A belly point touches the ground (or the aircraft rests on it)."""
+        return self._resting or self._contact[0] != 0.0
+
+    @property
+    def resting(self) -> bool:
+        """At rest on the ground, the state held exactly."""
+        return self._resting
+
+    @property
+    def launching(self) -> bool:
+        """On the launcher's rail."""
+        return self._stroke is not None
+
+    @property
     def steps(self) -> int:
         """Physics steps taken so far (time = steps x 0.01 s)."""
         return self._steps
 
     def step(
-        self, elevon_right_rad: float, elevon_left_rad: float, throttle: float, duration: float = 0.05
+        self,
+        elevon_right_rad: float,
+        elevon_left_rad: float,
+        throttle: float,
+        duration: float = 0.05,
+        armed: bool = False,
     ) -> Truth:
         """Hold these commands for ``duration`` seconds (a whole number of 0.01 s steps) and advance.
 
         Commands are clipped (each surface to +-limit, throttle 0..1) and the surfaces slew at the rate
-        limit. Raises ValueError on a non-finite command or a duration that is not k x 0.01 s, k >= 1.
+        limit. ``armed``: the autopilot says it is armed; resting on the ground, armed, with throttle at
+        or above the launcher's ``arm_throttle``, the launcher fires (sim/ground.py). Raises ValueError
+        on a non-finite command or a duration that is not k x 0.01 s, k >= 1.
         """
         cmd = (float(elevon_right_rad), float(elevon_left_rad), float(throttle))
         if not all(math.isfinite(c) for c in cmd):
@@ -316,6 +403,8 @@ class Plant:
         if n < 1 or abs(n * DT - duration) > 1e-9:
             raise ValueError(f"duration must be a positive multiple of {DT} s, got {duration!r}")
         self._cmd[:] = cmd
+        if self._resting and armed and not self._crashed and cmd[2] >= self.config.launcher.arm_throttle:
+            self._fire_launcher()
         gps_before = self._steps // 10
         if self.config.disturbance == "paper":
             remaining = n
@@ -364,6 +453,7 @@ class Plant:
         x[3:6] = 0.0
         x[10:13] = 0.0
         self._gust[:] = 0.0
+        self._stroke = None
         self._update_aux()
 
     def _alt_amsl(self) -> float:
@@ -373,8 +463,19 @@ class Plant:
         if self._crashed:
             self._steps += n
             return
+        while self._stroke is not None and n > 0:
+            self._stroke_step()
+            n -= 1
+        if n == 0:
+            return
+        if self._resting:
+            if not self._rest_broken():
+                self._slew_surfaces(n)
+                self._steps += n
+                return
+            self._resting = False
         noise = self._rng.turbulence.standard_normal((n, 3)) if self._w20 > 0 else self._no_noise
-        done = dyn.integrate(
+        done = dyn.integrate_ground(
             self._x,
             self._surf,
             self._cmd,
@@ -388,6 +489,8 @@ class Plant:
             n,
             DT,
             self._aux,
+            self._gnd,
+            self._contact,
         )
         if done < n:
             # ground contact (or a numerically broken state) in step done + 1: record the last good
@@ -398,11 +501,107 @@ class Plant:
             # the last good state is within one step of where the next one failed: near the ground
             # it was contact, higher up the state stopped being finite
             near_ground = -self._x[2] < _CONTACT_BAND_M
-            self._record_crash(contact, "ground contact" if near_ground else "state no longer finite")
+            cause = CAUSES.get(int(self._contact[1]), "ground contact")
+            self._record_crash(contact, cause if near_ground else "state no longer finite")
             self._ground()
             self._steps += n - done - 1
         else:
             self._steps += n
+            self._settle()
+        if self._contact[2]:
+            c, x = self._contact, self._x
+            self.touchdowns.append(
+                Touchdown(self._steps / 100.0, c[3], c[4], c[5], c[6], float(x[0]), float(x[1]))
+            )
+            c[2] = 0.0
+
+    # ---- the ground and the launcher ----------------------------------------------------------
+    def _put_at_rest(self, heading_rad: float) -> None:
+        """Rest level on the belly at home, on ``heading_rad``."""
+        x = self._x
+        psi = heading_rad
+        x[0], x[1] = 0.0, 0.0
+        x[2] = -self.config.ground.rest_height_m(self.airframe)
+        x[3:6] = 0.0
+        x[10:13] = 0.0
+        dyn.euler_to_quat(0.0, 0.0, psi, x[6:10])
+        self._contact[0] = 1.0
+        self._resting = True
+
+    def _settle(self) -> None:
+        """Touching the ground and (nearly) still: come to rest, the state held from now on."""
+        x = self._x
+        if self._contact[0] == 0.0:
+            return
+        speed = math.sqrt(float(np.dot(x[3:6], x[3:6])))
+        rate = math.sqrt(float(np.dot(x[10:13], x[10:13])))
+        if speed < REST_SPEED_MPS and rate < REST_RATE_RADPS:
+            x[3:6] = 0.0
+            x[10:13] = 0.0
+            self._resting = True
+            self._update_aux()
+
+    def _rest_broken(self) -> bool:
+        """The forces on the resting aircraft (air, thrust, weight) lift it or overcome static friction."""
+        x, fm = self._x, np.empty(6)
+        aux = np.empty(dyn.N_AUX)
+        de = 0.5 * (self._cmd[0] + self._cmd[1])
+        da = 0.5 * (self._cmd[0] - self._cmd[1])
+        w = self._wind
+        thr = min(max(self._cmd[2], 0.0), 1.0)
+        dyn.forces(x, de, da, thr, self._prm, self._alt_ref, w[0], w[1], w[2], 0.0, 0.0, 0.0, fm, aux)
+        fn, fe, fd = dyn.body_to_ned(x[6], x[7], x[8], x[9], fm[0], fm[1], fm[2])
+        return fd <= 0.0 or math.hypot(fn, fe) > self.config.ground.friction * fd
+
+    def _slew_surfaces(self, n: int) -> None:
+        lim = self.airframe.surface_limit_rad
+        slew = self.airframe.surface_rate_radps * DT * n
+        for i in (0, 1):
+            want = min(max(self._cmd[i], -lim), lim)
+            self._surf[i] += min(max(want - self._surf[i], -slew), slew)
+        self._surf[2] = min(max(self._cmd[2], 0.0), 1.0)
+
+    def _fire_launcher(self) -> None:
+        """Start the catapult's stroke from where the aircraft rests, on its heading."""
+        cfg, x = self.config, self._x
+        if self._stall_mps is None:
+            self._stall_mps = stall_speed(self.nominal, self._alt_amsl())
+        speed = cfg.launcher.speed_factor * self._stall_mps
+        incidence = trim(self.nominal, airspeed=speed, altitude=self._alt_amsl()).alpha
+        _, _, psi = dyn.quat_to_euler(x[6], x[7], x[8], x[9])
+        self._resting = False
+        self._contact[0] = 0.0
+        self._stroke = _Stroke(
+            start=(float(x[0]), float(x[1]), float(x[2])),
+            heading_rad=psi,
+            pitch_rad=cfg.launcher.rail_rad + incidence,
+            speed_mps=speed,
+            steps=max(1, round(cfg.launcher.stroke_s / DT)),
+        )
+        self.launches += 1
+
+    def _stroke_step(self) -> None:
+        """One 0.01 s step on the rail: uniform acceleration along it, the attitude held."""
+        st, x = self._stroke, self._x
+        rail = self.config.launcher.rail_rad
+        st.done += 1
+        t = st.done * DT
+        accel = st.speed_mps / (st.steps * DT)
+        along, speed = 0.5 * accel * t * t, accel * t
+        dn, de, dd = (
+            math.cos(rail) * math.cos(st.heading_rad),
+            math.cos(rail) * math.sin(st.heading_rad),
+            -math.sin(rail),
+        )
+        x[0], x[1], x[2] = st.start[0] + along * dn, st.start[1] + along * de, st.start[2] + along * dd
+        dyn.euler_to_quat(0.0, st.pitch_rad, st.heading_rad, x[6:10])
+        x[3:6] = dyn.ned_to_body(x[6], x[7], x[8], x[9], speed * dn, speed * de, speed * dd)
+        x[10:13] = 0.0
+        self._slew_surfaces(1)
+        self._steps += 1
+        if st.done >= st.steps:
+            self._stroke = None  # let go: free flight from here
+        self._update_aux()
 
     def _update_aux(self) -> None:
         fm = np.empty(6)
@@ -425,6 +624,7 @@ class Plant:
             fm,
             self._aux,
         )
+        dyn.contact_forces(self._x, self._gnd, self._prm[P_MASS], fm, self._aux)
 
     def _apply_disturbance(self) -> None:
         x = self._x

@@ -66,6 +66,9 @@ class Setpoint:
         the heading PID's output.
     roll_limit_rad: the largest roll the course loop may ask (the guidance law's bank limit); the
         controller's own roll limit applies as well.
+    pitch_rad: a pitch to hold instead of the altitude loop's (the take-off's climb-out, the landing
+        flare), None: fly ``altitude_m``. The PID honours it; a controller without a pitch loop flies
+        ``altitude_m``, which the navigator keeps consistent with it.
     """
 
     airspeed_mps: float
@@ -73,6 +76,7 @@ class Setpoint:
     course_rad: float
     roll_feedforward_rad: float = 0.0
     roll_limit_rad: float = math.pi / 2.0
+    pitch_rad: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,8 +104,11 @@ class AxisFigures:
     ``chisci``, whose z0 = x makes the one-step error the quantity its stage-wise tightening bounds);
     worst_tube_ratio: the largest max_j |x_j - z_j| / f_j seen. x_violations: ticks with the measured
     deviation outside X (|x_j| > x_max_j for some j). u_violations: ticks whose demanded input (before
-    the actuator clip) was outside U. fallbacks: ticks whose QP failed and the fallback law flew.
-    resets: ticks at which ``mayne``'s nominal state was reset to the measurement.
+    the actuator clip) was outside U. soft_ticks: ticks whose plan needed slack on its first step (the
+    hard QP, state and terminal constraints as hard, was infeasible; qp/problem.SLACK_TOL).
+    fallbacks: ticks whose QP solve failed and the shifted previous plan flew. resets: ticks at which
+    a nominal state was reset to the measurement (no variant resets since ``mayne`` chooses z0 in
+    the QP; kept so stored figures keep their layout).
     """
 
     ticks: int = 0
@@ -112,6 +119,12 @@ class AxisFigures:
     u_violations: int = 0
     fallbacks: int = 0
     resets: int = 0
+    soft_ticks: int = 0
+    #: x - z per state at the last compared tick (empty when that tick had no prediction) and the
+    #: bounds h_F(e_j) of the set the variant claims for it (empty for a controller without a tube);
+    #: physical deviation units, the axis's state order (figures.TubeErrorLog puts them on the tlog)
+    last_error: tuple[float, ...] = ()
+    bound: tuple[float, ...] = ()
 
     @property
     def containment(self) -> float | None:
@@ -123,9 +136,11 @@ class AxisFigures:
 class ControllerStatus:
     """Counters the autopilot reports in telemetry.
 
-    qp_solves: QPs attempted; qp_fallbacks: QPs that failed or were infeasible (the TRMPC then flies
-    its shifted previous plan); last_solve_s: duration of the last QP solve as reported by the solver (s).
-    axes: per-axis figures of an MPC ("lon", "lat"); empty for a controller without a tube.
+    qp_solves: QPs attempted; qp_fallbacks: QP solves that failed (the TRMPC then flies its shifted
+    previous plan; its QP has soft state constraints, so it is never infeasible); last_solve_s:
+    duration of the last QP solve as reported by the solver (s).
+    axes: per-axis figures ("lon", "lat"): an MPC's, or a PID's or LQR's X and U counts with no tube
+    measured (bounds.py); empty for a controller without an MPC design.
     """
 
     qp_solves: int = 0

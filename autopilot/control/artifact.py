@@ -99,13 +99,25 @@ class AxisDesign:
     ad, bd: discrete model (ts_s). x_max: symmetric state box half-widths of X. u_min, u_max: input box U
     (deviations). q, r: stage weights (physical units); p: DARE terminal weight; k_lqr: the LQR gain
     for (q, r) (u = k_lqr x); k_tube: the robust tube gain (u = v + k_tube (x - z)). w_max: box W
-    half-widths. mrpi_s, mrpi_alpha: Rakovic's s and alpha. f_support: h_F(e_j) of the mRPI outer
-    approximation F, per state. kf_support: h_KF(e_l) per input. z_max / z_min, v_min / v_max:
-    tightened boxes Z = X - F, V = U - KF. stage_f_support (N x n), stage_kf_support (N x m):
-    supports of F_i = sum_{l<i} A_K^l W for Chisci's stage-wise tightening. hf, hf_rhs: terminal set
-    {z : hf z <= hf_rhs} (maximal positively invariant set of A + B k_lqr in Z, V); hf_source[r] is the
-    row of [I; -I; k_lqr; -k_lqr] that terminal row r descends from, so the online controller can shift
-    the right-hand side to a steady-state target. horizon: N.
+    half-widths. mrpi_s, mrpi_alpha: Rakovic's s and alpha of the mRPI outer approximation (the
+    stage-wise supports below). z_max / z_min, v_min / v_max: tightened boxes Z = X - S, V = U - K S
+    (S the tube below).
+    stage_f_support (N+1 x n), stage_kf_support (N+1 x m): supports of F_i = sum_{l<i} A_K^l W for
+    Chisci's stage-wise tightening. horizon: N.
+
+    The tube S (Mayne, Seron & Rakovic 2005's x - z0 in S): f_rows e <= f_rhs, an RPI polytope of
+    e+ = A_K e + w, w in W (design/sets.py rpi_polytope); f_support = h_S(e_j), kf_support = h_{KS}(e_l).
+
+    Terminal sets, valid for every target [x_s; u_s] in Theta = {target_rows [x_s; u_s] <= target_rhs}
+    (design/terminal.py; Limon et al. 2008): {dz = z_N - x_s : hf dz + hf_target [x_s; u_s] <= hf_rhs},
+    the maximal positively invariant set of A + B k_lqr with z in Z, k_lqr dz + u_s in V; hf_source[r]
+    indexes the row of [I; -I; k_lqr; -k_lqr] that row r descends from. hf_chisci, hf_chisci_target,
+    hf_chisci_rhs: the same form for Chisci et al. 2001's robust terminal condition
+    A_t Z_f + A_K^N W subset of Z_f inside X - F_N, K_lqr Z_f + u_s in U - K F_N.
+
+    Artifacts of design version < 3 lack everything but hf, hf_rhs, hf_source (a set at the zero target
+    whose rows the controller shifted): hf_target is derived from hf_source on loading, the other
+    fields are None.
     """
 
     states: tuple[str, ...]
@@ -136,6 +148,14 @@ class AxisDesign:
     hf_rhs: np.ndarray
     hf_source: np.ndarray
     horizon: int = 15
+    hf_target: np.ndarray | None = None
+    target_rows: np.ndarray | None = None
+    target_rhs: np.ndarray | None = None
+    hf_chisci: np.ndarray | None = None
+    hf_chisci_target: np.ndarray | None = None
+    hf_chisci_rhs: np.ndarray | None = None
+    f_rows: np.ndarray | None = None
+    f_rhs: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -187,7 +207,9 @@ def _axis_from_json(data: dict) -> AxisDesign:
                 continue
             raise ArtifactError(f"artifact axis lacks field {f.name!r}")
         value = data[f.name]
-        if f.name in ("states", "inputs"):
+        if value is None:
+            kwargs[f.name] = None
+        elif f.name in ("states", "inputs"):
             kwargs[f.name] = tuple(value)
         elif f.name == "hf_source":
             kwargs[f.name] = np.asarray(value, dtype=int)
@@ -195,7 +217,16 @@ def _axis_from_json(data: dict) -> AxisDesign:
             kwargs[f.name] = np.asarray(value, dtype=float)
         else:
             kwargs[f.name] = value
+    if kwargs.get("hf_target") is None:
+        kwargs["hf_target"] = shift_rows(kwargs["hf_source"], len(kwargs["states"]), len(kwargs["inputs"]))
     return AxisDesign(**kwargs)
+
+
+def shift_rows(source: np.ndarray, n: int, m: int) -> np.ndarray:
+    """hf_target of a terminal set made at the zero target (design version < 3): a row descending
+    from row source[r] of [I; -I; K; -K] reads a target [x_s; u_s] as x_s, -x_s, u_s or -u_s."""
+    eye = np.eye(n + m)
+    return np.vstack([eye[:n], -eye[:n], eye[n:], -eye[n:]])[np.asarray(source, dtype=int)]
 
 
 def to_json(artifact: Artifact) -> str:

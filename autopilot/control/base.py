@@ -28,7 +28,7 @@ def _finite(*records) -> bool:
             if isinstance(v, tuple):
                 if not all(math.isfinite(x) for x in v):
                     return False
-            elif not math.isfinite(v):
+            elif v is not None and not math.isfinite(v):  # None: an optional reference not given
                 return False
     return True
 

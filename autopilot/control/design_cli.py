@@ -50,6 +50,19 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+#: targets sampled over Theta per axis by --check (seeded): enough to catch a set that does not hold
+CHECK_TARGETS = 6
+
+
+def _verify(art) -> dict:
+    """The shipped design's properties per axis (design/verify.py), on its own airframe's vertices."""
+    from autopilot.control.design.build import vertex_models
+    from autopilot.control.design.verify import verify_axis
+
+    models = vertex_models(art.airframe)
+    return {axis: verify_axis(getattr(art, axis), models[axis], CHECK_TARGETS) for axis in ("lon", "lat")}
+
+
 def main(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -69,6 +82,7 @@ def main(argv: list[str]) -> int:
     from autopilot.control.design.build import design
     from autopilot.control.design.check import first_difference
     from autopilot.control.design.sets import DesignError
+    from autopilot.control.design.verify import PROPERTIES
 
     try:
         art = design(args.airframe, args.weights, q_lat_phi)
@@ -96,8 +110,16 @@ def main(argv: list[str]) -> int:
             print(f"cropwing design: {exc}", file=sys.stderr)
             return 1
         bad = first_difference(art, shipped)
-        result["check"] = "ok" if bad is None else f"differs at {bad}"
-        status = 0 if bad is None else 1
+        properties = _verify(shipped)
+        result["properties"] = properties
+        failed = [f"{axis}.{p}" for axis in ("lon", "lat") for p in PROPERTIES if not properties[axis][p]]
+        if bad is not None:
+            result["check"] = f"differs at {bad}"
+        elif failed:
+            result["check"] = f"property fails: {', '.join(failed)}"
+        else:
+            result["check"] = "ok"
+        status = 0 if result["check"] == "ok" else 1
     else:
         save(art, target)
     if args.json:
@@ -107,15 +129,32 @@ def main(argv: list[str]) -> int:
             s = result[axis]
             print(
                 f"{axis}: max rho(A_j + B_j K) = {s['max_spectral_radius']:.4f}, mRPI s = {s['mrpi_s']}, "
-                f"alpha = {s['mrpi_alpha']:.2e}, terminal rows = {s['terminal_rows']}",
+                f"alpha = {s['mrpi_alpha']:.2e}",
                 file=sys.stderr,
             )
             print(
                 f"  tightening % of range: {s['tightening_state_pct']} {s['tightening_input_pct']}",
                 file=sys.stderr,
             )
+            print(
+                f"  tube S: {s['tube_rows']} rows (RPI polytope); terminal set: {s['terminal_rows']} rows, "
+                f"k* = {s['terminal_k_star']} (every target in Theta); chisci's: {s['chisci_terminal_rows']} "
+                f"rows, k* = {s['chisci_terminal_k_star']}",
+                file=sys.stderr,
+            )
             spread = ", ".join(f"{k} +-{v:.2g} %" for k, v in s["certified_spread_pct"].items())
             print(f"  spread the tube certifies (W covers the model error): {spread}", file=sys.stderr)
+            if "properties" in result:
+                props = result["properties"][axis]
+                counts = props["terminal_targets"]
+                print(
+                    "  properties: "
+                    + ", ".join(f"{p} {'ok' if props[p] else 'FAILS'}" for p in PROPERTIES)
+                    + f"; sampled targets held by the terminal set {counts['new']}/{counts['targets']}, "
+                    f"by the zero-target shifted set of version 2 {counts['old']}/{counts['targets']}, "
+                    f"by chisci's {counts['chisci']}/{counts['chisci_targets']} where it is not empty",
+                    file=sys.stderr,
+                )
         print(
             f"{'checked' if args.check else 'wrote'} {target} ({result.get('check', 'written')}) in "
             f"{result['seconds']:.2f} s",

@@ -5,9 +5,17 @@ Two standard MAVLink carriers, both readable from a tlog:
   ``TUBE_LON`` / ``TUBE_LAT`` (tube containment, fraction of measured MPC ticks, -1 if none measured),
   ``TUBE_NLON`` / ``TUBE_NLAT`` (MPC ticks measured, so runs can be pooled),
   ``TUBE_WLON`` / ``TUBE_WLAT`` (worst |x - z| / f ratio), ``XVIOL_LON`` / ``XVIOL_LAT``,
-  ``UVIOL_LON`` / ``UVIOL_LAT`` (ticks outside X, U), ``QP_FALLBK`` (QP fallbacks), ``QP_SOLVES``;
-- one STATUSTEXT line (<= 50 characters) with the same figures for a person.
-A controller without a tube (PID, LQR) has no per-axis figures and sends only the QP counters.
+  ``UVIOL_LON`` / ``UVIOL_LAT`` (ticks outside X, U), ``FALLB_LON`` / ``FALLB_LAT`` (QP fallbacks per
+  axis), ``SOFT_LON`` / ``SOFT_LAT`` (ticks whose plan needed slack), ``QP_FALLBK`` (QP fallbacks),
+  ``QP_SOLVES``;
+- one STATUSTEXT line (<= 50 characters) with the same figures for a person;
+- DEBUG_FLOAT_ARRAY ``XZ_LON`` / ``XZ_LAT`` on the onboard log only, at every compared MPC tick
+  (:class:`TubeErrorLog`): array_id n (the axis's state count), data = x - z per state (n floats)
+  then the bounds h_F(e_j) the variant claims (n floats), physical deviation units -- the samples of
+  the per-state plot of x - z against the tube that robust-MPC papers show.
+A controller without a tube (PID, LQR) sends the same per-axis X and U counts (autopilot/control/
+bounds.py) with its tube unmeasured (``TUBE_<AXIS>`` -1, ``TUBE_N<AXIS>`` 0); one without an MPC
+design (a PID-only artifact) sends only the QP counters.
 """
 
 from __future__ import annotations
@@ -32,6 +40,8 @@ def named_values(status: ControllerStatus) -> list[tuple[str, float]]:
             (f"TUBE_W{tag}", fig.worst_tube_ratio),
             (f"XVIOL_{tag}", float(fig.x_violations)),
             (f"UVIOL_{tag}", float(fig.u_violations)),
+            (f"FALLB_{tag}", float(fig.fallbacks)),
+            (f"SOFT_{tag}", float(fig.soft_ticks)),
         ]
     out += [("QP_FALLBK", float(status.qp_fallbacks)), ("QP_SOLVES", float(status.qp_solves))]
     return out
@@ -52,3 +62,30 @@ def status_text(status: ControllerStatus) -> str:
         f"fb {status.qp_fallbacks}"
     )
     return text[:TEXT_LIMIT]
+
+
+#: DEBUG_FLOAT_ARRAY name prefix of the per-tick x - z samples (``XZ_LON``, ``XZ_LAT``)
+ERROR_PREFIX = "XZ_"
+#: DEBUG_FLOAT_ARRAY's data field
+ARRAY_LIMIT = 58
+
+
+class TubeErrorLog:
+    """The x - z samples not yet logged: at most one per axis and compared MPC tick (pure)."""
+
+    def __init__(self) -> None:
+        self._seen: dict[str, tuple[int, int]] = {}
+
+    def samples(self, status: ControllerStatus) -> list[tuple[str, int, list[float]]]:
+        """(name, array_id, data) for every axis compared since the last call: data = x - z then
+        the bounds, zero-padded to DEBUG_FLOAT_ARRAY's 58 floats; array_id = the state count."""
+        out = []
+        for axis, fig in status.axes.items():
+            key = (id(fig), fig.tube_ticks)
+            if not fig.last_error or self._seen.get(axis) == key:
+                continue
+            self._seen[axis] = key
+            n = len(fig.last_error)
+            data = [*fig.last_error, *fig.bound]
+            out.append((f"{ERROR_PREFIX}{axis.upper()}", n, data + [0.0] * (ARRAY_LIMIT - len(data))))
+        return out

@@ -22,9 +22,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.api import VehicleState
+from autopilot.control.api import ActuatorCommand, Setpoint, VehicleState
 from autopilot.control.artifact import Artifact
 from autopilot.control.base import BaseController
+from autopilot.control.bounds import BoxCounter
 
 
 @dataclass(slots=True)
@@ -72,27 +73,41 @@ class PidController(BaseController):
         self._speed = SaturatingPI(g.kp_speed, g.ki_speed, lim.throttle_min, lim.throttle_max)
         #: +1 / -1 when the last elevator command sat at its upper / lower limit (rad sign), else 0
         self._elevator_sat = 0
+        #: the setpoint's pitch_rad at this tick (None: the altitude PI gives the pitch reference)
+        self._pitch_hold: float | None = None
+        #: X and U violations at the MPC's rate, the figures the TRMPC reports (bounds.py)
+        self.bounds = BoxCounter(artifact)
+        self.status.axes = self.bounds.figures
+
+    def step(self, state: VehicleState, setpoint: Setpoint) -> ActuatorCommand:
+        self._pitch_hold = setpoint.pitch_rad
+        return super().step(state, setpoint)
 
     def _reset_inner(self) -> None:
         self._alt.integral = 0.0
         self._speed.integral = 0.0
         self._elevator_sat = 0
+        self.bounds.reset()
+        self.status.axes = self.bounds.figures
 
     def _inner(
         self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
     ) -> tuple[float, float, float]:
         g, trim, lim = self.gains, self.artifact.trim, self.artifact.limits
         # The steady turn's aileron scales with sin(phi) (gravity's side component), not with phi.
-        aileron = (
+        aileron_demand = (
             g.aileron_per_roll * math.sin(roll_ref)
             + g.kp_roll * (roll_ref - state.roll_rad)
             - g.kd_roll * state.p_radps
         )
-        aileron = min(max(aileron, -lim.aileron_max_rad), lim.aileron_max_rad)
+        aileron = min(max(aileron_demand, -lim.aileron_max_rad), lim.aileron_max_rad)
         # the elevator moves with the pitch reference by the sign of kp_pitch: a saturated elevator
         # blocks the altitude PI in the direction of (saturation sign) x sign(kp_pitch)
         blocked = self._elevator_sat * (1 if g.kp_pitch > 0 else -1)
-        pitch_ref = self._alt.step(altitude_ref - state.altitude_m, dt, trim.theta_rad, blocked)
+        if self._pitch_hold is not None:  # the setpoint's pitch (climb-out, flare) wins over altitude
+            pitch_ref = self._pitch_hold
+        else:
+            pitch_ref = self._alt.step(altitude_ref - state.altitude_m, dt, trim.theta_rad, blocked)
         unclipped = (
             trim.elevator_rad + g.kp_pitch * (pitch_ref - state.pitch_rad) - g.kd_pitch * state.q_radps
         )
@@ -100,4 +115,5 @@ class PidController(BaseController):
         elevator = min(max(unclipped, lo), hi)
         self._elevator_sat = 1 if unclipped > hi else -1 if unclipped < lo else 0
         throttle = self._speed.step(airspeed_ref - state.airspeed_mps, dt, trim.throttle)
+        self.bounds.observe(state, throttle, unclipped, aileron_demand)
         return throttle, elevator, aileron

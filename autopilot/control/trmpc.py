@@ -2,27 +2,35 @@
 board tick.
 
 Variants (:class:`TubeVariant`; the registered ones are in registry.py):
-- ``mayne``: a nominal state z runs on its own (z+ = A z + B v0*); the QP starts from z; the
-  applied input is u = v0* + K (x - z). This is the fixed-nominal scheme (Rawlings, Mayne & Diehl
-  3.5), not yet Mayne, Seron & Rakovic 2005 with z0 a decision variable. While x - z stays in F its
-  guarantees hold; when it leaves (parametric error the additive W does not cover), z is reset to x
-  and the reset is counted.
-- ``chisci``: z0 = x with stage-wise tightening Z_i = X - F_i, V_i = U - K F_i (Chisci et al. 2001);
-  the terminal set is not yet the robust one (A_K Z_f + A_K^N W in Z_f).
+- ``mayne``: Mayne, Seron & Rakovic 2005. The initial nominal state z0 is a decision variable of
+  the QP with x - z0 in F (outer-bounded by its box hull ``f_support``, the design's H-representation
+  ``f_rows``, ``f_rhs`` of an RPI outer set when the artifact has one, and |K (x - z0)| <= h_KF, so
+  the ancillary law stays in the margin U - V left for it); the cost is on the
+  nominal trajectory from z0, and the applied input is u = v0* + K (x - z0*). z0 = x always meets
+  x - z0 in F, so that constraint is hard and nothing is ever reset.
+- ``chisci``: z0 = x with stage-wise tightening Z_i = X - F_i, V_i = U - K F_i (Chisci et al. 2001)
+  and the design's robust terminal set (A_t Z_f + A_K^N W in Z_f, for every admissible target).
 - ``paper``: the paper's Algorithm 1 as written, flaw included: z0 = x with the constant
   tightening Z, V, so K (x - z) vanishes and nothing guarantees recursive feasibility.
-A failed QP is counted (``status.qp_fallbacks``) and flies the LQR law about the target on the
-measured state, clipped to U; the nominal restarts from the measurement. The altitude error
-the QP sees is clipped to the window from which it is feasible at trim (a rate limit on altitude
+
+Every variant's state and terminal constraints are soft with an exact penalty (qp/problem.py): the
+QP is feasible from any measured state and, whenever the hard QP is feasible, returns its solution
+with zero slack. Inputs stay hard (U is physical). A tick whose plan needs slack on its first step
+(the hard QP was infeasible) is counted (``soft_ticks``). A QP that still fails (a solver failure)
+is counted (``status.qp_fallbacks``) and flies the shifted previous plan with the tube law,
+u = v_j + K (x - z_j), clipped to U, and after the plan's last stage the terminal law on the
+plan's nominal: a fallback moves no further than the plan it continues. The altitude error the QP
+sees is clipped to the window from which the hard QP is feasible at trim (a rate limit on altitude
 steps: the anchor follows the aircraft).
 
 Every variant measures the same figures at every MPC tick (``status.axes``, api.AxisFigures): x - z
 against the error set it claims (z the nominal prediction made at the previous tick), X and U
-violations and fallbacks. Nothing is counted as contained without being compared.
+violations, soft ticks and fallbacks. Nothing is counted as contained without being compared.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,22 +38,26 @@ import numpy as np
 from autopilot.control.api import AxisFigures, VehicleState
 from autopilot.control.artifact import Artifact, AxisDesign, mpc_axes
 from autopilot.control.base import BaseController, RateGate
-from autopilot.control.qp.problem import MpcProblem, QpBackend, QpData
+from autopilot.control.qp.problem import SLACK_TOL, MpcProblem, QpBackend, QpData
 from autopilot.control.tracking import Tracking
 
 #: index of h~ in the longitudinal state
 H_INDEX = 4
 #: fraction of the QP's feasible altitude window used as the clip of h~
 ALTITUDE_WINDOW_FRACTION = 0.7
+#: an input this far (rad, throttle fraction) past U counts as on it: mayne's plan may put v0 on
+#: V's bound and K (x - z0) on its margin h_KF, whose sum is U's bound up to rounding
+U_ROUNDING = 1e-9
 
 
 @dataclass(frozen=True)
 class TubeVariant:
     """How the nominal state and the tightening are chosen.
 
-    own_nominal: the QP starts from a nominal state z that runs on its own and the ancillary law
-    K (x - z) is added (Mayne); else z0 = x. stagewise_tightening: stage bounds Z_i = X - F_i,
-    V_i = U - K F_i (Chisci); else the constant Z = X - F, V = U - K F.
+    own_nominal: the initial nominal state z0 is a decision of the QP with x - z0 in F and the
+    ancillary law K (x - z0) is added (Mayne, Seron & Rakovic 2005); else z0 = x.
+    stagewise_tightening: stage bounds Z_i = X - F_i, V_i = U - K F_i (Chisci); else the constant
+    Z = X - F, V = U - K F.
     """
 
     own_nominal: bool
@@ -55,6 +67,20 @@ class TubeVariant:
 MAYNE = TubeVariant(own_nominal=True, stagewise_tightening=False)
 CHISCI = TubeVariant(own_nominal=False, stagewise_tightening=True)
 PAPER = TubeVariant(own_nominal=False, stagewise_tightening=False)
+
+
+def tube_rows(axis: AxisDesign) -> tuple[np.ndarray, np.ndarray]:
+    """(D, h) of an outer set {e : D e <= h} of the tube F (physical units) beyond its box hull: the
+    design's H-representation ``f_rows``, ``f_rhs`` of an RPI outer set when the artifact has one,
+    and always |K_tube e| <= h_KF (``kf_support``), so the ancillary law K (x - z0) stays in the
+    input margin U - V the tightening left for it (the box hull alone would let it out)."""
+    k = np.asarray(axis.k_tube, float)
+    rows, rhs = [k, -k], [axis.kf_support, axis.kf_support]
+    f_rows, f_rhs = getattr(axis, "f_rows", None), getattr(axis, "f_rhs", None)
+    if f_rows is not None and f_rhs is not None:
+        rows.insert(0, np.asarray(f_rows, float))
+        rhs.insert(0, np.asarray(f_rhs, float))
+    return np.vstack(rows), np.concatenate(rhs)
 
 
 class AxisMpc:
@@ -67,8 +93,26 @@ class AxisMpc:
         dxm, dxi, dum = np.diag(self.dx), np.diag(1 / self.dx), np.diag(self.du)
         a_s, b_s = dxi @ axis.ad @ dxm, dxi @ axis.bd @ dum
         q_s, r_s, p_s = dxm @ axis.q @ dxm, dum @ axis.r @ dum, dxm @ axis.p @ dxm
-        self.hf_s = axis.hf @ dxm
-        self.prob = MpcProblem(a_s, b_s, q_s, r_s, p_s, self.hf_s, axis.horizon)
+        # chisci's robust terminal set (A_t Z_f + A_K^N W in Z_f) where the design has one; every set
+        # holds for all targets in the design's Theta: hf dz + hf_target [xs; us] <= hf_rhs
+        if variant.stagewise_tightening and axis.hf_chisci is not None:
+            hf, self._hf_target, self._hf_rhs = axis.hf_chisci, axis.hf_chisci_target, axis.hf_chisci_rhs
+        else:
+            hf, self._hf_target, self._hf_rhs = axis.hf, axis.hf_target, axis.hf_rhs
+        self.hf_s = hf @ dxm
+        rows = tube_rows(axis) if variant.own_nominal else None
+        self.prob = MpcProblem(
+            a_s,
+            b_s,
+            q_s,
+            r_s,
+            p_s,
+            self.hf_s,
+            axis.horizon,
+            free_initial=variant.own_nominal,
+            tube_box=axis.f_support / self.dx,
+            tube_rows=None if rows is None else (rows[0] @ dxm, rows[1]),
+        )
         self.backend = backend(self.prob)
         big_n = axis.horizon
         if variant.stagewise_tightening:
@@ -80,9 +124,6 @@ class AxisMpc:
             v_hi, v_lo = np.tile(axis.v_max, (big_n, 1)), np.tile(axis.v_min, (big_n, 1))
         self.z_lo, self.z_hi = z_lo / self.dx, z_hi / self.dx
         self.v_lo, self.v_hi = v_lo / self.du, v_hi / self.du
-        # Terminal rows descend from [I; -I; K; -K] (Gilbert-Tan); a target (xs, us) shifts each rhs by
-        # the source row evaluated at the target.
-        self._src = axis.hf_source
         # The error set the variant claims for x - z at the next tick: chisci plans from z0 = x, so its
         # one-step error is w in F_1 = W; the others claim the mRPI F.
         self.tube = axis.stage_f_support[1] if variant.stagewise_tightening else axis.f_support
@@ -92,33 +133,41 @@ class AxisMpc:
         self.reset()
 
     def reset(self) -> None:
-        self.z: np.ndarray | None = None
+        #: the nominal state predicted for the next tick (physical deviation), None if none is claimed
         self.z_pred: np.ndarray | None = None
-        #: the last solved plan (scaled dv, all stages), its input target and the next stage to fly
-        self.figures = AxisFigures()
+        #: the last solved plan (QpData, solution y, target xs, us) and the stage the next tick flies
+        self._plan: tuple[QpData, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._plan_z: np.ndarray | None = None
+        self._plan_v: np.ndarray | None = None
+        self._plan_stage = 0
+        self._plan_h_shift = 0.0
+        self.figures = AxisFigures(bound=tuple(self._tube))
+
+    def _data(self, x: np.ndarray, xs: np.ndarray, us: np.ndarray) -> QpData:
+        return QpData(
+            dz0=(x - xs) / self.dx,
+            xs=xs / self.dx,
+            us=us / self.du,
+            z_lo=self.z_lo,
+            z_hi=self.z_hi,
+            v_lo=self.v_lo,
+            v_hi=self.v_hi,
+            hf_rhs=self.terminal_rhs(xs, us),
+        )
 
     def feasible_offset(self, index: int, limit: float, tol: float = 1e-3) -> float:
-        """The largest |offset| <= limit (physical units) of state ``index`` from which the QP at the
-        zero target is feasible for both signs (bisection, with a solver of its own so the flight
-        solver's warm start is untouched)."""
+        """The largest |offset| <= limit (physical units) of state ``index`` from which the hard QP
+        at the zero target is feasible for both signs: the soft QP needs no slack (bisection, with a
+        solver of its own so the flight solver's warm start is untouched)."""
         probe = type(self.backend)(self.prob)
         zero_x, zero_u = np.zeros(self.prob.n), np.zeros(self.prob.m)
 
         def feasible(offset: float) -> bool:
             for sign in (1.0, -1.0):
-                dz0 = np.zeros(self.prob.n)
-                dz0[index] = sign * offset / self.dx[index]
-                data = QpData(
-                    dz0,
-                    zero_x,
-                    zero_u,
-                    self.z_lo,
-                    self.z_hi,
-                    self.v_lo,
-                    self.v_hi,
-                    self.terminal_rhs(zero_x, zero_u),
-                )
-                if probe.solve(data).dv0 is None:
+                x = np.zeros(self.prob.n)
+                x[index] = sign * offset
+                res = probe.solve(self._data(x, zero_x, zero_u))
+                if res.dv is None or self.prob.max_slack(res.dv) > SLACK_TOL:
                     return False
             return True
 
@@ -131,75 +180,96 @@ class AxisMpc:
         return lo
 
     def terminal_rhs(self, xs: np.ndarray, us: np.ndarray) -> np.ndarray:
-        """Right-hand side of the terminal set shifted to the target (xs, us) (physical deviations)."""
-        # Source rows I, -I, K, -K act on z and K z; at the target they equal xs, -xs, us, -us.
-        shift = np.concatenate([xs, -xs, us, -us])
-        return self.axis.hf_rhs - shift[self._src]
+        """Right-hand side of the terminal set's slice at the target (xs, us) (physical deviations):
+        hf_rhs - hf_target [xs; us], for the rows acting on dz = z_N - xs (physical units, so the same
+        on the scaled dz with ``hf_s``). Valid for targets in the design's Theta (target_rows)."""
+        return self._hf_rhs - self._hf_target @ np.concatenate([xs, us])
 
-    def control(self, x: np.ndarray, xs: np.ndarray, us: np.ndarray) -> tuple[np.ndarray, bool, float]:
-        """(u, solved, solve_s): the input deviation for measured deviation x and target (xs, us)."""
+    def control(
+        self, x: np.ndarray, xs: np.ndarray, us: np.ndarray, d: np.ndarray | None = None
+    ) -> tuple[np.ndarray, bool, float]:
+        """(u, solved, solve_s): the input deviation for measured deviation x and target (xs, us);
+        d: the constant disturbance estimate (tracking.py), added to the nominal prediction."""
         ax, fig = self.axis, self.figures
         fig.ticks += 1
         # element-wise checks on Python floats: numpy's per-call overhead dominates at n = 4..5
         xl = x.tolist()
         fig.x_violations += any(abs(a) > b for a, b in zip(xl, self._x_max, strict=True))
-        outside = self.z_pred is None
         if self.z_pred is not None:
             zl = self.z_pred.tolist()
             ratio = max(abs(a - b) / f for a, b, f in zip(xl, zl, self._tube, strict=True))
-            outside = ratio > 1.0 + 1e-9
             fig.tube_ticks += 1
-            fig.contained += not outside
+            fig.contained += ratio <= 1.0 + 1e-9
             fig.worst_tube_ratio = max(fig.worst_tube_ratio, ratio)
-        if self.variant.own_nominal:
-            # mayne's tube is F, the set it checks: outside it the nominal restarts at the measurement
-            if outside:
-                fig.resets += self.z_pred is not None
-                self.z = x.copy()
-            z0 = self.z
+            fig.last_error = tuple(a - b for a, b in zip(xl, zl, strict=True))
         else:
-            z0 = x
-        data = QpData(
-            dz0=(z0 - xs) / self.dx,
-            xs=xs / self.dx,
-            us=us / self.du,
-            z_lo=self.z_lo,
-            z_hi=self.z_hi,
-            v_lo=self.v_lo,
-            v_hi=self.v_hi,
-            hf_rhs=self.terminal_rhs(xs, us),
-        )
+            fig.last_error = ()
+        if not all(map(math.isfinite, xl + xs.tolist() + us.tolist())):
+            return self._fallback(x, 0.0)
+        data = self._data(x, xs, us)
         res = self.backend.solve(data)
         if res.dv0 is None:
-            fig.fallbacks += 1
-            # The LQR law about the target on the measured state, and the nominal restarts from the
-            # measurement (no containment is claimed for the next tick). The shifted previous plan
-            # was tried here and diverged under a board delay: its nominal drifts from the state.
-            u = us + ax.k_lqr @ (x - xs)
-            self.z_pred = None
-            if self.variant.own_nominal:
-                self.z = x.copy()
-            fig.u_violations += bool(np.any(u > ax.u_max) or np.any(u < ax.u_min))
-            return np.clip(u, ax.u_min, ax.u_max), False, res.solve_s
+            return self._fallback(x, res.solve_s)
+        fig.soft_ticks += self.prob.near_slack(res.dv) > SLACK_TOL
         v0 = us + res.dv0 * self.du
-        self.z_pred = ax.ad @ z0 + ax.bd @ v0
-        u = v0
         if self.variant.own_nominal:
+            z0 = xs + self.prob.initial_state(data, res.dv) * self.dx
             u = v0 + ax.k_tube @ (x - z0)
-            self.z = self.z_pred
+        else:
+            z0, u = x, v0
+        self.z_pred = ax.ad @ z0 + ax.bd @ v0 + (0.0 if d is None else d)
+        self._plan = (data, res.dv, xs, us)
+        self._plan_z = self._plan_v = None
+        self._plan_stage, self._plan_h_shift = 1, 0.0
         ul = u.tolist()
         fig.u_violations += any(
-            a > hi or a < lo for a, lo, hi in zip(ul, self._u_min, self._u_max, strict=True)
+            a > hi + U_ROUNDING or a < lo - U_ROUNDING
+            for a, lo, hi in zip(ul, self._u_min, self._u_max, strict=True)
         )
         return np.clip(u, ax.u_min, ax.u_max), True, res.solve_s
+
+    def _fallback(self, x: np.ndarray, solve_s: float) -> tuple[np.ndarray, bool, float]:
+        """A failed solve: the shifted previous plan v_j with the tube law K (x - z_j), clipped to U;
+        past the plan's last stage the terminal law u_s + K_lqr (z - x_s) on the plan's own nominal
+        (the candidate of the recursive-feasibility argument). Without a plan (a failure before the
+        first solve) trim is held."""
+        ax, fig = self.axis, self.figures
+        fig.fallbacks += 1
+        if self._plan is None:
+            self.z_pred = None
+            return np.clip(np.zeros(self.prob.m), ax.u_min, ax.u_max), False, solve_s
+        data, y, xs, us = self._plan
+        if self._plan_z is None:
+            self._plan_z = xs + self.prob.trajectory(data, y) * self.dx
+            self._plan_v = us + self.prob.split(y)[0].reshape(self.prob.N, self.prob.m) * self.du
+        j = self._plan_stage
+        if j < self.prob.N:
+            z, v, z_next = self._plan_z[j].copy(), self._plan_v[j], self._plan_z[j + 1].copy()
+        else:  # the plan's tail: the terminal law on its last nominal, which then moves on
+            z = self._plan_z[-1].copy()
+            v = us + ax.k_lqr @ (z - xs)
+            self._plan_z[-1] = xs + (ax.ad + ax.bd @ ax.k_lqr) @ (z - xs)
+            z_next = self._plan_z[-1].copy()
+        if self._plan_h_shift:  # the plan's h~ in the anchor of this tick (lon only moves it)
+            z[H_INDEX] -= self._plan_h_shift
+            z_next[H_INDEX] -= self._plan_h_shift
+        feedback = x - z
+        u = v + ax.k_tube @ feedback if np.all(np.isfinite(feedback)) else v
+        self.z_pred = z_next
+        self._plan_stage = j + 1
+        ul = u.tolist()
+        fig.u_violations += any(
+            a > hi + U_ROUNDING or a < lo - U_ROUNDING
+            for a, lo, hi in zip(ul, self._u_min, self._u_max, strict=True)
+        )
+        return np.clip(u, ax.u_min, ax.u_max), False, solve_s
 
     def shift_h(self, delta_m: float, h_index: int = H_INDEX) -> None:
         """Move the nominal h~ when its anchor moves by delta_m (m), so x - z keeps its meaning."""
         if self.z_pred is not None:
             self.z_pred = self.z_pred.copy()
             self.z_pred[h_index] -= delta_m
-            if self.variant.own_nominal:
-                self.z = self.z_pred
+        self._plan_h_shift += delta_m
 
 
 class TrmpcController(BaseController):
@@ -220,8 +290,9 @@ class TrmpcController(BaseController):
         self.lon = AxisMpc(lon, variant, backend)
         self.lat = AxisMpc(lat, variant, backend)
         self.gate = RateGate(artifact.lon.ts_s)
-        # The altitude error the QP sees stays inside the window it is feasible from at trim, with
-        # room for the other states being off trim while the aircraft climbs.
+        # The altitude error the QP sees stays inside the window the hard QP is feasible from at trim,
+        # with room for the other states being off trim while the aircraft climbs: a reference step
+        # then needs no slack, which stays for what disturbances do.
         window = self.lon.feasible_offset(H_INDEX, float(min(lon.z_max[H_INDEX], -lon.z_min[H_INDEX])))
         self.tracking.h_clip = min(self.tracking.h_clip, ALTITUDE_WINDOW_FRACTION * window)
         self._reset_inner()
@@ -243,12 +314,12 @@ class TrmpcController(BaseController):
         if period is None:
             return self._held
         trim = self.artifact.trim
-        tg = self.tracking.targets(state, airspeed_ref, altitude_ref, roll_ref, period)
+        tg = self.tracking.targets(state, airspeed_ref, altitude_ref, roll_ref, period, applied=self._held)
         if self._anchor is not None:
             self.lon.shift_h(tg.h_anchor - self._anchor)
         self._anchor = tg.h_anchor
-        u_lon, ok_lon, t_lon = self.lon.control(tg.x_lon, tg.xs_lon, tg.us_lon)
-        u_lat, ok_lat, t_lat = self.lat.control(tg.x_lat, tg.xs_lat, tg.us_lat)
+        u_lon, ok_lon, t_lon = self.lon.control(tg.x_lon, tg.xs_lon, tg.us_lon, tg.d_lon)
+        u_lat, ok_lat, t_lat = self.lat.control(tg.x_lat, tg.xs_lat, tg.us_lat, tg.d_lat)
         self.status.qp_solves += 2
         self.status.qp_fallbacks += (not ok_lon) + (not ok_lat)
         self.status.last_solve_s = t_lon + t_lat

@@ -47,6 +47,8 @@ MIN_BOUND_SPEED_MPS = 3.0
 HARD_BANK_MARGIN_RAD = math.radians(2.0)
 #: smallest cos(crab) used in the feed-forward (a crab of 72 deg: the wind is near the airspeed)
 MIN_COS_CRAB = 0.3
+#: how many waypoints behind the current leg the law keeps in its polyline (see Npfg)
+BEHIND_POINTS = 3
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,26 +204,28 @@ def orbit_point(orbit: Orbit, p: tuple[float, float]) -> PathPoint:
 class Npfg:
     """The law on the parameter store ``params`` (GUID_* read at every step).
 
-    It remembers the leg it flew last: when the navigator moves on to the leg that starts where the
-    last one ended, that leg's start point is kept as the point behind, so the fillet at the corner
-    is the same path on both sides of the switch.
+    It remembers the legs it flew last: when the navigator moves on to the leg that starts where the
+    last one ended, the start points of the last BEHIND_POINTS legs are kept behind it, so the
+    fillet at the corner is the same path on both sides of the switch (a fillet's size depends on
+    the straight run into its corner, which may pass through a lane's ends).
     """
 
     def __init__(self, params) -> None:
         self._params = params
         self._last: Line | None = None
-        self._behind: tuple[float, float] | None = None
+        self._behind: tuple[tuple[float, float], ...] = ()
 
     def _points(self, line: Line) -> tuple[tuple[float, float], ...]:
-        """The polyline (behind, a, b, ahead...)."""
+        """The polyline (behind..., a, b, ahead...)."""
         last = self._last
         if last is None or line.a != last.a or line.b != last.b:
             follows = last is not None and math.dist(line.a, last.b) < 1e-6
-            self._behind = last.a if follows and math.dist(last.a, line.a) > 1e-6 else None
+            if follows and math.dist(last.a, line.a) > 1e-6:
+                self._behind = (*self._behind, last.a)[-BEHIND_POINTS:]
+            else:
+                self._behind = ()
         self._last = line
-        if self._behind is None:
-            return (line.a, line.b, *line.ahead)
-        return (self._behind, line.a, line.b, *line.ahead)
+        return (*self._behind, line.a, line.b, *line.ahead)
 
     def follow(
         self,
@@ -248,7 +252,7 @@ class Npfg:
         if all(math.dist(q, path.a) < 1e-6 for q in points):
             return GuidanceOutput(bearing, 0.0, 0.0, dist, bearing)  # a point: fly to it
         # the leg's own stretch of the path: from the corner at a to the corner at b
-        a_index = 0 if self._behind is None else 1
+        a_index = len(self._behind)
         pp = closest(points, p, (vertex_s(points, a_index), vertex_s(points, a_index + 1)))
         course, roll, limit = steer(pp, lambda ds: course_at(points, pp.s + ds), vg, wind_ne, va, gains)
         return GuidanceOutput(course, roll, pp.error, dist, bearing, limit)

@@ -21,6 +21,8 @@ from autopilot.guidance.paths import wrap_pi
 
 #: a turn below this (rad) at a vertex is taken as straight (no fillet)
 MIN_TURN_RAD = 1e-6
+#: a point this close (m) to the straight between its neighbours is one the path runs straight through
+STRAIGHT_THROUGH_M = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,13 +64,32 @@ def _dedupe(points: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float
     return tuple(out)
 
 
+def _corners(points: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+    """The distinct points without those the path runs straight through (a lane's ends, where the
+    camera switches): they lie on the straight either way, and counted as corners they would halve
+    the fillet of the turn next to them."""
+    pts = _dedupe(points)
+    out = [pts[0]]
+    for i in range(1, len(pts) - 1):
+        p, q, r = out[-1], pts[i], pts[i + 1]
+        dn, de = r[0] - p[0], r[1] - p[1]
+        span = math.hypot(dn, de)
+        ahead = (q[0] - p[0]) * dn + (q[1] - p[1]) * de
+        # q lies on the segment p-r (within the rounding of a mission's 1e-7 deg coordinates)
+        through = span > 0.0 and 0.0 < ahead < span * span
+        if not through or abs(dn * (q[1] - p[1]) - de * (q[0] - p[0])) / span > STRAIGHT_THROUGH_M:
+            out.append(q)
+    out.append(pts[-1])
+    return tuple(out)
+
+
 @functools.lru_cache(maxsize=32)
 def pieces(points: tuple[tuple[float, float], ...]) -> tuple[Piece, ...]:
     """The smooth path through ``points`` (at least two distinct ones), from the first point to the
     last (cached: a leg's polyline is the same at every guidance step along it)."""
-    pts = _dedupe(points)
-    if len(pts) < 2:
+    if len(_dedupe(points)) < 2:
         raise ValueError("a path needs two distinct points")
+    pts = _corners(points)
     courses = [math.atan2(q[1] - p[1], q[0] - p[0]) for p, q in zip(pts[:-1], pts[1:], strict=True)]
     lengths = [math.dist(p, q) for p, q in zip(pts[:-1], pts[1:], strict=True)]
     # tangent distance used at each vertex (0 at the ends)

@@ -11,9 +11,13 @@ numbers do not lie. A client that sends items ahead of our requests (cropwing's)
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from mavwire.mission import MissionItem
+
+#: the longest round of requests to a sequential client
+ROUND_MAX = 8
 
 
 @dataclass
@@ -31,6 +35,8 @@ class UploadState:
     latest_packet: int | None = None  # that packet's number
     attempt: int = 0  # re-requests by the timer since the last new item
     deadline: float = 0.0  # when the timer next re-requests
+    queue: list[tuple[int, int]] = field(default_factory=list)  # (seq, copies) to request in turn
+    last_request_s: float = -math.inf  # our latest request
 
     def note_request(self, seq: int, wall_s: float) -> None:
         """We request ``seq`` now. Karn's rule: only a seq requested once gives a round trip."""
@@ -65,29 +71,33 @@ class UploadState:
             return False
         return not self.sequential or self.latest_item == self.count - 1
 
-    def next_to_ask(self) -> int:
-        """The lowest missing item, but for a sequential client no further than its position."""
-        lowest = self.lowest_missing()
-        return min(lowest, self.latest_item + 1) if self.sequential else lowest
-
     def timer_requests(self, gaps: int) -> list[int]:
-        """What to ask for when the timer runs out.
-
-        A client that sends ahead: the lowest missing item and the other gaps below the highest
-        received, at most ``gaps``. A sequential one stands at its position, or one further if its
-        latest item was lost: ask for the lowest missing item and for the position (a request there
-        resets its count of re-sends), or for the lowest and the one after it when the two are the
-        same (our request lost, or its answer). Every third time one lower: it may stand lower than we
-        know (the news of a step back was lost), and the request it answers walks it forward again."""
+        """What to ask for when the timer runs out, in this order: a client that sends ahead the
+        lowest missing item and the other gaps below the highest received, at most ``gaps``; a
+        sequential one :meth:`round` (its position may be one further than we know)."""
         lowest = self.lowest_missing()
         if not self.sequential:
             top = max(self.received, default=-1)
             return [seq for seq in range(top) if seq not in self.received][:gaps] or [lowest]
-        position = self.latest_item + 1
-        if self.attempt % 3 == 0 and position > 0:
-            position -= 1
-        wanted = {lowest, position} if position != lowest else {lowest, lowest + 1}
-        return sorted(seq for seq in wanted if 0 <= seq < self.count)
+        return self.round(timer=True)
+
+    def round(self, timer: bool) -> list[int]:
+        """The requests, in order, that take a sequential client from its position to the lowest
+        item we lack, and ask for that item.
+
+        Its position p is the item of its latest packet plus one, the lowest missing item m. A
+        request at its position resets its count of re-sends and moves it one on; one below moves it
+        there and costs one re-send. So ask for min(p, m) .. max(p, m): from p up to m, every request
+        resets (the walk forward after a late request of ours moved it back); from m up to p, the
+        first costs one and the rest reset. After a timeout it may stand one further than we know
+        (our request got through, its answer did not): the round then goes one further too, so a
+        request at its position ends the round either way. The caller spaces the requests so that
+        they arrive in this order."""
+        position, lowest = self.latest_item + 1, self.lowest_missing()
+        low, high = min(position, lowest), max(position, lowest)
+        if timer and high == low:
+            high += 1
+        return [seq for seq in range(low, high + 1) if seq < self.count][:ROUND_MAX]
 
     def lowest_missing(self) -> int:
         seq = 0

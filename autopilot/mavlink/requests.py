@@ -145,6 +145,11 @@ class FlightTerminationRequest:
 
 
 @dataclass(frozen=True, slots=True)
+class FenceEnableRequest:
+    enable: bool  # DO_FENCE_ENABLE param1: 1 enable, 0 disable (autopilot/fence_guard.py)
+
+
+@dataclass(frozen=True, slots=True)
 class CameraMessageRequest:
     msg_id: int  # one of autopilot.mavlink.camera.CAMERA_MESSAGES
 
@@ -238,6 +243,10 @@ def decode_command(msg, identity: Identity):
         if p[0] <= 0.5:
             return Refused(mav.MAV_RESULT_ACCEPTED)  # 0: do not terminate, nothing to do
         return FlightTerminationRequest()
+    if c == mav.MAV_CMD_DO_FENCE_ENABLE:
+        if p[0] not in (0, 1):
+            return Refused(mav.MAV_RESULT_DENIED, f"DO_FENCE_ENABLE: param1 {p[0]!r} is not 0 or 1")
+        return FenceEnableRequest(p[0] == 1)
     if c in (mav.MAV_CMD_DO_SET_ROI_LOCATION, mav.MAV_CMD_DO_SET_ROI):
         return Refused(mav.MAV_RESULT_UNSUPPORTED, f"command {c} (region of interest): no gimbal to point")
     return Refused(mav.MAV_RESULT_UNSUPPORTED)

@@ -35,6 +35,7 @@ EXTENDED_SYS_STATE = mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
 WIND = mav.MAVLINK_MSG_ID_WIND  # ArduPilot's; MAVSDK telemetry.wind reads WIND_COV
 WIND_COV = mav.MAVLINK_MSG_ID_WIND_COV
 FLIGHT_INFORMATION = mav.MAVLINK_MSG_ID_FLIGHT_INFORMATION
+FENCE_STATUS = mav.MAVLINK_MSG_ID_FENCE_STATUS  # built only while a fence is enabled
 
 #: default stream intervals (s)
 DEFAULT_INTERVALS = {
@@ -55,13 +56,20 @@ DEFAULT_INTERVALS = {
     WIND: 1.0,
     WIND_COV: 1.0,
     FLIGHT_INFORMATION: 1.0,
+    FENCE_STATUS: 1.0,
 }
 #: messages that may be streamed or requested
 BUILDABLE = frozenset(DEFAULT_INTERVALS) | {AUTOPILOT_VERSION}
 #: REQUEST_DATA_STREAM stream id -> messages (MAV_DATA_STREAM, as ArduPilot groups them)
 DATA_STREAMS = {
     mav.MAV_DATA_STREAM_RAW_SENSORS: (SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT),
-    mav.MAV_DATA_STREAM_EXTENDED_STATUS: (SYS_STATUS, GPS_RAW_INT, NAV_CONTROLLER_OUTPUT, MISSION_CURRENT),
+    mav.MAV_DATA_STREAM_EXTENDED_STATUS: (
+        SYS_STATUS,
+        GPS_RAW_INT,
+        NAV_CONTROLLER_OUTPUT,
+        MISSION_CURRENT,
+        FENCE_STATUS,
+    ),
     mav.MAV_DATA_STREAM_RC_CHANNELS: (SERVO_OUTPUT_RAW,),
     mav.MAV_DATA_STREAM_POSITION: (GLOBAL_POSITION_INT, LOCAL_POSITION_NED),
     mav.MAV_DATA_STREAM_EXTRA1: (ATTITUDE,),
@@ -81,8 +89,9 @@ _BATTERY = mav.MAV_SYS_STATUS_SENSOR_BATTERY
 _PREARM = mav.MAV_SYS_STATUS_PREARM_CHECK
 _GEOFENCE = mav.MAV_SYS_STATUS_GEOFENCE
 _SENSORS = _GYRO | _ACCEL | _MAG | _BARO | _DIFF | _GPS | _AHRS
-#: no fence is present or enabled (there is none); its health bit is set as ArduPilot sets it
-#: (healthy = not breached), since MAVProxy announces "fence breach" for a cleared one
+#: the geofence bit is present only when there is a fence (:class:`FenceReport`), enabled when
+#: FENCE_ENABLE is set; its health bit is set as ArduPilot sets it (healthy = not breached), also
+#: without a fence, since MAVProxy announces "fence breach" for a cleared one
 SENSORS_PRESENT = _SENSORS | _MOTORS | _BATTERY | _PREARM
 
 #: flight_sw_version 0.1.0, type official (255)
@@ -95,6 +104,8 @@ _CAPS = (
     | mav.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
     | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     | mav.MAV_PROTOCOL_CAPABILITY_FTP  # read-only (autopilot/mavlink/ftp.py)
+    | mav.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mav.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
 )
 CAPABILITIES = {
     Identity.ARDUPILOT: _CAPS | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
@@ -164,6 +175,18 @@ class NavStatus:
     xtrack_m: float = 0.0
 
 
+@dataclass(frozen=True, slots=True)
+class FenceReport:
+    """The geofence as SYS_STATUS and FENCE_STATUS report it (there is one: some check runs).
+    ``breach_type`` is a FENCE_BREACH value, ``breach_time_ms`` the boot time of the last breach."""
+
+    enabled: bool
+    breached: bool
+    breach_count: int
+    breach_type: int
+    breach_time_ms: int
+
+
 @dataclass
 class Snapshot:
     """Everything a telemetry message reports, gathered by the vehicle each time it sends."""
@@ -188,12 +211,17 @@ class Snapshot:
     wall_unix_s: float = 0.0
     hil: bool = True
     crashed: bool = False  # down on the ground after a crash (landed state ON_GROUND)
+    landed_state: int | None = None  # MAV_LANDED_STATE the vehicle works out (None: from ``crashed``)
     armed_unix_s: float | None = None  # when it armed (Unix s on the autopilot's HIL clock), None disarmed
+    fence: FenceReport | None = None  # None: no fence (SYS_STATUS claims none)
 
 
 def landed_state(snap: Snapshot) -> int:
-    """MAV_LANDED_STATE: on the ground after a crash, in the air once there is an estimate (this SITL
-    starts airborne), undefined before."""
+    """MAV_LANDED_STATE: the vehicle's (autopilot.commander.Commander.landed_state: take-off, landing,
+    on the ground, in the air); without one, on the ground after a crash, in the air once there is an
+    estimate, undefined before."""
+    if snap.landed_state is not None:
+        return snap.landed_state
     if snap.crashed:
         return mav.MAV_LANDED_STATE_ON_GROUND
     return mav.MAV_LANDED_STATE_IN_AIR if snap.estimate is not None else mav.MAV_LANDED_STATE_UNDEFINED
@@ -241,11 +269,15 @@ def build(msg_id: int, snap: Snapshot):
         )
     if msg_id == SYS_STATUS:
         health = (_SENSORS | _AHRS | _MOTORS) if snap.plant_ok and est is not None else 0
-        health |= _GEOFENCE | _BATTERY | (_PREARM if snap.prearm_ok else 0)
+        health |= _BATTERY | (_PREARM if snap.prearm_ok else 0)
+        fence = snap.fence
+        health |= 0 if fence is not None and fence.enabled and fence.breached else _GEOFENCE
+        present = SENSORS_PRESENT | (_GEOFENCE if fence is not None else 0)
+        enabled = SENSORS_PRESENT | (_GEOFENCE if fence is not None and fence.enabled else 0)
         volts = int(11100 + 1500 * snap.battery_remaining)
         return mav.MAVLink_sys_status_message(
-            SENSORS_PRESENT,
-            SENSORS_PRESENT,
+            present,
+            enabled,
             health,
             200,
             volts,
@@ -287,6 +319,17 @@ def build(msg_id: int, snap: Snapshot):
         total = snap.mission_total if snap.mission_total > 0 else 0xFFFF
         return mav.MAVLink_mission_current_message(
             snap.mission_seq, total, snap.mission_state, snap.mission_mode
+        )
+    if msg_id == FENCE_STATUS:
+        fence = snap.fence
+        if fence is None or not fence.enabled:
+            return None
+        return mav.MAVLink_fence_status_message(
+            int(fence.breached),
+            fence.breach_count & 0xFFFF,
+            fence.breach_type,
+            fence.breach_time_ms & 0xFFFFFFFF,
+            mav.FENCE_MITIGATE_NONE,
         )
     if msg_id == FLIGHT_INFORMATION:
         # this SITL is airborne when it arms, so the take-off time is the arming time

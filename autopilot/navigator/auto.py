@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from autopilot.guidance import Orbit, PathTarget
 from autopilot.modes import Mode
-from autopilot.navigator.base import CurrentChanged, ItemReached, NavMode, NavStep, Terminate, Text
+from autopilot.navigator.base import CurrentChanged, ItemReached, Landed, NavMode, NavStep, Terminate, Text
 from mavwire.dialect import mav
 
 
@@ -59,5 +59,8 @@ def outcome(nav, target, done) -> NavStep:
     next_mode = None
     if done.complete:
         reports.append(Text(mav.MAV_SEVERITY_INFO, "mission complete"))
-        next_mode = Mode.RTL if done.rtl else Mode.LOITER
+        if done.landed:
+            reports.append(Landed())  # on the ground: AUTO stays, the vehicle disarms
+        else:
+            next_mode = Mode.RTL if done.rtl else Mode.LOITER
     return NavStep(target, next_mode, reports)

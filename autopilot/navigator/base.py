@@ -42,6 +42,11 @@ class Text:
 
 
 @dataclass(frozen=True, slots=True)
+class Landed:
+    """A landing came to rest: the vehicle disarms (the auto-disarm)."""
+
+
+@dataclass(frozen=True, slots=True)
 class Terminate:
     """A mission item asked for flight termination (autopilot/termination.py)."""
 

@@ -33,6 +33,9 @@ class Navigator:
         #: DO_CHANGE_SPEED's airspeed (m/s), or None for AIRSPEED_CRUISE
         self.speed_mps: float | None = None
         self.target: PathTarget | None = None
+        #: rally points (north, east, altitude above home) m the vehicle keeps current; RTL flies to
+        #: the nearest (autopilot/fence_guard.py places them)
+        self.rally_points: tuple[tuple[float, float, float], ...] = ()
         self._loaded_version = -1
 
     # -- modes --------------------------------------------------------------------------------
@@ -76,6 +79,8 @@ class Navigator:
                 s.time_s,
                 self.params["WP_RADIUS"],
                 self.params["WP_LOITER_RAD"],
+                math.hypot(s.velocity_ned_mps[0], s.velocity_ned_mps[1]),
+                self.params,
             ),
         )
 

@@ -27,6 +27,7 @@ class MissionStep:
     current_changed: bool = False
     complete: bool = False
     rtl: bool = False
+    landed: bool = False  # completed by a landing come to rest (the vehicle disarms)
     effects: DoEffects = field(default_factory=DoEffects)
     warnings: list[str] = field(default_factory=list)
 
@@ -130,7 +131,8 @@ class MissionRun:
                 out.reached.append(self.seq)
                 self.complete = out.complete = out.rtl = True
             else:
-                self._advance(out, verdict.next_leg_from, end=verdict.finish == "end")
+                out.landed = verdict.finish == "landed"
+                self._advance(out, verdict.next_leg_from, end=verdict.finish in ("end", "landed"))
         return verdict.target, out
 
     def _advance(self, out: MissionStep, reached_point, end: bool = False) -> None:

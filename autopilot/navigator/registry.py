@@ -6,6 +6,7 @@ from __future__ import annotations
 from autopilot.navigator.auto import AutoMode
 from autopilot.navigator.course_hold import FbwaMode, ManualMode
 from autopilot.navigator.guided import GuidedMode
+from autopilot.navigator.land import LandMode
 from autopilot.navigator.loiter import LoiterMode
 from autopilot.navigator.rtl import RtlMode
 from autopilot.navigator.takeoff import TakeoffMode
@@ -19,3 +20,4 @@ MODES.register("rtl", RtlMode)
 MODES.register("loiter", LoiterMode)
 MODES.register("takeoff", TakeoffMode)
 MODES.register("guided", GuidedMode)
+MODES.register("land", LandMode)

@@ -15,8 +15,10 @@ Built for a bad radio (loss, duplicates, reordering, 0.1-0.6 s round trips):
   from an earlier transfer is ignored.
 - An upload the vehicle abandons (MAV_MISSION_ERROR or OPERATION_CANCELLED: its own timer ran out)
   restarts with MISSION_COUNT, up to ``restarts`` times; so does one the vehicle has gone silent on
-  for ``silence_s`` (that answer may have been lost: a vehicle still in the transfer answers every
-  item, even a duplicate, with a request). Other refusals end it with their name.
+  for ``silence_s`` and three re-send waits (that answer may have been lost: a vehicle still in the
+  transfer answers every item, even a duplicate, with a request). An ACCEPTED after a restart is
+  ours when every item went out at least once. Other refusals end it with their name.
+- An item the vehicle asks for again goes twice: one of the two legs of that exchange was lost.
 - A download keeps ``window`` requests in flight and stores items by seq as they come (a vehicle
   answers MISSION_REQUEST_INT statelessly); a vehicle that answers INVALID_SEQUENCE to a request
   ahead of the one it expects gets one request at a time.
@@ -168,6 +170,8 @@ class MissionUpload(_Transfer):
         self.result: int | None = None
         self.base = -1  # the highest seq the vehicle asked for (-1: none yet, the COUNT is out)
         self._sent: set[int] = set()
+        self._ever_sent: set[int] = set()  # every item sent since the first start, across restarts
+        self._asked_before: set[int] = set()  # every seq the vehicle asked for, across restarts
         self._asked: set[int] = set()
         self._first_send: dict[int, float] = {}  # seq (-1: the COUNT) -> first send, if sent only once
         self._last_heard = 0.0
@@ -192,6 +196,7 @@ class MissionUpload(_Transfer):
         else:
             self._sent.add(seq)
             self._first_send[seq] = now
+        self._ever_sent.add(seq)
         return [self._message(seq)]
 
     def _arm_timer(self, now: float) -> None:
@@ -236,8 +241,12 @@ class MissionUpload(_Transfer):
                 self.timer.sample(now - sent)
             self.base = seq
         # answered even when sent ahead already: a reordering radio makes a vehicle that keeps only
-        # in-order items drop it, and a duplicate costs less than waiting for the re-request
-        out = self._emit(seq, now)
+        # in-order items drop it, and a duplicate costs less than waiting for the re-request. An
+        # item asked for again was lost (or our answer was): it goes twice, so that one lossy leg
+        # does not cost another of the vehicle's waits
+        repeat = seq in self._asked_before
+        self._asked_before.add(seq)
+        out = self._emit(seq, now) * (2 if repeat else 1)
         for ahead in range(self.base + 1, min(len(self.items), self.base + self.window)):
             if ahead not in self._sent:
                 out += self._emit(ahead, now)
@@ -245,8 +254,9 @@ class MissionUpload(_Transfer):
 
     def _on_ack(self, result: int, now: float) -> list:
         if result == mavlink.MAV_MISSION_ACCEPTED:
-            if len(self._sent) <= len(self.items):  # the COUNT is in _sent too
+            if len(self._ever_sent) <= len(self.items):  # the COUNT is in it too
                 return []  # a late duplicate of an earlier transfer's ACK: not ours
+            # ours even if it answers items sent before a restart: the vehicle holds these items
             self.result = result
             return self._succeed([])
         if result == mavlink.MAV_MISSION_INVALID_SEQUENCE and self.window > 1:
@@ -257,12 +267,19 @@ class MissionUpload(_Transfer):
         self.result = result
         return self._fail(f"vehicle rejected the mission: {mission_result_name(result)}")
 
+    def _silence_limit(self) -> float:
+        """How long the vehicle may be silent before we take the upload for abandoned (s): at least
+        ``silence_s`` and three of our current re-send waits, since on a link that loses half the
+        packets each way a live vehicle's re-requests go unheard for several waits, and a restart
+        throws away every item the vehicle holds."""
+        return max(self.silence_s, 3.0 * self.timer.backed_off(self._attempt))
+
     def poll(self, now: float) -> list:
         if self.done or now < self._deadline:
             return []
         if self._stalled(now):
             return self._fail(self._stall_reason())
-        if self.base >= 0 and now - self._last_heard > self.silence_s and self.restarts_left > 0:
+        if self.base >= 0 and now - self._last_heard > self._silence_limit() and self.restarts_left > 0:
             return self._restart(now)
         self._attempt += 1
         self.retries_total += 1

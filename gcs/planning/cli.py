@@ -90,6 +90,19 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default: ./{DEFAULT_OUT})"
     )
+    p.add_argument(
+        "--fence",
+        action="store_true",
+        help="also write a geofence of the field and the flown path plus the turn margin, home inside: "
+        "NAME.fence (QGC WPL 110 fence items: MAVProxy `fence load`, `cropwing fence upload`) and the "
+        ".plan's geoFence section",
+    )
+    p.add_argument(
+        "--fence-margin",
+        type=float,
+        metavar="M",
+        help="with --fence: the margin (m; default the turn radius)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     return p
 
@@ -210,6 +223,12 @@ def main(argv: list[str]) -> int:
         base = load_scenario(args.scenario) if args.scenario else default_scenario()
         scenario = dataclasses.replace(base, **_overrides(args))
         plans = _plans(scenario, args)
+        if args.fence:
+            from gcs.planning.fence import add_fence
+
+            plans = [(name, plan, add_fence(each, plan, args.fence_margin)) for name, plan, each in plans]
+        elif args.fence_margin is not None:
+            raise PlanningError("--fence-margin needs --fence")
         files = {path: text for _, _, each in plans for path, text in each.items()}
         source = scenario.field_path.resolve() if scenario.field_path else None
         if source is not None and any(path.resolve() == source for path in files):

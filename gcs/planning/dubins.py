@@ -88,10 +88,35 @@ def _words(q0, q1, r):
 
 def lengths(q0: np.ndarray, q1: np.ndarray, radius_m: float) -> np.ndarray:
     """Shortest Dubins path length (m) from states ``q0[..., 3]`` to ``q1[..., 3]`` (broadcast)."""
+    return lengths_and_reversals(q0, q1, radius_m)[0]
+
+
+#: an arc shorter than this (rad) does not count as a turn the other way
+_REVERSAL_MIN_ANGLE_RAD = 1e-6
+
+
+def lengths_and_reversals(q0: np.ndarray, q1: np.ndarray, radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest Dubins path length (m) from states ``q0[..., 3]`` to ``q1[..., 3]`` (broadcast), and
+    how many times that path reverses its turn (0, 1 or 2: an LSR or RSL word with both arcs, or
+    an LRL or RLR one with its outer arcs; each a roll from one bank to the other)."""
     q0 = np.asarray(q0, dtype=float)
     q1 = np.asarray(q1, dtype=float)
     words = _words((q0[..., 0], q0[..., 1], q0[..., 2]), (q1[..., 0], q1[..., 1], q1[..., 2]), radius_m)
-    return np.min(np.stack([w[3] for w in words.values()]), axis=0)
+    names = list(words)
+    totals = np.stack([words[w][3] for w in names])
+    best = np.argmin(totals, axis=0)
+    reversals = np.zeros(best.shape, dtype=int)
+    for k, word in enumerate(names):
+        a1, mid, a3, _ = (np.broadcast_to(v, best.shape) for v in words[word])
+        first, last = a1 > _REVERSAL_MIN_ANGLE_RAD, a3 > _REVERSAL_MIN_ANGLE_RAD
+        if word in ("LSR", "RSL"):
+            count = (first & last).astype(int)
+        elif word in ("LRL", "RLR"):
+            count = first.astype(int) + last.astype(int)
+        else:
+            continue
+        reversals = np.where(best == k, count, reversals)
+    return np.min(totals, axis=0), reversals
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,8 @@ MAX_HOME_DISTANCE_M = 50_000.0
 NO_FLY_PENALTY_M = 1e6
 #: extra room (m) before a no-fly zone beyond run-out + turn radius, so a U-turn does not graze it
 TURN_SLACK_M = 1.0
+#: what the lane order counts (m) for each reversal of a turn's bank (see _route)
+REVERSAL_PENALTY_M = 30.0
 #: angle candidates fully planned after the quick estimate, besides the hull's edges
 ANGLE_CANDIDATES = 2
 #: pieces up to this many are ordered exactly while ranking angle candidates
@@ -227,7 +229,10 @@ def _route(
 ) -> _Route:
     entries, exits = lane_states(lanes, *band)
     n = len(entries)
-    cost = dubins.lengths(exits[:, None, :], entries[None, :, :], radius)
+    cost, reversals = dubins.lengths_and_reversals(exits[:, None, :], entries[None, :, :], radius)
+    # a turn that rolls from one bank to the other costs more than its length: the order prefers
+    # turns flown at one bank (between lanes closer than 2 R, a skip that opens the spacing)
+    cost = cost + REVERSAL_PENALTY_M * reversals
     idx = np.arange(n)
     cost[idx, idx] = np.inf
     cost[idx, idx ^ 1] = np.inf

@@ -21,6 +21,14 @@ ROWS = [
     ("coverage_pct", "coverage (planned overlap)", "%"),
     ("coverage_any_pct", "coverage (seen once)", "%"),
     ("max_surface_deg", "largest surface deflection", "deg"),
+    # the controller's own figures (gcs/report/tube.py); "-": not measured (PID, LQR have no tube)
+    ("tube_lon_pct", "tube containment, lon", "% of ticks"),
+    ("tube_lat_pct", "tube containment, lat", "% of ticks"),
+    ("x_violations_lon", "ticks outside X, lon", ""),
+    ("x_violations_lat", "ticks outside X, lat", ""),
+    ("u_violations_lon", "ticks demanding outside U, lon", ""),
+    ("u_violations_lat", "ticks demanding outside U, lat", ""),
+    ("qp_fallbacks", "QP fallbacks", ""),
 ]
 
 

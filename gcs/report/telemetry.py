@@ -84,6 +84,10 @@ class Flight:
     end_t: float | None
     #: the last NAMED_VALUE_FLOAT value of each name the vehicle sent (the controller's figures)
     named_values: dict[str, float] = field(default_factory=dict)
+    #: the TRMPC's x - z per MPC tick (DEBUG_FLOAT_ARRAY XZ_<AXIS>, autopilot/control/figures.py),
+    #: per axis ("lon", "lat"): t (s, k), error (k x n, physical deviation units), bound (n: the
+    #: h_F(e_j) the variant claims, from the last sample)
+    tube_errors: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
 
 def named_value_name(msg) -> str:
@@ -137,6 +141,7 @@ def extract(messages) -> Flight:
     last_state = None
     seq = -1
     named: dict[str, float] = {}
+    tube: dict[str, tuple[list[float], list[list[float]], list[float]]] = {}
     for msg in messages:
         kind = msg.get_type()
         src = msg.get_srcSystem()
@@ -210,6 +215,8 @@ def extract(messages) -> Flight:
             trigger_times.append(now)
         elif kind == "NAMED_VALUE_FLOAT":
             named[named_value_name(msg)] = float(msg.value)
+        elif kind == "DEBUG_FLOAT_ARRAY":
+            _tube_sample(tube, msg)
         elif kind == "SERVO_OUTPUT_RAW":
             act.add(
                 now,
@@ -240,7 +247,26 @@ def extract(messages) -> Flight:
         start_t,
         end_t,
         named,
+        {
+            axis: {"t": np.asarray(t), "error": np.asarray(err), "bound": np.asarray(bound)}
+            for axis, (t, err, bound) in tube.items()
+        },
     )
+
+
+def _tube_sample(tube: dict, msg) -> None:
+    """One XZ_<AXIS> DEBUG_FLOAT_ARRAY into ``tube`` (axis -> times, errors, bound); others ignored,
+    and so is a sample whose state count does not match its axis's earlier ones."""
+    name = named_value_name(msg)
+    n = int(msg.array_id)
+    if not name.startswith("XZ_") or not 0 < n <= len(msg.data) // 2:
+        return
+    t, errors, bound = tube.setdefault(name[3:].lower(), ([], [], []))
+    if errors and len(errors[0]) != n:
+        return
+    t.append(msg.time_usec * 1e-6)
+    errors.append([float(v) for v in msg.data[:n]])
+    bound[:] = [float(v) for v in msg.data[n : 2 * n]]
 
 
 def _pwm_to_surface(pwm: float) -> float:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gcs.report import plots, survey_file
+from gcs.report import plots, survey_file, tube_plot
 from gcs.report.metrics import Analysis, Survey
 from gcs.report.photo_files import write_photo_files
 from gcs.report.photos import origin_of, photos
@@ -44,6 +44,8 @@ def write_report(
             flight, out_dir / "commands.png", f"{title}: surface and throttle commands"
         ),
         "coverage": plots.coverage_map(an, out_dir / "coverage.png", f"{title}: coverage"),
+        # the TRMPC's x - z per state against its tube bounds (none for PID, LQR)
+        "tube": tube_plot.tube_errors(flight, out_dir / "tube.png", f"{title}: x - z against the tube"),
     }
     summary_path = out_dir / "summary.json"
     summary_path.write_text(json.dumps(an.summary, indent=1))
@@ -72,6 +74,7 @@ def write_quality_report(
         ("coverage", "images per field cell"),
         ("trajectory", "flown path"),
         ("errors", "tracking errors"),
+        ("tube", "x - z against the tube bounds"),
     ):
         if figures.get(name) is not None:
             embedded[caption] = figures[name]

@@ -1,5 +1,6 @@
-"""A crash as the ground sees it: the vehicle's landed state turns ON_GROUND (EXTENDED_SYS_STATE) or
-it says CRASH (STATUSTEXT); where and when come from the last position it reported before that.
+"""A crash as the ground sees it: the vehicle's landed state turns ON_GROUND (EXTENDED_SYS_STATE)
+straight from the air (not after LANDING: that is a landing; nor at the start: it began on the ground)
+or it says CRASH (STATUSTEXT); where and when come from the last position it reported before that.
 
 :func:`find_crash` reads a flight's messages after the fact; :class:`CrashWatch` follows a live link
 with the same rule (feed it every message)."""
@@ -43,6 +44,7 @@ class CrashWatch:
         self.crash: Crash | None = None
         self._position = None
         self._text = ""
+        self._landed_state = mav.MAV_LANDED_STATE_UNDEFINED
 
     def see(self, msg) -> None:
         kind = msg.get_type()
@@ -50,7 +52,11 @@ class CrashWatch:
             self._position = msg
             return
         said = kind == "STATUSTEXT" and _text(msg).startswith(CRASH_TEXT)
-        down = kind == "EXTENDED_SYS_STATE" and msg.landed_state == mav.MAV_LANDED_STATE_ON_GROUND
+        down = False
+        if kind == "EXTENDED_SYS_STATE":
+            before, self._landed_state = self._landed_state, msg.landed_state
+            flying = (mav.MAV_LANDED_STATE_IN_AIR, mav.MAV_LANDED_STATE_TAKEOFF)
+            down = msg.landed_state == mav.MAV_LANDED_STATE_ON_GROUND and before in flying
         if said and not self._text:
             self._text = _text(msg)
         if self.crash is None and (said or down):

@@ -23,6 +23,7 @@ from gcs.planning.formats import for_autopilot
 from gcs.processes import ChildFailed, Children, cropwing_argv
 from gcs.runner.crash import CrashWatch
 from gcs.runner.settings import Settings
+from mavwire.dialect import mav
 
 #: sim-time budget of a flight: this many times the planned mission time, plus a margin (s)
 BUDGET_FACTOR, BUDGET_MARGIN_S = 3.0, 120.0
@@ -35,9 +36,15 @@ def budget_s(planned_s: float) -> float:
     return BUDGET_FACTOR * planned_s + BUDGET_MARGIN_S
 
 
-def sim_argv(s: Settings) -> list[str]:
-    """`cropwing sim` for ``s``, listening on a free loopback TCP port it prints. Values go as
-    ``--opt=value``, so a negative one is not taken for an option."""
+def start_of(items: list) -> str:
+    """Where the sim starts for a mission: on the ground when it has a NAV_TAKEOFF (it takes off),
+    else airborne over home (the paper's flight)."""
+    return "ground" if any(it.command == mav.MAV_CMD_NAV_TAKEOFF for it in items) else "air"
+
+
+def sim_argv(s: Settings, start: str = "air") -> list[str]:
+    """`cropwing sim` for ``s``, listening on a free loopback TCP port it prints, starting ``start``
+    (air or ground). Values go as ``--opt=value``, so a negative one is not taken for an option."""
     options = {
         "listen": "tcp:127.0.0.1:0",
         "airframe": s.airframe,
@@ -50,6 +57,8 @@ def sim_argv(s: Settings) -> list[str]:
     }
     if s.home is not None:
         options["home"] = ",".join(repr(v) for v in s.home)
+    if start != "air":
+        options["start"] = start
     if s.signing_key is not None:
         options["signing-key"] = str(s.signing_key)  # only the signed autopilot steps the plant
     return cropwing_argv("sim", *(f"--{name}={value}" for name, value in options.items()))
@@ -128,7 +137,7 @@ def run_flight(
     crashed = False
     try:
         with Children() as children:
-            sim = children.start("sim", sim_argv(s), out / "sim.log")
+            sim = children.start("sim", sim_argv(s, start_of(items)), out / "sim.log")
             port = int(sim.wait_for_line(r"listening on tcp:[\d.]+:(\d+)", START_TIMEOUT_S).group(1))
             if s.hil_delay_s > 0:
                 proxy = DelayProxy(port, ticks_for(s.hil_delay_s))

@@ -9,7 +9,9 @@ from gcs.runner.settings import Settings
 
 def fly_in_process(s: Settings, items: list, max_sim_s: float, seed: int | None = None):
     """Fly ``items`` in-process with ``s`` (``seed`` overrides ``s.seed``) until the mission completes
-    or ``max_sim_s`` sim seconds pass; returns the :class:`gcs.sil.SilResult`."""
+    or ``max_sim_s`` sim seconds pass (from the ground when the mission has a NAV_TAKEOFF); returns
+    the :class:`gcs.sil.SilResult`."""
+    from gcs.runner.hil import start_of
     from gcs.sil import run_sil
 
     return run_sil(
@@ -25,4 +27,5 @@ def fly_in_process(s: Settings, items: list, max_sim_s: float, seed: int | None 
         artifact=s.artifact,
         max_sim_s=max_sim_s,
         home=s.home,
+        start=start_of(items),  # on the ground for a mission that takes off, as over MAVLink
     )

@@ -1,6 +1,12 @@
-"""Test helpers: turn locally built messages into ones that look received from a given system."""
+"""Test helpers: turn locally built messages into ones that look received from a given system; run
+a plant-less autopilot to talk to."""
+
+import re
+from contextlib import contextmanager
+from pathlib import Path
 
 from gcs.mavlink import mavlink
+from gcs.processes import Children, cropwing_argv
 
 
 def received(msg, src_system: int = 1, src_component: int = 1):
@@ -12,3 +18,21 @@ def received(msg, src_system: int = 1, src_component: int = 1):
     out = parser.parse_buffer(buf)
     assert out and len(out) == 1
     return out[0]
+
+
+@contextmanager
+def plantless_autopilot(tmp: Path, link: str = "gcs"):
+    """A real `cropwing autopilot` without a plant (it answers mission and parameter transfers) with
+    state in ``tmp``: its ``link`` ("gcs" or "api") listens on a free loopback port, the other link
+    is off. Yields that port."""
+    if link not in ("gcs", "api"):
+        raise ValueError(f"link {link!r}: expected 'gcs' or 'api'")
+    other = "api" if link == "gcs" else "gcs"
+    argv = cropwing_argv(
+        "autopilot", f"--{link}", "udpin:127.0.0.1:0", f"--{other}", "none", "--state-dir", str(tmp / "s")
+    )
+    with Children() as children:
+        ready = children.start("autopilot", argv, tmp / "autopilot.log").wait_for_line(
+            r"ready .*links=(\S+)", 60
+        )
+        yield int(re.search(r"udpin:[\d.]+:(\d+)", ready.group(1)).group(1))

@@ -45,8 +45,9 @@ def test_a_signed_flight_completes_and_refuses_unsigned_commands_from_another_so
     fly = start_fly(tmp_path / "out", str(short_mission(tmp_path)), "--controller", "pid", signing_key=key)
     signed, intruder = _peer(fly.link_port, secret), _peer(fly.link_port, None)
     try:
+        # the signed request goes first and its answer is read after the flight (it waits in the
+        # socket): the intruder's loop starts at once, so it runs while flying however fast the flight
         signed.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, 148, 0, 0, 0, 0, 0, 0)
-        answered = [m for m in _replies(signed, 3.0) if m.get_type() == "COMMAND_ACK"]
         refused_while_flying = 0
         while fly.running:
             intruder.mav.command_long_send(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, LOITER, 0, 0, 0, 0, 0)
@@ -55,6 +56,7 @@ def test_a_signed_flight_completes_and_refuses_unsigned_commands_from_another_so
             intruder.mav.param_set_send(1, 1, b"AIRSPEED_CRUISE", 20.0, 9)
             assert _replies(intruder, 0.2) == []
             refused_while_flying += 1
+        answered = [m for m in _replies(signed, 1.0) if m.get_type() == "COMMAND_ACK"]
     finally:
         signed.close()
         intruder.close()

@@ -3,31 +3,22 @@ upload and download of the default survey and parameter sets at 30 % loss each w
 and 50-300 ms jitter (seeded) must succeed with the content intact and report the true outcome."""
 
 import math
-import re
 
 import pytest
 
 from gcs.client import VehicleError, connect
 from gcs.mission_source import load
-from gcs.processes import Children, cropwing_argv
 from gcs.radio import RadioProxy, RadioSettings
+from tests.gcs.gcs_testutil import plantless_autopilot
 
 BAD_RADIO = RadioSettings(loss=0.30, dup=0.05, jitter_s=(0.05, 0.30))
 
 
 @pytest.fixture
 def vehicle_port(tmp_path):
-    """A real `cropwing autopilot` without a plant (it answers mission and parameter transfers)."""
-    with Children() as children:
-        ap = children.start(
-            "autopilot",
-            cropwing_argv(
-                "autopilot", "--gcs", "udpin:127.0.0.1:0", "--api", "none", "--state-dir", str(tmp_path / "s")
-            ),
-            tmp_path / "autopilot.log",
-        )
-        ready = ap.wait_for_line(r"ready .*links=(\S+)", 60).group(1)
-        yield int(re.search(r"udpin:[\d.]+:(\d+)", ready).group(1))
+    """A real `cropwing autopilot` without a plant, its GCS link on a free port."""
+    with plantless_autopilot(tmp_path, "gcs") as port:
+        yield port
 
 
 def _through_radio(port: int, seed: int):
@@ -37,7 +28,7 @@ def _through_radio(port: int, seed: int):
 @pytest.mark.parametrize("seed", [3, 11])
 def test_survey_upload_and_download_at_30_percent_loss(vehicle_port, seed):
     items = load(None, None).items
-    assert len(items) == 107
+    assert len(items) > 100  # the default survey (107 items, more with take-off and landing)
     with _through_radio(vehicle_port, seed) as radio:
         with connect(f"udpout:127.0.0.1:{radio.address[1]}", timeout=30) as vehicle:
             vehicle.upload_mission(items)

@@ -1,17 +1,17 @@
 """MAVSDK-Python's MissionRaw against the real autopilot through the lossy radio (:mod:`gcs.radio`):
-the default 107-item survey uploaded and downloaded intact at 15 % loss each way, 5 % duplicates and
-10-50 ms one-way jitter (seeded), as a MAVSDK user on a radio link runs it (MAVSDK's transfer
-timeout raised from its local-link default). MAVSDK asks for one item at a time and gives up after
-a few re-sends of one item, so this holds only if the vehicle's re-requests fit its state machine."""
+the default survey (over a hundred items) uploaded and downloaded intact at 15 % loss each way,
+5 % duplicates and 10-50 ms one-way jitter (seeded), as a MAVSDK user on a radio link runs it
+(MAVSDK's transfer timeout raised from its local-link default). MAVSDK asks for one item at a time
+and gives up after a few re-sends of one item, so this holds only if the vehicle's re-requests fit
+its state machine."""
 
 import asyncio
-import re
 
 import pytest
 
 from gcs.mission_source import load
-from gcs.processes import Children, cropwing_argv
 from gcs.radio import RadioProxy, RadioSettings
+from tests.gcs.gcs_testutil import plantless_autopilot
 
 mavsdk = pytest.importorskip("mavsdk")
 
@@ -23,17 +23,8 @@ MAVSDK_TIMEOUT_S = 1.0
 @pytest.fixture(scope="module")
 def api_port(tmp_path_factory):
     """A real `cropwing autopilot` without a plant, its API link (MAVSDK's side) on a free port."""
-    tmp = tmp_path_factory.mktemp("mavsdk_radio")
-    with Children() as children:
-        ap = children.start(
-            "autopilot",
-            cropwing_argv(
-                "autopilot", "--gcs", "none", "--api", "udpin:127.0.0.1:0", "--state-dir", str(tmp / "s")
-            ),
-            tmp / "autopilot.log",
-        )
-        ready = ap.wait_for_line(r"ready .*links=(\S+)", 60).group(1)
-        yield int(re.search(r"udpin:[\d.]+:(\d+)", ready).group(1))
+    with plantless_autopilot(tmp_path_factory.mktemp("mavsdk_radio"), "api") as port:
+        yield port
 
 
 async def _upload_and_download(port: int, items: list):
@@ -56,7 +47,7 @@ async def _upload_and_download(port: int, items: list):
 @pytest.mark.parametrize("seed", [2, 7])
 def test_mavsdk_mission_raw_upload_and_download_through_a_bad_radio(api_port, seed):
     items = load(None, None).items
-    assert len(items) == 107
+    assert len(items) > 100  # the default survey (107 items, more with take-off and landing)
     with RadioProxy(("127.0.0.1", 0), ("127.0.0.1", api_port), RADIO, seed) as radio:
         back = asyncio.run(_upload_and_download(radio.address[1], items))
         up, down = radio.model.counters["up"], radio.model.counters["down"]

@@ -220,9 +220,25 @@ def test_upload_resends_the_lost_item_and_survives_repeated_requests():
     assert [m.seq for m in up.on_message(_request(0), 0.1)] == [0]
     resent = up.poll(1.2)  # item 0 lost on the way: the vehicle will ask again, we re-send too
     assert [m.seq for m in resent] == [0]
-    assert [m.seq for m in up.on_message(_request(0), 1.3)] == [0]
+    assert [m.seq for m in up.on_message(_request(0), 1.3)] == [0, 0]  # asked again: it goes twice
     assert [m.seq for m in up.on_message(_request(1), 1.4)] == [1]
     up.on_message(_vehicle_msg(mavlink.MAVLink_mission_ack_message(255, 190, 0, 0)), 1.5)
+    assert up.done and up.error is None
+
+
+def test_a_silent_vehicle_gets_several_resends_before_a_restart_and_its_accepted_counts_after_one():
+    up = MissionUpload(
+        SURVEY[:2], TARGET, timer=RetransmitTimer(initial_s=4.0, min_s=4.0, max_s=5.0), window=2
+    )
+    up.start(0.0)
+    assert [m.seq for m in up.on_message(_request(0), 0.1)] == [0, 1]
+    now, kinds = 0.1, []
+    while "MISSION_COUNT" not in kinds:
+        now = up.deadline
+        kinds = [m.get_type() for m in up.poll(now)]
+    assert now > 0.1 + 3 * 4.0  # three of our re-send waits, not silence_s (5 s)
+    # the vehicle had both items before the restart: its ACCEPTED is for this upload
+    up.on_message(_vehicle_msg(mavlink.MAVLink_mission_ack_message(255, 190, 0, 0)), now + 0.1)
     assert up.done and up.error is None
 
 

@@ -5,6 +5,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from autopilot.control.api import AxisFigures, ControllerStatus
+from autopilot.control.factory import make_controller
 from autopilot.control.figures import named_values
 from gcs.report.telemetry import extract
 from gcs.report.tube import figures, pool
@@ -45,12 +46,34 @@ def test_flight_figures_from_wire_messages_keep_the_last_value():
     assert (
         fig["tube_lon_worst"] == pytest.approx(2.5) and fig["qp_fallbacks"] == 1 and fig["qp_solves"] == 202
     )
+    assert fig["tube_lon_contained"] == 90 and fig["fallbacks_lon"] == 0 and fig["soft_ticks_lat"] == 0
+
+
+def test_counts_an_autopilot_did_not_send_are_none_not_zero():
+    fig = flight_figures(_wire(_status(10, 100)))
+    older = {k: v for k, v in fig.items() if not k.startswith(("fallbacks_", "soft_ticks_"))}
+    pooled = pool([older])
+    assert pooled["fallbacks_lon"] is None and pooled["soft_ticks_lat"] is None
+    assert pool([older, fig])["fallbacks_lon"] == 0
 
 
 def test_no_figures_and_unmeasured_tube():
     assert flight_figures([]) == {}
     fig = flight_figures(_wire(ControllerStatus(axes={"lon": AxisFigures(), "lat": AxisFigures()})))
     assert fig["tube_lon_pct"] is None and fig["tube_lon_ticks"] == 0
+    assert fig["tube_lon_contained"] is None and fig["tube_lon_worst"] is None
+
+
+@pytest.mark.parametrize("kind", ["pid", "lqr"])
+def test_a_controller_without_a_tube_pools_to_unmeasured_containment_and_counted_violations(kind):
+    ctrl = make_controller(kind)
+    ctrl.status.axes["lon"].x_violations = 4  # as its BoxCounter would have counted them
+    ctrl.status.axes["lat"].u_violations = 2
+    fig = flight_figures(_wire(ctrl.status))
+    out = pool([fig, fig])
+    assert out["tube_lon_pct"] is None and out["tube_lat_pct"] is None and out["tube_lon_ticks"] == 0
+    assert out["tube_lon_contained"] is None and out["tube_lon_worst"] is None
+    assert out["x_violations_lon"] == 8 and out["u_violations_lat"] == 4 and out["qp_fallbacks"] == 0
 
 
 def test_pool_weights_containment_by_ticks():
@@ -59,6 +82,7 @@ def test_pool_weights_containment_by_ticks():
     out = pool([a, b, {}])
     assert out["flights"] == 2
     assert out["tube_lon_pct"] == pytest.approx(25.0) and out["tube_lon_ticks"] == 400
+    assert out["tube_lon_contained"] == 100 and out["tube_lat_contained"] == 400
     assert (
         out["x_violations_lon"] == 2
         and out["qp_fallbacks"] == 2

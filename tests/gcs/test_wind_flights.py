@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from benchmarks.wind_matrix import hp_ratio, turn_figures
 from gcs import mission_source
 from gcs.report import analyse, extract
 from gcs.runner.crash import find_crash
@@ -24,8 +25,11 @@ def _fly(
     turbulence: str = "light",
     params=None,
     plan_wind: tuple[float, float, float] | None = None,
+    turns: bool = False,
 ):
-    """Plan the paper's field for ``plan_wind`` (None: the wind flown) and fly it in ``wind``."""
+    """Plan the paper's field for ``plan_wind`` (None: the wind flown) and fly it in ``wind``;
+    ``turns``: the summary also has the turn figures of benchmarks/wind_matrix.py and the bank the
+    plan assumed."""
     source = mission_source.load(None, None, None, wind if plan_wind is None else plan_wind)
     s = Settings(
         target=None,
@@ -47,7 +51,12 @@ def _fly(
         params=dict(params or {}),
     )
     sil = fly_in_process(s, source.items, budget_s(source.estimated_time_s))
-    summary = analyse(extract(sil.messages), source.survey).summary
+    flight = extract(sil.messages)
+    analysis = analyse(flight, source.survey)
+    summary = dict(analysis.summary)
+    if turns:
+        summary.update(turn_figures(flight, analysis))
+        summary["planned_bank_deg"] = source.summary["turns"]["max_bank_deg"]
     height = np.asarray(sil.alt) - source.home[2]
     return sil, summary, float(height[0] - height.min()), find_crash(sil.messages)
 
@@ -79,3 +88,17 @@ def test_the_pid_baseline_flies_a_still_air_plan_through_a_5_mps_wind():
     calm = (0.0, 0.0, 0.0)  # the still-air plan: the wider turns it needs in this wind are not planned
     sil, _, lost, crash = _fly("pid", wind, plan_wind=calm)
     assert sil.complete and crash is None and lost <= 15.0
+
+
+@pytest.mark.slow
+def test_still_air_turns_are_smooth_and_the_lanes_as_good_as_before():
+    # issue 10: roll within the bank the plan assumed + 2 deg, and the high-passed differential
+    # elevon in the turns between lanes within 3x its RMS on the lanes (benchmarks/wind_matrix.py,
+    # seed 1: x2.3-2.9 for the three controllers; LQR x4.0 before the fillets ran straight through
+    # the lanes' ends and the lane order stopped reversing the bank)
+    sil, summary, lost, crash = _fly("lqr", (0.0, 0.0, 0.0), turbulence="none", turns=True)
+    assert sil.complete and crash is None and lost <= 15.0
+    assert summary["coverage_pct"] >= 99.0
+    assert summary["cte_lane_rms_m"] <= 0.25
+    assert summary["turn_roll_max_deg"] <= summary["planned_bank_deg"] + 2.0
+    assert hp_ratio(summary, "turn") <= 3.0

@@ -18,11 +18,13 @@ import time
 import numpy as np
 
 from autopilot.control.artifact import Artifact, Limits, Trim
+from autopilot.control.design import terminal
 from autopilot.control.design import weights as wts
 from autopilot.control.design.axis import design_axis
 from autopilot.control.design.pid_gains import LoopBandwidths, pid_gains
 from autopilot.control.design.spread import certified_spread
 from autopilot.control.registry import WEIGHTS
+from autopilot.control.tracking import DISTURBANCE_LIMIT_FRACTION
 from sim.plant import DEFAULT_HOME, PlantConfig
 
 REFERENCE_AIRSPEED_MPS = 13.5
@@ -43,7 +45,7 @@ AILERON_BUDGET_RAD = math.radians(7.0)
 #: the elevator budget
 ROLL_LIMIT_RAD = math.radians(35.0)
 #: bump when the design code changes in a way that changes artifacts
-DESIGN_VERSION = 2
+DESIGN_VERSION = 3
 
 
 def design_airspeed(airframe_name: str) -> float:
@@ -67,6 +69,7 @@ def _settings(weights: str, q_lat_phi: float = 1.0, airspeed: float = REFERENCE_
         "w_long": wts.W_LONG_PAPER.tolist(),
         "w_lat": wts.W_LAT_PAPER.tolist(),
         "bandwidths": dataclasses.asdict(LoopBandwidths()),
+        "target_disturbance_limit": DISTURBANCE_LIMIT_FRACTION,
     }
     # only an override enters the hash: the weight sets' own designs keep the hashes they shipped with
     if q_lat_phi != 1.0:
@@ -97,6 +100,30 @@ def _certified_spread_pct(af, airspeed: float, name: str, axis) -> dict[str, flo
     return out
 
 
+def _models(af, airspeed: float):
+    """The nominal linear models and those at the 2^3 vertices of +-SPREAD airspeed, mass, inertia."""
+    from sim.linearize import linearize
+
+    nominal = linearize(af, airspeed=airspeed, altitude=REFERENCE_ALTITUDE_M, ts=TS_S)
+    vertices = []
+    for sv, sm, sj in itertools.product((1 - SPREAD, 1 + SPREAD), repeat=3):
+        vertices.append(
+            linearize(
+                af.scaled(mass=sm, inertia=sj), airspeed=airspeed * sv, altitude=REFERENCE_ALTITUDE_M, ts=TS_S
+            )
+        )
+    return nominal, vertices
+
+
+def vertex_models(airframe_name: str) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """Per axis ("lon", "lat"), the discrete (A_d, B_d) at the design's parameter vertices."""
+    from sim.airframe import load_airframe
+
+    af = load_airframe(airframe_name)
+    _, vertices = _models(af, design_airspeed(af.name))
+    return {name: [(getattr(v, name).Ad, getattr(v, name).Bd) for v in vertices] for name in ("lon", "lat")}
+
+
 def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
     """sha256 over the airframe parameters (not its file path) and every design setting."""
     params = {k: v for k, v in dataclasses.asdict(airframe).items() if k != "source"}
@@ -116,23 +143,12 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
     set (K_tube and the tube do not depend on Q), and is recorded in the artifact and its input hash.
     """
     from sim.airframe import load_airframe
-    from sim.linearize import linearize
 
     weight_set = WEIGHTS[weights]
     t0 = time.perf_counter()
     af = load_airframe(airframe_name)
     airspeed = design_airspeed(af.name)
-    nominal = linearize(af, airspeed=airspeed, altitude=REFERENCE_ALTITUDE_M, ts=TS_S)
-    vertices = []
-    for sv, sm, sj in itertools.product((1 - SPREAD, 1 + SPREAD), repeat=3):
-        vertices.append(
-            linearize(
-                af.scaled(mass=sm, inertia=sj),
-                airspeed=airspeed * sv,
-                altitude=REFERENCE_ALTITUDE_M,
-                ts=TS_S,
-            )
-        )
+    nominal, vertices = _models(af, airspeed)
     t_models = time.perf_counter() - t0
     tr = nominal.trim
     trim = Trim(
@@ -169,6 +185,16 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
         ),
         "lat": (np.array([-AILERON_BUDGET_RAD - tr.aileron]), np.array([AILERON_BUDGET_RAD - tr.aileron])),
     }
+
+    def targets(name, model, x_max):
+        """Theta of the axis: the targets the tracking can ask (design/terminal.py), under the
+        disturbance estimate's bound (tracking.py)."""
+        d_limit = DISTURBANCE_LIMIT_FRACTION * x_max
+        if name == "lon":
+            return lambda z, lo, hi: terminal.lon_targets(model.Ad, model.Bd, z, lo, hi, d_limit)
+        roll = ROLL_LIMIT_RAD
+        return lambda z, lo, hi: terminal.lat_targets(model.Ad, model.Bd, z, lo, hi, d_limit, roll)[:2]
+
     axes, summary = {}, {}
     for name, states, inputs, x_max, w_max in (
         ("lon", wts.LON_STATES, wts.LON_INPUTS, wts.LON_X_MAX, wts.W_LONG_PAPER),
@@ -190,6 +216,7 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
             r,
             w_max,
             HORIZON,
+            targets(name, model, x_max),
         )
     for name in ("lon", "lat"):
         summary[name]["certified_spread_pct"] = _certified_spread_pct(af, airspeed, name, axes[name])

@@ -1,4 +1,4 @@
-"""Clarabel (interior point) on the condensed QP, the two-sided bounds as one nonnegative cone."""
+"""Clarabel (interior point) on the condensed QP, every finite bound side as one nonnegative cone row."""
 
 from __future__ import annotations
 
@@ -16,10 +16,10 @@ class ClarabelBackend:
 
         self._cl = clarabel
         self.prob = prob
-        n = prob.n_vars
+        rows = np.vstack([np.eye(prob.n_vars), prob.a_general])
         self.p = sp.csc_matrix(np.triu(prob.h))
-        two_sided = prob.a_general[: -prob.hf.shape[0]]
-        self.a = sp.csc_matrix(np.vstack([np.eye(n), -np.eye(n), prob.a_general, -two_sided]))
+        # rows <= hi where an upper bound exists, -rows <= -lo where a lower one does
+        self.a = sp.csc_matrix(np.vstack([rows[prob.has_hi], -rows[prob.has_lo]]))
         self.settings = clarabel.DefaultSettings()
         self.settings.verbose = False
         self.settings.presolve_enable = False
@@ -29,8 +29,9 @@ class ClarabelBackend:
 
     def solve(self, data: QpData) -> QpResult:
         f, lo, hi = self.prob.condensed(data)
-        n, nt = self.prob.n_vars, self.prob.hf.shape[0]
-        b = np.concatenate([hi[:n], -lo[:n], hi[n:], -lo[n:-nt]])
+        b = np.concatenate([hi[self.prob.has_hi], -lo[self.prob.has_lo]])
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(b))):
+            return QpResult(None, 0.0)
         try:
             if self.solver is None:
                 self.solver = self._cl.DefaultSolver(self.p, f, self.a, b, self.cones, self.settings)

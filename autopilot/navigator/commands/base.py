@@ -36,7 +36,8 @@ class NavItem:
 @dataclass(frozen=True, slots=True)
 class StepInput:
     """The aircraft at one guidance step: position (north, east m), altitude above home (m), ground
-    course (rad), HIL time (s), and the radii parameters WP_RADIUS and WP_LOITER_RAD (m)."""
+    course (rad), HIL time (s), the radii parameters WP_RADIUS and WP_LOITER_RAD (m), the ground
+    speed (m/s) and the parameter store (take-off and landing read theirs; None in a bare test)."""
 
     position: tuple[float, float]
     alt_m: float
@@ -44,13 +45,16 @@ class StepInput:
     time_s: float
     wp_radius_m: float
     loiter_radius_m: float
+    ground_speed_mps: float = 0.0
+    params: object = None
 
 
 @dataclass(frozen=True, slots=True)
 class Verdict:
     """What a NAV command answers each step: the target to fly (None: nothing), whether the item is
     done, the point the next leg starts from, and how a done item ends the mission: ``"end"`` (the
-    mission is complete, loiter) or ``"rtl"`` (complete, return to launch); None continues."""
+    mission is complete, loiter), ``"rtl"`` (complete, return to launch) or ``"landed"`` (complete,
+    on the ground at rest: disarm); None continues."""
 
     target: PathTarget | None
     done: bool = False

@@ -1,6 +1,7 @@
-"""The QP back ends agree on feasibility along a closed-loop QP sequence: a stalled Clarabel answer
-counts when it meets the bounds (problem.FEASIBILITY_TOL) and a stalled OSQP gets a second run, so
-the back end (nearly) does not change which QPs fall back."""
+"""The QP back ends solve the same closed-loop QP sequence: the state constraints are soft, so every
+QP is feasible and DAQP solves all of them; a stalled Clarabel answer counts when it meets the
+bounds (problem.FEASIBILITY_TOL), OSQP solves the hard QP first and a stalled run gets a second one,
+so the back end (nearly) does not change which QPs fall back."""
 
 import math
 
@@ -49,8 +50,8 @@ def test_backends_solve_what_daqp_solves(weights):
             mpc = AxisMpc(design, ctrl.variant, BACKENDS[name])
             results = [mpc.backend.solve(d) for d in datas]
             agree = sum(r.dv0 is not None for r in results)
-            # OSQP still stalls on some Table I QPs (measured: 9 of these 300, 9 of the 2000 of
-            # benchmarks/trmpc_solve.py): a known gap, bounded here so it cannot grow unseen
+            # OSQP still stalls on a few Table I QPs (measured: 2 of these 300 lon QPs with the cost
+            # scaled, 48 without): a known gap, bounded here so it cannot grow unseen
             allowed = 0 if name == "clarabel" or weights == "default" else len(datas) // 20
             assert len(datas) - agree <= allowed, (axis, name)
             for d, r in zip(datas, results, strict=True):

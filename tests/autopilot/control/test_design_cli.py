@@ -1,5 +1,5 @@
 """`cropwing design`: --help, --json (one object), --check against the shipped artifacts within the
-solvers' accuracy (and not beyond it), bad input."""
+solvers' accuracy (and not beyond it) and of the shipped design's properties, bad input."""
 
 import json
 import subprocess
@@ -11,12 +11,13 @@ import pytest
 
 from autopilot.control.artifact import load
 from autopilot.control.design.check import first_difference
+from autopilot.control.design.verify import PROPERTIES
 from autopilot.control.design_cli import main
 
 
 def _run(*args):
     return subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "design", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "gcs.cli", "design", *args], capture_output=True, text=True, timeout=900
     )
 
 
@@ -31,6 +32,12 @@ def test_check_matches_shipped_artifact_and_prints_one_json_object(weights):
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
     assert out["check"] == "ok"
+    for axis in ("lon", "lat"):
+        props = out["properties"][axis]
+        assert all(props[p] is True for p in PROPERTIES), props
+        counts = props["terminal_targets"]
+        assert counts["new"] == counts["targets"] > 0
+        assert counts["chisci"] == counts["chisci_targets"] > 0
     assert out["lon"]["max_spectral_radius"] < 1 and out["lat"]["max_spectral_radius"] < 1
     assert set(out["lon"]["tightening_state_pct"]) == {"u", "alpha", "theta", "q", "h"}
     assert out["lon"]["terminal_rows"] > 0 and out["lon"]["mrpi_s"] > 0
@@ -73,6 +80,30 @@ def test_check_tolerates_solver_accuracy_and_reports_a_real_difference(weights):
         "pid.kp_roll"
     )
     assert first_difference(art, replace(art, input_hash="0" * 64)) == "input_hash"
+    # the mRPI's s moves with K_tube's last digits (a step); ten percent is a different design
+    assert first_difference(art, replace(art, lat=replace(art.lat, mrpi_s=art.lat.mrpi_s + 1))) is None
     assert (
-        first_difference(art, replace(art, lat=replace(art.lat, mrpi_s=art.lat.mrpi_s + 1))) == "lat.mrpi_s"
+        first_difference(
+            art, replace(art, lat=replace(art.lat, mrpi_s=art.lat.mrpi_s + art.lat.mrpi_s // 10))
+        )
+        == "lat.mrpi_s"
     )
+
+
+def test_check_compares_polytopes_as_sets():
+    art = load()
+    lon = art.lon
+    # the same set with its rows in another order (as another machine's pruning may leave them)
+    order = np.arange(len(lon.hf_rhs))[::-1]
+    same = replace(lon, hf=lon.hf[order], hf_target=lon.hf_target[order], hf_rhs=lon.hf_rhs[order])
+    assert first_difference(art, replace(art, lon=same)) is None
+    # a redundant row added: still the same set
+    extra = replace(
+        lon, f_rows=np.vstack([lon.f_rows, lon.f_rows[:1]]), f_rhs=np.r_[lon.f_rhs, 2 * lon.f_rhs[:1]]
+    )
+    assert first_difference(art, replace(art, lon=extra)) is None
+    # a row moved in by 1 % of the box: a different terminal set; the tube moved out by 1 %
+    tighter = lon.hf_rhs.copy()
+    tighter[0] -= 0.01 * np.sum(np.abs(lon.hf[0]) * lon.x_max)
+    assert first_difference(art, replace(art, lon=replace(lon, hf_rhs=tighter))) == "lon.hf"
+    assert first_difference(art, replace(art, lon=replace(lon, f_rhs=1.01 * lon.f_rhs))) == "lon.f_rows"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from autopilot.control.artifact import load
-from autopilot.control.qp.problem import QpData
+from autopilot.control.qp.problem import SLACK_TOL, QpData
 from autopilot.control.registry import BACKENDS, VARIANTS
 from autopilot.control.trmpc import AxisMpc
 
@@ -17,8 +17,8 @@ def lane_states(ax, rng, count):
 
 
 def _feasible_with_margin(mpc: AxisMpc, x: np.ndarray, margin: float) -> bool:
-    """True if the QP from deviation x (target 0) stays feasible with every bound tightened by
-    ``margin`` (scaled units: a fraction of each constraint's half-range)."""
+    """True if the hard QP from deviation x (target 0) stays feasible with every bound tightened by
+    ``margin`` (scaled units: a fraction of each constraint's half-range): the soft QP needs no slack."""
     zero_x, zero_u = np.zeros(len(mpc.dx)), np.zeros(len(mpc.du))
     data = QpData(
         dz0=x / mpc.dx,
@@ -30,15 +30,18 @@ def _feasible_with_margin(mpc: AxisMpc, x: np.ndarray, margin: float) -> bool:
         v_hi=mpc.v_hi - margin,
         hf_rhs=mpc.terminal_rhs(zero_x, zero_u) - margin,
     )
-    return mpc.backend.solve(data).dv0 is not None
+    res = type(mpc.backend)(mpc.prob).solve(data)
+    return res.dv is not None and mpc.prob.max_slack(res.dv) <= SLACK_TOL
 
 
 @pytest.mark.parametrize("weights", ["default", "paper"])
 @pytest.mark.parametrize("axis", ["lon", "lat"])
 def test_backends_agree_on_first_move(weights, axis):
-    """All three agree within 1e-4. With the Table I weights sparse OSQP often stops at its iteration
-    cap, and with any weights it may on a QP within 1 % of infeasibility; it must
-    then report failure, never a wrong move, and the condensed solvers must still agree."""
+    """All three agree on hard-feasible QPs (1e-4, OSQP 5e-4) and on those that need slack (1e-3). With the
+    Table I weights sparse OSQP often stops at its iteration cap, and with any weights it may on a
+    QP that needs slack (the L1 penalty's dual is 1e3 times the cost's scale, which ADMM converges to
+    slowly) or lies within 1 % of needing it; it must then report failure, never a wrong move, and
+    the condensed solvers must still agree."""
     art = load(weights=weights)
     ax = getattr(art, axis)
     mpcs = {b: AxisMpc(ax, VARIANTS["paper"], BACKENDS[b]) for b in ("daqp", "osqp", "clarabel")}
@@ -54,27 +57,32 @@ def test_backends_agree_on_first_move(weights, axis):
             moves[name] = (u, ok)
         assert moves["daqp"][1] == moves["clarabel"][1], moves
         if weights == "default" and _feasible_with_margin(mpcs["daqp"], x, 0.01):
-            # OSQP (first order) may stall only on a QP at the edge of feasibility
+            # OSQP (first order) may stall only on a QP at the edge of hard feasibility
             assert moves["osqp"][1] == moves["daqp"][1], moves
-        if not moves["daqp"][1]:
-            continue  # infeasible from this state, and the back ends agree on that
+        assert moves["daqp"][1], x  # the soft QP is feasible from every state
         compared += 1
         ref = moves["daqp"][0]
         active += bool(np.any(np.isclose(ref, ax.v_max, atol=1e-6) | np.isclose(ref, ax.v_min, atol=1e-6)))
+        # A QP that needs slack has an objective of order rho * s (1e5 and more): a solver's relative
+        # accuracy of 1e-6 on it moves the first input by up to about 1e-3 of its range. OSQP's
+        # residuals are relative to the largest term, the slack's dual (rho) even when s = 0, so its
+        # moves are within 5e-4 on hard-feasible QPs (Clarabel's interior point within 1e-4).
+        hard = _feasible_with_margin(mpcs["daqp"], x, 0.0)
         for name in ("osqp", "clarabel"):
+            tol = (5e-4 if name == "osqp" else 1e-4) if hard else 1e-3
             if moves[name][1]:
-                assert np.max(np.abs(moves[name][0] - ref)) <= 1e-4, (name, x, moves[name][0], ref)
+                assert np.max(np.abs(moves[name][0] - ref)) <= tol, (name, x, moves[name][0], ref)
     assert compared >= 5
     assert active >= 1, "no sample had an active input constraint"
 
 
-def test_infeasible_qp_falls_back_without_raising():
+def test_a_state_far_outside_x_is_solved_with_slack_and_counted():
     from autopilot.control.api import Setpoint, VehicleState
     from autopilot.control.factory import make_controller
 
     c = make_controller("trmpc")
     trim = c.artifact.trim
-    # alpha far outside its box and a huge roll rate: the tightened QP has no solution
+    # alpha far outside its box and a huge roll rate: the hard QP has no solution, the soft one has
     s = VehicleState(
         0.0,
         0,
@@ -96,6 +104,9 @@ def test_infeasible_qp_falls_back_without_raising():
         0,
     )
     cmd = c.step(s, Setpoint(13.5, 100, 0.0))
-    assert c.status.qp_solves == 2 and c.status.qp_fallbacks >= 1
+    assert c.status.qp_solves == 2 and c.status.qp_fallbacks == 0
+    lon, lat = c.status.axes["lon"], c.status.axes["lat"]
+    assert lon.x_violations == lat.x_violations == 1
+    assert lon.soft_ticks == lat.soft_ticks == 1
     assert abs(cmd.elevon_right_rad) <= np.radians(25) and abs(cmd.elevon_left_rad) <= np.radians(25)
     assert 0.0 <= cmd.throttle <= 1.0

@@ -11,20 +11,27 @@ from scipy.optimize import minimize
 from autopilot.control.api import Setpoint, VehicleState
 from autopilot.control.base import BaseController
 from autopilot.control.factory import make_controller
-from autopilot.control.qp.problem import BIG, MpcProblem, QpData, QpResult
+from autopilot.control.qp.problem import BIG, FEASIBILITY_TOL, MpcProblem, QpData, QpResult
 from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
 
 
 class SlsqpBackend:
-    """The condensed QP through scipy's SLSQP: a dense solver independent of DAQP, in a few lines."""
+    """The condensed QP through scipy's SLSQP: a dense solver independent of DAQP, in a few lines.
+
+    SLSQP solves the hard QP (no slack: its line search fails on the soft QP's penalty, 1e3 times
+    the cost's scale) and reports failure where that is infeasible; where it is feasible its
+    solution is the soft QP's with zero slack (the exact penalty, test_qp_soft.py). The objective is
+    divided by the Hessian's largest eigenvalue (the same minimiser, a cost of order one)."""
 
     def __init__(self, prob: MpcProblem):
-        self.prob = prob
-        self.rows = np.vstack([np.eye(prob.n_vars), prob.a_general])
+        self.prob, self.hard = prob, prob.hard()
+        self.rows = np.vstack([np.eye(self.hard.n_vars), self.hard.a_general])
+        self.scale = 1.0 / float(np.linalg.eigvalsh(self.hard.h).max())
 
     def solve(self, data: QpData) -> QpResult:
-        f, lo, hi = self.prob.condensed(data)
-        h, rows, has_lo = self.prob.h, self.rows, lo > -BIG
+        f, lo, hi = self.hard.condensed(data)
+        h, f = self.hard.h * self.scale, f * self.scale
+        rows, has_lo, has_hi = self.rows, lo > -BIG, hi < BIG
         res = minimize(
             lambda x: 0.5 * x @ h @ x + f @ x,
             np.zeros(len(f)),
@@ -32,14 +39,18 @@ class SlsqpBackend:
             method="SLSQP",
             constraints={
                 "type": "ineq",
-                "fun": lambda x: np.concatenate([hi - rows @ x, (rows @ x - lo)[has_lo]]),
-                "jac": lambda x: np.vstack([-rows, rows[has_lo]]),
+                "fun": lambda x: np.concatenate([(hi - rows @ x)[has_hi], (rows @ x - lo)[has_lo]]),
+                "jac": lambda x: np.vstack([-rows[has_hi], rows[has_lo]]),
             },
-            options={"ftol": 1e-10, "maxiter": 1000},
+            options={"ftol": 1e-12, "maxiter": 1000},
         )
-        if not res.success:
+        # status 8 ("positive directional derivative for linesearch") is SLSQP stopping at the
+        # optimum it cannot improve on at this ftol; it counts if the point meets the bounds
+        feasible = self.hard.violation(data, res.x) <= FEASIBILITY_TOL
+        if not (res.success or (res.status == 8 and feasible)):
             return QpResult(None, 0.0)
-        return QpResult(res.x[: self.prob.m].copy(), 0.0, res.x)
+        y = np.concatenate([res.x, np.zeros(self.prob.n_slack)])
+        return QpResult(res.x[: self.prob.m].copy(), 0.0, y)
 
 
 class TrimHold(BaseController):
@@ -102,6 +113,9 @@ def test_a_registered_backend_flies_the_trmpc_and_agrees_with_daqp(dummies):
     ref = make_controller("trmpc", variant="paper", backend="daqp")
     dummy = make_controller("trmpc", variant="paper", backend="dummy")
     assert type(dummy.lon.backend) is SlsqpBackend and type(ref.lon.backend) is not SlsqpBackend
+    # these states jump at random from tick to tick: the offset-free estimate would read the jumps as
+    # a disturbance and move the targets where the hard QP SLSQP solves is infeasible
+    ref.tracking.gain = dummy.tracking.gain = 0.0
     rng = np.random.default_rng(5)
     trim = ref.artifact.trim
     for tick in range(20):

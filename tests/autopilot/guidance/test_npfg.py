@@ -114,6 +114,22 @@ def test_references_are_continuous_across_leg_switches():
     assert max(abs(flown.xtrack[i] - flown.xtrack[i - 1]) for i in switches) < 0.1
 
 
+def test_the_path_is_the_same_on_both_sides_of_a_switch_at_a_lane_end():
+    # lane start, lane end and run-out lie on one straight (the planner's waypoints, the camera
+    # switching at the lane's ends): the fillet where the turn leaves the run-out depends on the
+    # straight run into it, so the law keeps the legs behind it and the path does not move when
+    # the navigator moves on from the lane end to the run-out to the arc
+    radius = 32.2
+    turn = arc_points((radius, 210.0), radius, math.pi, -math.pi)
+    waypoints = [(0.0, -10.0), (0.0, 0.0), (0.0, 200.0), *turn, (2 * radius, 200.0), (2 * radius, 0.0)]
+    flown = fly(law(), waypoints, (0.0, -5.0), math.pi / 2.0, 40.0)
+    switches = [i for i in range(1, len(flown.leg)) if flown.leg[i] != flown.leg[i - 1]]
+    assert len(switches) >= 6
+    steps = [abs(flown.xtrack[i] - flown.xtrack[i - 1]) for i in range(1, len(flown.xtrack))]
+    typical = sorted(steps)[len(steps) // 2]
+    assert max(abs(flown.xtrack[i] - flown.xtrack[i - 1]) for i in switches) < max(0.02, 3 * typical)
+
+
 def test_feasibility_of_a_bearing():
     north = (1.0, 0.0)
     assert feasibility(VA, (0.0, 0.0), north) == 1.0

@@ -72,3 +72,21 @@ def test_a_waypoint_where_the_path_turns_is_passed_at_the_corner_bisector():
     assert passed(corner, (95.0, 10.0)) and not passed(corner, (95.0, 2.0))
     straight_on = Line((0.0, 0.0), (100.0, 0.0), ((200.0, 0.0),))
     assert passed(straight_on, (100.5, 30.0)) and not passed(straight_on, (99.5, 30.0))
+
+
+def test_a_point_the_path_runs_straight_through_does_not_shorten_the_next_fillet():
+    # a lane east to its end (200 m), the run-out (10 m), a left U-turn sampled every 30 deg: the
+    # lane's end is a waypoint (the camera switches there), rounded as a mission's 1e-7 deg are
+    # (about 1 cm); the arc's first corner is rounded over half a chord as if it were not there
+    # (counted as a corner, it halved that fillet and left a straight gap in the turn)
+    arc = arc_points((R, 210.0), R, math.pi, -math.pi)
+    chord = math.dist(arc[0], arc[1])
+    with_end = ((0.0, 0.0), (0.004, 200.0), *arc)
+    without = ((0.0, 0.0), *arc)
+    assert len(pieces(with_end)) == len(pieces(without))
+    for a, b in zip(pieces(with_end), pieces(without), strict=True):
+        assert a.s0 == pytest.approx(b.s0, abs=1e-6)
+        assert a.length == pytest.approx(b.length, abs=1e-6)
+        assert a.curvature == pytest.approx(b.curvature, rel=1e-6)
+    first_arc = next(p for p in pieces(with_end) if p.curvature != 0.0)
+    assert first_arc.start[1] == pytest.approx(210.0 - chord / 2.0, abs=1e-3)

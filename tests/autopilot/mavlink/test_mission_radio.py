@@ -11,8 +11,12 @@ import math
 import pytest
 
 from autopilot.mavlink.mission import (
-    DOWNLOAD_PUSHES,
+    AHEAD_COPIES,
+    DOWNLOAD_COPIES,
+    DOWNLOAD_IDLE_S,
     FINAL_ACKS,
+    FIRST_ARRIVALS,
+    MAX_COPIES,
     UPLOAD_IDLE_S,
     MissionProtocol,
     partner_timer,
@@ -82,28 +86,66 @@ def test_a_silent_partner_is_asked_again_at_bounded_intervals_until_the_upload_i
     assert acks == [mav.MAV_MISSION_ERROR]
 
 
-def test_a_client_moved_back_by_a_late_request_is_walked_forward():
+def _run_timer(proto, start: float, stop: float) -> list[tuple[float, int]]:
+    """(time, seq) of every request the timer sends from ``start`` to ``stop`` (10 ms steps)."""
+    sent, now = [], start
+    while now < stop:
+        now = round(now + 0.01, 6)
+        sent += [(now, seq) for seq in _requests(proto.poll(now))]
+    return sent
+
+
+def test_a_client_moved_back_by_a_late_request_is_walked_forward_in_order():
     proto = _protocol()
     proto.handle(_sent(mav.MAVLink_mission_count_message(1, 1, 4, 0)), *GCS, 255, 0.0)
-    assert _requests(proto.handle(_item(0), *GCS, 255, 0.2)) == [1, 1]  # first requests go twice
-    assert _requests(proto.handle(_item(1), *GCS, 255, 0.4)) == [2, 2]
+    for seq, now in ((0, 0.2), (1, 0.4), (2, 0.8)):
+        # first requests go in copies (more as the copies this client leaves unanswered count as lost)
+        asked = _requests(proto.handle(_item(seq), *GCS, 255, now))
+        assert len(asked) >= 2 and set(asked) == {seq + 1}
     # a late copy of our request for 1 reached the client: it sent 1 again and now stands at 2,
-    # ignoring a request for 3; ask for 2 (which we hold) to walk it to 3
-    proto.handle(_item(2), *GCS, 255, 0.5)
-    assert _requests(proto.handle(_item(1), *GCS, 255, 0.6)) == [2, 2]
-    # our request for 3 before it stepped back may still arrive: the timer asks for 3 again
-    proto.handle(_item(2), *GCS, 255, 0.7)
-    assert 3 in _requests(proto.poll(0.5 + partner_timer().backed_off(1000)))
-    replies = proto.handle(_item(3), *GCS, 255, 1.7)
-    assert _acks(replies) == [mav.MAV_MISSION_ACCEPTED]
+    # ignoring a request for 3; ask for 2 (which we hold) to walk it to 3, then for 3, spaced so
+    # that they arrive in this order
+    assert proto.handle(_item(1), *GCS, 255, 0.85) == []  # the last request is too recent
+    walk = _run_timer(proto, 0.85, 1.6)
+    assert [seq for _, seq in walk] == [2, 3]
+    pace = proto._pace(GCS + (255,))
+    assert walk[0][0] >= 0.8 + pace - 1e-9 and walk[1][0] - walk[0][0] >= pace - 1e-9
+    proto.handle(_item(2), *GCS, 255, 1.7)
+    replies = proto.handle(_item(3), *GCS, 255, 1.9)
+    replies += [r for t in range(200, 400) for r in proto.poll(t / 100)]  # no late request left
+    assert _acks(replies)[:1] == [mav.MAV_MISSION_ACCEPTED]
     assert [it.seq for it in proto.store.items] == [0, 1, 2, 3]
+
+
+def test_a_timer_round_asks_for_the_position_and_the_one_after_it_in_order():
+    """Our request for 1 or its answer was lost: the client stands at 1 or at 2. A request for 1
+    then 2 arriving in this order ends at a request at its position either way."""
+    proto = _protocol()
+    proto.handle(_sent(mav.MAVLink_mission_count_message(1, 1, 5, 0)), *GCS, 255, 0.0)
+    proto.handle(_item(0), *GCS, 255, 0.2)
+    rounds = _run_timer(proto, 0.2, 0.2 + 2 * partner_timer().max_s)
+    assert [seq for _, seq in rounds[:2]] == [1, 2]
+    assert rounds[1][0] - rounds[0][0] >= proto._pace(GCS + (255,)) - 1e-9
+
+
+def test_first_requests_go_in_more_copies_the_more_the_partner_loses():
+    """About FIRST_ARRIVALS copies reach the client whatever the loss: it counts those it answers."""
+    key = GCS + (255,)
+    copies = {}
+    for loss in (0.0, 0.3, 0.5, 0.9):
+        proto = _protocol()
+        proto._count_traffic(key, requests=1000, items=round(1000 * (1 - loss) ** 2))
+        copies[loss] = proto._first_copies(key)
+    assert copies == {0.0: 2, 0.3: 3, 0.5: 4, 0.9: MAX_COPIES}
+    assert copies[0.3] * 0.7 == pytest.approx(FIRST_ARRIVALS, abs=0.5)
+    assert _protocol()._first_copies(key) == 2  # before any exchange: a 20 % loss is assumed
 
 
 def test_the_radios_copy_of_an_item_asks_nothing_more():
     proto = _protocol()
     proto.handle(_sent(mav.MAVLink_mission_count_message(1, 1, 3, 0)), *GCS, 255, 0.0)
     first = _item(0)
-    assert _requests(proto.handle(first, *GCS, 255, 0.2)) == [1, 1]
+    assert _requests(proto.handle(first, *GCS, 255, 0.2)) == [1] * 2
     assert proto.handle(first, *GCS, 255, 0.25) == []  # the same packet again: the radio's copy
 
 
@@ -145,24 +187,46 @@ def _items(replies):
     return [r.msg.seq for r in replies if r.msg.get_type() == "MISSION_ITEM_INT"]
 
 
-def test_a_download_request_gets_copies_and_the_next_item_and_a_repeat_is_harmless(stored):
+def test_a_download_request_gets_copies_and_the_next_items_and_a_repeat_is_harmless(stored):
+    answer = [0] * DOWNLOAD_COPIES + [1] * AHEAD_COPIES + [2] * AHEAD_COPIES
     request = _sent(mav.MAVLink_mission_request_int_message(1, 1, 0, 0))
-    assert _items(stored.handle(request, *GCS, 255, 0.0)) == [0, 0, 1]
-    assert _items(stored.handle(request, *GCS, 255, 0.1)) == [0, 0, 1]
+    assert _items(stored.handle(request, *GCS, 255, 0.0)) == answer
+    assert _items(stored.handle(request, *GCS, 255, 0.1)) == answer
     last = _sent(mav.MAVLink_mission_request_int_message(1, 1, 2, 0))
-    assert _items(stored.handle(last, *GCS, 255, 0.2)) == [2, 2]
-    assert [
-        r.msg.count
-        for r in stored.handle(_sent(mav.MAVLink_mission_request_list_message(1, 1, 0)), *GCS, 255, 0.3)
-    ] == [3]  # once: MAVSDK restarts its download on every count
+    assert _items(stored.handle(last, *GCS, 255, 0.2)) == [2] * DOWNLOAD_COPIES
 
 
-def test_a_download_pushes_the_latest_items_again_a_few_times_when_no_request_follows(stored):
-    stored.handle(_sent(mav.MAVLink_mission_request_int_message(1, 1, 1, 0)), *GCS, 255, 0.0)
+def test_the_count_goes_again_until_the_first_request_and_the_first_item_waits_for_it(stored):
+    """MAVSDK asks the list a few times only; a COUNT reaching it after an item restarts its
+    download on top of the items it kept, so no COUNT may follow the first item on the air."""
+    listing = _sent(mav.MAVLink_mission_request_list_message(1, 1, 0))
+    assert [r.msg.count for r in stored.handle(listing, *GCS, 255, 0.0)] == [3]
+    counts = [
+        t / 100 for t in range(1, 300) for r in stored.poll(t / 100) if r.msg.get_type() == "MISSION_COUNT"
+    ]
+    assert len(counts) >= 2 and counts[0] == pytest.approx(partner_timer().initial_s, abs=0.011)
+    request = _sent(mav.MAVLink_mission_request_int_message(1, 1, 0, 0))
+    assert stored.handle(request, *GCS, 255, counts[-1] + 0.1) == []  # our last COUNT may be on its way
+    later = {t / 100: _items(stored.poll(t / 100)) for t in range(300, 600)}
+    first = min(t for t, items in later.items() if items)
+    assert first >= counts[-1] + partner_timer().initial_s - 0.011 and later[first][0] == 0
+    assert not [
+        r for t in range(300, 2000) for r in stored.poll(t / 100) if r.msg.get_type() == "MISSION_COUNT"
+    ]
+
+
+def test_a_download_pushes_from_the_highest_request_reaching_further_until_the_partner_is_silent(stored):
+    stored.store.replace([wp(seq, 100.0 * (seq + 1), 0.0) for seq in range(12)])
+    for seq in (1, 0):  # a late copy of the request for 0 does not move the pushes back
+        stored.handle(_sent(mav.MAVLink_mission_request_int_message(1, 1, seq, 0)), *GCS, 255, 0.0)
     pushed = [_items(stored.poll(t / 100)) for t in range(1, 2000)]
     pushed = [p for p in pushed if p]
-    assert pushed == [[1, 1, 2]] * DOWNLOAD_PUSHES
-    # a new request or the final ACK ends it
-    stored.handle(_sent(mav.MAVLink_mission_request_int_message(1, 1, 2, 0)), *GCS, 255, 20.0)
-    stored.handle(_sent(mav.MAVLink_mission_ack_message(1, 1, 0, 0)), *GCS, 255, 20.1)
-    assert not any(_items(stored.poll(20.0 + t / 10)) for t in range(2, 100))
+    assert len(pushed) >= 3
+    assert all(p[0] == 1 for p in pushed)
+    reach = [max(p) for p in pushed]
+    assert reach == sorted(reach) and reach[-1] > reach[0]  # each push reaches one further
+    assert not any(_items(stored.poll(t / 100)) for t in range(int(100 * DOWNLOAD_IDLE_S) + 1, 2500))
+    # a new request or the final ACK ends them
+    stored.handle(_sent(mav.MAVLink_mission_request_int_message(1, 1, 2, 0)), *GCS, 255, 30.0)
+    stored.handle(_sent(mav.MAVLink_mission_ack_message(1, 1, 0, 0)), *GCS, 255, 30.1)
+    assert not any(_items(stored.poll(30.0 + t / 10)) for t in range(2, 100))

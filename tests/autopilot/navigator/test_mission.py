@@ -7,12 +7,17 @@ import math
 from autopilot.guidance import Orbit
 from autopilot.navigator.commands.base import NavItem, StepInput
 from autopilot.navigator.mission import MissionRun
+from autopilot.params import Params
 from mavwire.mission import MissionItem
 from tests.autopilot.mission_items import FRAME, wp
 
+PARAMS = Params()
+
 
 def _step(run, north, east, alt, course, time_s, wp_radius, loiter_radius):
-    target, done = run.step(StepInput((north, east), alt, course, time_s, wp_radius, loiter_radius))
+    """One step of an aircraft flying at cruise (13.5 m/s over the ground, so a take-off is airborne)."""
+    step = StepInput((north, east), alt, course, time_s, wp_radius, loiter_radius, 13.5, PARAMS)
+    target, done = run.step(step)
     return target, done
 
 

@@ -48,3 +48,22 @@ def test_arc_waypoints_step_at_most_30_degrees():
     headings = np.unwrap([0.0] + [w[2] for w in wps])
     assert np.max(np.abs(np.diff(headings))) <= math.radians(30.0) + 1e-9
     assert wps[-1][:2] == pytest.approx((0.0, 80.0), abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    "goal, reversals",
+    [
+        ((0.0, 80.0, math.pi), 0),  # a U-turn onto a lane 80 m away (> 2 R): RSR, one bank
+        ((0.0, 60.0, math.pi), 2),  # 60 m (< 2 R): swings out first, the bank reversed twice
+        ((100.0, 30.0, 0.0), 1),  # an S-bend onto a parallel line: one arc each way
+        ((100.0, 0.0, 0.0), 0),  # straight on
+    ],
+)
+def test_reversals_count_the_rolls_from_one_bank_to_the_other(goal, reversals):
+    length, count = dubins.lengths_and_reversals(np.array([0.0, 0.0, 0.0]), np.array(goal), R)
+    assert int(count) == reversals
+    path = dubins.shortest((0.0, 0.0, 0.0), goal, R)
+    assert float(length) == pytest.approx(path.length_m, abs=1e-9)
+    # the count is that of the path flown: its arcs in order, each change of side a reversal
+    arcs = [kind for kind, _, _ in path.pieces() if kind != "S"]
+    assert reversals == sum(a != b for a, b in zip(arcs[:-1], arcs[1:], strict=True)), path.word

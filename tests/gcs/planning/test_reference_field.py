@@ -140,3 +140,14 @@ def test_summary_fields(plan):
     bbox = s["bbox"]
     assert bbox["max_excursion_m"] > 10.0  # the turns go beyond the band outside the field
     assert bbox["lon_min"] < plan.home[1]
+
+
+def test_every_turn_between_lanes_is_flown_at_one_bank(plan):
+    # 20 m lanes and 2 R = 64.4 m: a U-turn onto a lane 60 m away swings out first and rolls from
+    # one bank to the other twice; the order skips so that every turn opens to 80 m or more
+    entries, exits = lane_states(plan.lanes, 10.0)
+    for k in range(len(plan.lanes) - 1):
+        _, reversals = dubins.lengths_and_reversals(exits[2 * k], entries[2 * (k + 1)], R)
+        assert int(reversals) == 0, k
+    gaps = [abs(a.start[1] - b.start[1]) for a, b in zip(plan.lanes[:-1], plan.lanes[1:], strict=True)]
+    assert min(gaps) >= 2 * R
