@@ -44,6 +44,12 @@ from autopilot.control.artifact import Artifact, AxisDesign
 #: the observer gain L (per MPC tick): a time constant of ts / L = 0.5 s at ts = 0.1 s, slow against
 #: the paper's zero-mean W (its noise on d is sqrt(L / (2 - L)) ~ 1/3 of W), fast against a flight
 DISTURBANCE_GAIN = 0.2
+#: the lateral observer's gain as a fraction of the longitudinal one (a 2 s time constant): the roll
+#: loop is the fast one, and an observer as fast as the longitudinal one adds enough phase lag that
+#: under a 0.1 s board delay the roll loop rang on the lanes even after the paper's roll retune
+#: (`cropwing compare --hil-delay 0.1`: lane roll RMS 6.4 deg, coverage 74 % at 1.0; 1.4 deg, 98.5 %
+#: at 0.25)
+LATERAL_GAIN_RATIO = 0.25
 #: |d_j| and the innovation clip, as a fraction of the state box X per MPC tick. A steady 30 deg turn
 #: alone needs d_alpha ~ 0.05 x_max (the level-flight model's pitch rate and load factor); a
 #: constant error that moves a state by more than a fifth of its box in one tick is a transient
@@ -113,7 +119,8 @@ class Tracking:
     """Offset-free target calculation (pure: time enters as the period dt)."""
 
     def __init__(self, artifact: Artifact, gain: float = DISTURBANCE_GAIN):
-        """``gain``: the observer gain L (0 turns the estimator off: d stays zero)."""
+        """``gain``: the longitudinal observer gain L, the lateral one LATERAL_GAIN_RATIO L (0 turns
+        the estimator off: d stays zero)."""
         self.art = artifact
         lon, lat, trim = artifact.lon, artifact.lat, artifact.trim
         c_v = np.array(
@@ -125,7 +132,7 @@ class Tracking:
         self.inv_lat = _target_matrix(lat, np.array([[0, 0, 0, 1.0]]))
         self.h_clip = H_CLIP_FRACTION * float(min(lon.z_max[H_INDEX], -lon.z_min[H_INDEX]))
         self.est_lon = DisturbanceEstimator(lon, gain)
-        self.est_lat = DisturbanceEstimator(lat, gain)
+        self.est_lat = DisturbanceEstimator(lat, LATERAL_GAIN_RATIO * gain)
         self.reset()
 
     def reset(self) -> None:
@@ -136,14 +143,16 @@ class Tracking:
 
     @property
     def gain(self) -> float:
-        """The observer gain L of both axes (0: no estimator, d stays zero)."""
+        """The longitudinal observer gain L; the lateral one is LATERAL_GAIN_RATIO L (0: no
+        estimator, d stays zero)."""
         return self.est_lon.gain
 
     @gain.setter
     def gain(self, value: float) -> None:
         if not 0.0 <= value <= 1.0:
             raise ValueError(f"disturbance gain {value!r} must be within 0..1")
-        self.est_lon.gain = self.est_lat.gain = float(value)
+        self.est_lon.gain = float(value)
+        self.est_lat.gain = LATERAL_GAIN_RATIO * float(value)
 
     @property
     def d_lon(self) -> np.ndarray:

@@ -225,10 +225,13 @@ def link_counts(autopilot_log: Path) -> list[str]:
 
 
 def short_mission(folder: Path) -> Path:
-    """The first lane of the paper's field mission (tests/data/mission.waypoints) and an RTL: a flight
-    of about 30 s of sim time."""
-    lines = (Path(__file__).parents[1] / "data" / "mission.waypoints").read_text().splitlines()[:13]
-    lines.append("12\t0\t2\t20\t0.0\t0.0\t0.0\t0.0\t0.0000000\t0.0000000\t0.0\t1")
+    """The paper's field mission (tests/data/mission.waypoints) up to the end of its first lane, and an
+    RTL: a flight of about a minute of sim time."""
+    lines = (Path(__file__).parents[1] / "data" / "mission.waypoints").read_text().splitlines()
+    # up to the waypoint after the camera goes off at the first lane's end (the second trigger item)
+    triggers = [i for i, line in enumerate(lines) if line.split("\t")[3:4] == ["206"]]
+    lines = lines[: triggers[1] + 2]
+    lines.append(f"{len(lines) - 1}\t0\t2\t20\t0.0\t0.0\t0.0\t0.0\t0.0000000\t0.0000000\t0.0\t1")
     path = folder / "short.waypoints"
     path.write_text("\n".join(lines) + "\n")
     return path
