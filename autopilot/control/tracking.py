@@ -18,7 +18,8 @@ e_k = x_k - (A x_{k-1} + B u_{k-1}), u_{k-1} the input actually applied (after e
 
     d_k = d_{k-1} + L clip(e_k - d_{k-1}, +-d_limit),   d clipped to +-d_limit,
 
-(L = ``DISTURBANCE_GAIN`` per MPC tick). The innovation clip keeps one nonlinear transient from
+(L = ``DISTURBANCE_GAIN`` per MPC tick on the longitudinal axis, ``LATERAL_GAIN_RATIO`` L on the
+lateral one). The innovation clip keeps one nonlinear transient from
 throwing the estimate; the estimate only moves on ticks whose period is the model's ts_s (the
 A, B of another period would predict something else). The target calculation then solves
 
