@@ -7,6 +7,7 @@ from __future__ import annotations
 import asyncio
 import json
 import subprocess
+import time
 
 from gcs.planning import default_scenario, plan_survey
 from gcs.planning.formats import for_autopilot, plan_document
@@ -88,7 +89,12 @@ def test_mavsdk_qgc_import_never_flies_the_home_item_and_take_photo_shoots(sim, 
     home = uploaded[0]  # MAVSDK's own insertion under ArduPilot: plannedHomePosition, AMSL
     assert (home.seq, home.command, home.frame) == (0, 16, 5) and len(uploaded) == FIRST_ITEMS + 1
     assert lowest > 80.0  # the survey's 100 m, never a dive to the home item at ground level
+    # the running autopilot writes its tlog as it goes: wait until the shot's feedback is on disk
+    deadline = time.monotonic() + 10.0
     messages = list(read_tlog(tlog))
+    while time.monotonic() < deadline and not any(m.get_type() == "CAMERA_FEEDBACK" for m in messages):
+        time.sleep(0.2)
+        messages = list(read_tlog(tlog))
     reached = [m.seq for m in messages if m.get_type() == "MISSION_ITEM_REACHED"]
     assert reached[:3] == [1, 2, 3]
     active = [m.seq for m in messages if m.get_type() == "MISSION_CURRENT" and m.mission_state == 3]
