@@ -3,6 +3,8 @@
 Every command takes ``--connect URL`` (default ``udpin:0.0.0.0:14550``, where a vehicle pushes its GCS
 link; MAVSDK-style ``udpin://`` URLs work too) and ``--timeout S``; ``--json`` prints one JSON object.
 Exit status: 0 done, 2 bad input (bad URL, file, mode, value), 1 the vehicle refused or did not answer.
+Other vehicle commands (`cropwing fence`, `takeoff`, `land`) build on :func:`common_options`,
+:func:`emit` and :func:`run_command`.
 """
 
 from __future__ import annotations
@@ -24,7 +26,9 @@ DEFAULT_URL = "udpin:0.0.0.0:14550"
 DEFAULT_MAVSDK_URL = "udpin://0.0.0.0:14540"
 
 
-def _common(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+def common_options(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """``p`` with the options every vehicle command takes: --connect, --timeout (s), --json,
+    --signing-key; returns ``p``."""
     p.add_argument("--connect", metavar="URL", help=f"vehicle link (default {DEFAULT_URL})")
     p.add_argument(
         "--timeout", type=float, default=30.0, metavar="S", help="seconds to wait for the vehicle (30)"
@@ -48,16 +52,21 @@ def signing_key(path: str | None) -> bytes | None:
         raise BadInput(str(exc)) from None
 
 
-def _emit(args, result: dict, human: str) -> None:
+def emit(args, result: dict, human: str) -> None:
+    """A command's result: ``result`` as one JSON line on stdout with --json, else ``human`` on
+    stderr."""
     if args.json:
         print(json.dumps(result))
     else:
         print(human, file=sys.stderr)
 
 
-def _run(prog: str, args, body, check=lambda: None) -> int:
+def run_command(prog: str, args, body, check=lambda: None) -> int:
     """Run ``body(vehicle)`` on a connected vehicle, mapping errors to exit codes; ``check()`` runs
-    first and raises BadInput / UnknownMode for bad input, so that is refused before any wait."""
+    first and raises BadInput / UnknownMode for bad input, so that is refused before any wait.
+
+    ``args`` carries :func:`common_options`' options; every error is one line ``{prog}: ...`` on
+    stderr. Returns ``body``'s status, 2 for bad input, 1 when the vehicle refused or did not answer."""
     url = args.connect or DEFAULT_URL
     try:
         check()
@@ -97,7 +106,7 @@ def _mission_items(path: str | None, scenario: str | None) -> list:
 
 # ----------------------------------------------------------------------------------------- upload
 def upload_main(argv: list[str]) -> int:
-    p = _common(
+    p = common_options(
         argparse.ArgumentParser(
             prog="cropwing upload",
             description="Upload a mission to a vehicle "
@@ -154,7 +163,7 @@ def upload_main(argv: list[str]) -> int:
             if args.wait:
                 vehicle.wait_mission_complete(args.mission_timeout, _progress_printer(args.json))
                 result["finished"] = True
-        _emit(
+        emit(
             args,
             result,
             f"uploaded {len(items)} items"
@@ -163,7 +172,7 @@ def upload_main(argv: list[str]) -> int:
         )
         return 0
 
-    return _run("cropwing upload", args, body)
+    return run_command("cropwing upload", args, body)
 
 
 def _progress_printer(quiet: bool):
@@ -201,7 +210,7 @@ def _upload_mavsdk(args, items: list) -> int:
     if args.wait and not result["finished"]:
         print("cropwing upload: MAVSDK reports the mission as not finished", file=sys.stderr)
         return 1
-    _emit(
+    emit(
         args,
         result,
         f"uploaded {len(items)} items through MAVSDK" + (", mission started" if args.start else ""),
@@ -211,7 +220,7 @@ def _upload_mavsdk(args, items: list) -> int:
 
 # --------------------------------------------------------------------------------------- download
 def download_main(argv: list[str]) -> int:
-    p = _common(
+    p = common_options(
         argparse.ArgumentParser(prog="cropwing download", description="Download the vehicle's mission.")
     )
     p.add_argument("out", metavar="OUT", help="file to write: .plan or .waypoints")
@@ -238,10 +247,10 @@ def download_main(argv: list[str]) -> int:
         else:
             text = formats.waypoints_text(items, home)
         formats.write_files({Path(args.out): text})
-        _emit(args, {"downloaded": len(items), "out": args.out}, f"wrote {len(items)} items to {args.out}")
+        emit(args, {"downloaded": len(items), "out": args.out}, f"wrote {len(items)} items to {args.out}")
         return 0
 
-    return _run("cropwing download", args, body)
+    return run_command("cropwing download", args, body)
 
 
 def _cruise_speed(items: list) -> float:
@@ -251,7 +260,9 @@ def _cruise_speed(items: list) -> float:
 
 # -------------------------------------------------------------------------------------- arm, mode
 def arm_main(argv: list[str]) -> int:
-    p = _common(argparse.ArgumentParser(prog="cropwing arm", description="Arm (or --disarm) a vehicle."))
+    p = common_options(
+        argparse.ArgumentParser(prog="cropwing arm", description="Arm (or --disarm) a vehicle.")
+    )
     p.add_argument("--disarm", action="store_true", help="disarm instead")
     p.add_argument(
         "--force",
@@ -263,14 +274,14 @@ def arm_main(argv: list[str]) -> int:
     def body(vehicle) -> int:
         (vehicle.disarm if args.disarm else vehicle.arm)(force=args.force)
         state = "disarmed" if args.disarm else "armed"
-        _emit(args, {"state": state}, f"vehicle {state}")
+        emit(args, {"state": state}, f"vehicle {state}")
         return 0
 
-    return _run("cropwing arm", args, body)
+    return run_command("cropwing arm", args, body)
 
 
 def mode_main(argv: list[str]) -> int:
-    p = _common(
+    p = common_options(
         argparse.ArgumentParser(
             prog="cropwing mode",
             description="Set a vehicle's flight mode "
@@ -285,14 +296,14 @@ def mode_main(argv: list[str]) -> int:
             vehicle.return_to_launch()
         else:
             vehicle.set_mode(args.name)
-        _emit(args, {"mode": args.name.upper()}, f"mode {args.name.upper()} accepted")
+        emit(args, {"mode": args.name.upper()}, f"mode {args.name.upper()} accepted")
         return 0
 
-    return _run("cropwing mode", args, body, lambda: check_mode_name(args.name))
+    return run_command("cropwing mode", args, body, lambda: check_mode_name(args.name))
 
 
 def photo_main(argv: list[str]) -> int:
-    p = _common(
+    p = common_options(
         argparse.ArgumentParser(
             prog="cropwing photo",
             description="Take one photo with the vehicle's camera (IMAGE_START_CAPTURE).",
@@ -302,14 +313,14 @@ def photo_main(argv: list[str]) -> int:
 
     def body(vehicle) -> int:
         vehicle.command(mav.MAV_CMD_IMAGE_START_CAPTURE, [0, 0, 1])
-        _emit(args, {"photo": True}, "photo requested")
+        emit(args, {"photo": True}, "photo requested")
         return 0
 
-    return _run("cropwing photo", args, body)
+    return run_command("cropwing photo", args, body)
 
 
 def pause_main(argv: list[str]) -> int:
-    p = _common(
+    p = common_options(
         argparse.ArgumentParser(
             prog="cropwing pause",
             description="Hold the mission, circling where the aircraft is (DO_PAUSE_CONTINUE); "
@@ -322,10 +333,10 @@ def pause_main(argv: list[str]) -> int:
     def body(vehicle) -> int:
         vehicle.command(mav.MAV_CMD_DO_PAUSE_CONTINUE, [1 if args.resume else 0])
         state = "continued" if args.resume else "paused"
-        _emit(args, {"mission": state}, f"mission {state}")
+        emit(args, {"mission": state}, f"mission {state}")
         return 0
 
-    return _run("cropwing pause", args, body)
+    return run_command("cropwing pause", args, body)
 
 
 # ----------------------------------------------------------------------------------------- params
@@ -334,9 +345,9 @@ def params_main(argv: list[str]) -> int:
         prog="cropwing params", description="List, get or set a vehicle's parameters."
     )
     sub = p.add_subparsers(dest="action", required=True)
-    _common(sub.add_parser("list", help="all parameters"))
-    _common(sub.add_parser("get", help="one parameter")).add_argument("name")
-    setp = _common(sub.add_parser("set", help="set one parameter"))
+    common_options(sub.add_parser("list", help="all parameters"))
+    common_options(sub.add_parser("get", help="one parameter")).add_argument("name")
+    setp = common_options(sub.add_parser("set", help="set one parameter"))
     setp.add_argument("name")
     setp.add_argument("value")
     args = p.parse_args(argv)
@@ -355,10 +366,12 @@ def params_main(argv: list[str]) -> int:
             print(json.dumps({args.name: value}) if args.json else f"{args.name} {value}")
             return 0
         echoed = vehicle.set_param(args.name, _param_value(args.value))
-        _emit(args, {args.name: echoed}, f"{args.name} = {echoed}")
+        emit(args, {args.name: echoed}, f"{args.name} = {echoed}")
         return 0
 
-    return _run("cropwing params", args, body, lambda: args.action == "set" and _param_value(args.value))
+    return run_command(
+        "cropwing params", args, body, lambda: args.action == "set" and _param_value(args.value)
+    )
 
 
 def _param_value(text: str) -> int | float:

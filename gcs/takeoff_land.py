@@ -10,13 +10,13 @@ from __future__ import annotations
 import argparse
 import math
 
-from gcs.commands import _common, _emit, _run
+from gcs.commands import common_options, emit, run_command
 from gcs.inputs import BadInput
 from mavwire.dialect import mav
 
 
 def takeoff_main(argv: list[str]) -> int:
-    p = _common(
+    p = common_options(
         argparse.ArgumentParser(
             prog="cropwing takeoff",
             description="Take off (MAV_CMD_NAV_TAKEOFF): TAKEOFF mode up to --alt m above home; "
@@ -34,14 +34,14 @@ def takeoff_main(argv: list[str]) -> int:
 
     def body(vehicle) -> int:
         vehicle.command(mav.MAV_CMD_NAV_TAKEOFF, [0, 0, 0, 0, 0, 0, args.alt or 0.0])
-        _emit(args, {"takeoff": True, "alt_m": args.alt}, "take-off started")
+        emit(args, {"takeoff": True, "alt_m": args.alt}, "take-off started")
         return 0
 
-    return _run("cropwing takeoff", args, body, check)
+    return run_command("cropwing takeoff", args, body, check)
 
 
 def land_main(argv: list[str]) -> int:
-    p = _common(
+    p = common_options(
         argparse.ArgumentParser(
             prog="cropwing land",
             description="Land (MAV_CMD_NAV_LAND): the mission's landing sequence from its nearest "
@@ -52,7 +52,7 @@ def land_main(argv: list[str]) -> int:
 
     def body(vehicle) -> int:
         vehicle.command(mav.MAV_CMD_NAV_LAND)
-        _emit(args, {"land": True}, "landing started")
+        emit(args, {"land": True}, "landing started")
         return 0
 
-    return _run("cropwing land", args, body)
+    return run_command("cropwing land", args, body)

@@ -1,12 +1,19 @@
 """Test helpers: turn locally built messages into ones that look received from a given system; run
-a plant-less autopilot to talk to."""
+a plant-less autopilot to talk to; run a `cropwing` command."""
 
 import re
+import subprocess
 from contextlib import contextmanager
 from pathlib import Path
 
 from gcs.mavlink import mavlink
 from gcs.processes import Children, cropwing_argv
+
+
+def run_cli(*args: str, timeout: float = 120, **kwargs) -> subprocess.CompletedProcess:
+    """`cropwing ARGS` run to its end with this interpreter, its stdout and stderr captured as text;
+    ``timeout`` (s) fails a command that hangs; ``kwargs`` go to :func:`subprocess.run` (e.g. cwd)."""
+    return subprocess.run(cropwing_argv(*args), capture_output=True, text=True, timeout=timeout, **kwargs)
 
 
 def received(msg, src_system: int = 1, src_component: int = 1):

@@ -2,8 +2,6 @@
 on the same seeds, each with its own measured figures."""
 
 import json
-import subprocess
-import sys
 import time
 
 import pytest
@@ -13,6 +11,7 @@ from gcs.campaign import controller_list
 from gcs.inputs import BadInput
 from gcs.report.campaign import aggregate, controller_figures
 from gcs.runner.settings import parser, settings_from
+from tests.gcs.gcs_testutil import run_cli
 
 
 def test_aggregate_statistics():
@@ -61,24 +60,9 @@ def test_controller_figures_mark_what_was_not_measured(tmp_path):
 
 
 def test_campaign_flies_each_controller_on_the_same_seeds(tmp_path):
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "gcs.cli",
-            "campaign",
-            "--runs",
-            "1",
-            "--seed",
-            "3",
-            "--controllers",
-            "trmpc-paper,pid",
-            "--out",
-            str(tmp_path),
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
+    done = run_cli(
+        *("campaign", "--runs", "1", "--seed", "3", "--controllers", "trmpc-paper,pid"),
+        *("--out", str(tmp_path), "--json"),
         timeout=300,
     )
     assert done.returncode == 0, done.stderr[-2000:]
@@ -103,24 +87,8 @@ def test_campaign_flies_each_controller_on_the_same_seeds(tmp_path):
 
 def test_campaign_two_seeds_is_reproducible_locally_and_on_a_dask_cluster(tmp_path):
     def run(out, *where):
-        done = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "gcs.cli",
-                "campaign",
-                "--runs",
-                "2",
-                "--seed",
-                "7",
-                "--out",
-                str(out),
-                "--json",
-                *where,
-            ],
-            capture_output=True,
-            text=True,
-            timeout=300,
+        done = run_cli(
+            "campaign", "--runs", "2", "--seed", "7", "--out", str(out), "--json", *where, timeout=300
         )
         assert done.returncode == 0, done.stderr[-2000:]
         return json.loads(done.stdout)
@@ -138,38 +106,12 @@ def test_campaign_two_seeds_is_reproducible_locally_and_on_a_dask_cluster(tmp_pa
 
 
 def test_campaign_bad_runs(tmp_path):
-    done = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "campaign", "--runs", "zero", "--out", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    done = run_cli("campaign", "--runs", "zero", "--out", str(tmp_path), timeout=60)
     assert done.returncode == 2 and "'zero'" in done.stderr
-    done = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "campaign", "--runs", "1", "--controllers", "pid,nope"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    done = run_cli("campaign", "--runs", "1", "--controllers", "pid,nope", timeout=60)
     assert done.returncode == 2 and "'nope'" in done.stderr
 
 
 def test_campaign_unreachable_scheduler_is_a_clear_failure(tmp_path):
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "gcs.cli",
-            "campaign",
-            "--runs",
-            "1",
-            "--scheduler",
-            "tcp://127.0.0.1:9",
-            "--out",
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = run_cli("campaign", "--runs", "1", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path))
     assert done.returncode == 1 and "cannot reach scheduler 'tcp://127.0.0.1:9'" in done.stderr

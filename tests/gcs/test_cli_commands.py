@@ -1,21 +1,14 @@
 """`cropwing upload/download/arm/mode/params` as a user runs them, against the real autopilot."""
 
 import json
-import subprocess
-import sys
 
 import pytest
 
 from gcs.mission_source import load
 from gcs.planning.formats import read_mission
 from mavwire.mission import MissionItem
+from tests.gcs.gcs_testutil import run_cli
 from tests.gcs.sitl import sitl
-
-
-def cropwing(*args, timeout=120):
-    return subprocess.run(
-        [sys.executable, "-m", "gcs.cli", *args], capture_output=True, text=True, timeout=timeout
-    )
 
 
 @pytest.fixture(scope="module")
@@ -27,12 +20,12 @@ def link(tmp_path_factory):
 
 def test_upload_then_download_both_formats(link):
     url, tmp = link
-    up = cropwing("upload", "--connect", url, "--json")
+    up = run_cli("upload", "--connect", url, "--json")
     assert up.returncode == 0, up.stderr
     assert json.loads(up.stdout)["uploaded"] == len(load(None, None).items)
     for name in ("back.plan", "back.waypoints"):
         out = tmp / name
-        down = cropwing("download", str(out), "--connect", url, "--json")
+        down = run_cli("download", str(out), "--connect", url, "--json")
         assert down.returncode == 0, down.stderr
         items = read_mission(out).items
         planned = load(None, None).items
@@ -45,22 +38,22 @@ def test_upload_then_download_both_formats(link):
 
 def test_params_and_mode_and_arm(link):
     url, _ = link
-    listed = cropwing("params", "list", "--connect", url, "--json")
+    listed = run_cli("params", "list", "--connect", url, "--json")
     assert listed.returncode == 0, listed.stderr
     assert "CTRL_TYPE" in json.loads(listed.stdout)
-    setp = cropwing("params", "set", "FS_GCS_TIMEOUT", "7.5", "--connect", url, "--json")
+    setp = run_cli("params", "set", "FS_GCS_TIMEOUT", "7.5", "--connect", url, "--json")
     assert setp.returncode == 0 and json.loads(setp.stdout) == {"FS_GCS_TIMEOUT": 7.5}
-    got = cropwing("params", "get", "FS_GCS_TIMEOUT", "--connect", url)
+    got = run_cli("params", "get", "FS_GCS_TIMEOUT", "--connect", url)
     assert got.returncode == 0 and got.stdout.split() == ["FS_GCS_TIMEOUT", "7.5"]
-    refused = cropwing("params", "set", "FS_GCS_TIMEOUT", "1e9", "--connect", url)
+    refused = run_cli("params", "set", "FS_GCS_TIMEOUT", "1e9", "--connect", url)
     assert refused.returncode == 1 and "FS_GCS_TIMEOUT" in refused.stderr
-    assert cropwing("mode", "LOITER", "--connect", url).returncode == 0
-    bad = cropwing("mode", "HOVER", "--connect", url)
+    assert run_cli("mode", "LOITER", "--connect", url).returncode == 0
+    bad = run_cli("mode", "HOVER", "--connect", url)
     assert bad.returncode == 2 and "'HOVER'" in bad.stderr
-    assert cropwing("arm", "--connect", url).returncode == 0
-    in_flight = cropwing("arm", "--disarm", "--connect", url)  # airborne: refused unless forced
+    assert run_cli("arm", "--connect", url).returncode == 0
+    in_flight = run_cli("arm", "--disarm", "--connect", url)  # airborne: refused unless forced
     assert in_flight.returncode == 1, in_flight.stderr
-    assert cropwing("arm", "--disarm", "--force", "--connect", url).returncode == 0
+    assert run_cli("arm", "--disarm", "--force", "--connect", url).returncode == 0
 
 
 @pytest.mark.parametrize(
@@ -74,7 +67,7 @@ def test_params_and_mode_and_arm(link):
     ],
 )
 def test_bad_input_exit_codes(argv, needle):
-    run = cropwing(*argv, timeout=60)
+    run = run_cli(*argv, timeout=60)
     assert run.returncode in (1, 2) and needle in run.stderr
     assert run.returncode == (1 if needle == "heartbeat" else 2)
 
@@ -84,7 +77,7 @@ def test_bad_input_exit_codes(argv, needle):
 def test_upload_start_and_fly_the_default_survey(tmp_path, via):
     with sitl(tmp_path) as (gcs_port, api_port, _children):
         url = f"udpout:127.0.0.1:{gcs_port}" if via == "pymavlink" else f"udpout://127.0.0.1:{api_port}"
-        run = cropwing(
+        run = run_cli(
             "upload",
             "--via",
             via,
@@ -107,7 +100,7 @@ def test_upload_start_and_fly_the_default_survey(tmp_path, via):
         }
         # the vehicle holds the survey after its home line (ArduPilot's seq 0), whichever client uploaded
         out = tmp_path / "stored.waypoints"
-        down = cropwing("download", "--connect", f"udpout:127.0.0.1:{gcs_port}", str(out), timeout=120)
+        down = run_cli("download", "--connect", f"udpout:127.0.0.1:{gcs_port}", str(out), timeout=120)
         assert down.returncode == 0, down.stderr[-2000:]
 
         def key(items):
@@ -118,7 +111,7 @@ def test_upload_start_and_fly_the_default_survey(tmp_path, via):
 
 def test_monitor_shows_position_mode_and_mission(link):
     url, _ = link
-    run = cropwing("monitor", "--connect", url, "--duration", "2", "--json")
+    run = run_cli("monitor", "--connect", url, "--duration", "2", "--json")
     assert run.returncode == 0, run.stderr
     snap = json.loads(run.stdout)
     assert {"mode", "armed", "lat_deg", "alt_m", "airspeed_mps", "mission_item", "xtrack_m"} <= set(snap)

@@ -2,12 +2,11 @@
 Q_lat(4,4) retune brings the delayed HIL flight back toward SIL."""
 
 import json
-import subprocess
-import sys
 
 import pytest
 
 from gcs.delay import DelayLine, ticks_for
+from tests.gcs.gcs_testutil import run_cli
 
 
 def test_delay_line():
@@ -20,23 +19,7 @@ def test_delay_line():
 
 
 def _compare(tmp_path, delay, *extra):
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "gcs.cli",
-            "compare",
-            "--hil-delay",
-            delay,
-            "--out",
-            str(tmp_path),
-            "--json",
-            *extra,
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    run = run_cli("compare", "--hil-delay", delay, "--out", str(tmp_path), "--json", *extra, timeout=300)
     assert run.returncode == 0, run.stderr[-3000:]
     return json.loads(run.stdout)
 
@@ -108,18 +91,11 @@ def test_the_roll_weight_override_changes_the_lateral_design_and_its_hash():
     ],
 )
 def test_bad_retune_factor_is_exit_2_naming_it(tmp_path, args):
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", *args], capture_output=True, text=True, timeout=60, cwd=tmp_path
-    )
+    run = run_cli(*args, timeout=60, cwd=tmp_path)
     assert run.returncode == 2 and args[2] in run.stderr and run.stdout == ""
     assert not (tmp_path / "x.json").exists()
 
 
 def test_compare_bad_delay(tmp_path):
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "compare", "--hil-delay", "0.07", "--out", str(tmp_path / "o")],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    run = run_cli("compare", "--hil-delay", "0.07", "--out", str(tmp_path / "o"), timeout=60)
     assert run.returncode == 2 and "0.07" in run.stderr

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from gcs.mavlink import mavutil
+from tests.gcs.gcs_testutil import run_cli
 
 
 def _children_of(pid: int) -> list[int]:
@@ -41,12 +42,7 @@ def _wait_gone(pids, timeout=15.0) -> list[int]:
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory):
     out = tmp_path_factory.mktemp("fly") / "report"
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "fly", "--out", str(out), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    run = run_cli("fly", "--out", str(out), "--json", timeout=300)
     return run, out
 
 
@@ -61,6 +57,8 @@ def test_fly_defaults_summary_and_report(flown):
     assert result["lanes_flown"] == result["lanes"] == 8
     assert result["coverage_pct"] is not None
     assert result["wall_time_s"] < 120
+    # the plant's battery through the autopilot's BATTERY_STATUS: about 85 W for 209 s of a 4S pack
+    assert 4.0 < result["energy_used_wh"] < 6.0 and 90 <= result["battery_remaining_pct"] <= 96
     for name in (
         "flight.tlog",
         "plant.tlog",
@@ -90,21 +88,7 @@ def test_replay_of_the_fly_tlog_reproduces_the_live_summary(flown):
     live = json.loads((out / "summary.json").read_text())
     tlog = json.loads(run.stdout)["tlog"]
     assert tlog == str(out / "vehicle.tlog"), "the summary comes from the onboard full-rate log"
-    replay = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "gcs.cli",
-            "replay",
-            tlog,
-            "--json",
-            "--out",
-            str(out / "replay"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    replay = run_cli("replay", tlog, "--json", "--out", str(out / "replay"))
     assert replay.returncode == 0, replay.stderr
     again = json.loads(replay.stdout)
     again.pop("report")
@@ -114,21 +98,7 @@ def test_replay_of_the_fly_tlog_reproduces_the_live_summary(flown):
 @pytest.mark.slow
 def test_replay_of_the_gcs_link_tlog_sees_the_same_mission_and_shots(flown):
     _, out = flown
-    replay = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "gcs.cli",
-            "replay",
-            str(out / "flight.tlog"),
-            "--survey",
-            str(out / "survey.json"),
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    replay = run_cli("replay", str(out / "flight.tlog"), "--survey", str(out / "survey.json"), "--json")
     assert replay.returncode == 0, replay.stderr
     full, live = json.loads(replay.stdout), json.loads((out / "summary.json").read_text())
     assert full["mission_complete"] and full["lanes"] == live["lanes"]
@@ -138,12 +108,7 @@ def test_replay_of_the_gcs_link_tlog_sees_the_same_mission_and_shots(flown):
 @pytest.mark.slow
 def test_fly_a_waypoints_file(tmp_path):
     mission = Path(__file__).parents[1] / "data" / "mission.waypoints"
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "fly", str(mission), "--out", str(tmp_path), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    run = run_cli("fly", str(mission), "--out", str(tmp_path), "--json", timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     result = json.loads(run.stdout)
     assert result["mission_complete"] and result["lanes_flown"] == 8
@@ -212,23 +177,16 @@ def test_children_end_with_fly_on_ctrl_c_and_kill(tmp_path, how):
     ],
 )
 def test_fly_bad_input(argv, needle, tmp_path):
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "fly", "--out", str(tmp_path / "o"), *argv],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    run = run_cli("fly", "--out", str(tmp_path / "o"), *argv, timeout=60)
     assert run.returncode == 2 and needle in run.stderr and len(run.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists(), "bad input writes nothing"
 
 
 def test_a_flight_that_cannot_be_flown_ends_in_the_crash_message_exit_1_and_no_traceback(tmp_path):
     # the PID pitch loop with its gain's sign flipped diverges at once: a forced dive into the ground
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "fly", "--controller", "pid", "--set", "PID_KP_PITCH=5"]
-        + ["--out", str(tmp_path), "--json", "--timeout", "120"],
-        capture_output=True,
-        text=True,
+    run = run_cli(
+        *("fly", "--controller", "pid", "--set", "PID_KP_PITCH=5"),
+        *("--out", str(tmp_path), "--json", "--timeout", "120"),
         timeout=200,
     )
     assert run.returncode == 1

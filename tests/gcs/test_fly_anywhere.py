@@ -4,11 +4,11 @@ field's home, a mission file's home row), ``--home`` overrides, and negative num
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pymap3d
 import pytest
+
+from tests.gcs.gcs_testutil import run_cli
 
 #: a small field (m east, m north of its south-west corner): two lanes' worth, so each flight is short
 FIELD_EN = ((0.0, 0.0), (120.0, 0.0), (120.0, 45.0), (0.0, 45.0))
@@ -46,12 +46,7 @@ def _kml(path, lat0, lon0):
 
 
 def _fly(target, out, *extra):
-    return subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "fly", str(target), "--out", str(out), "--json", *extra],
-        capture_output=True,
-        text=True,
-        timeout=400,
-    )
+    return run_cli("fly", str(target), "--out", str(out), "--json", *extra, timeout=400)
 
 
 def _first_fix(out):
@@ -112,12 +107,7 @@ def test_home_option_overrides_the_plans_home_south_and_west(tmp_path):
     [("1,2", "--home"), ("x,1,2", "--home"), ("95,0,0", "--home")],
 )
 def test_fly_bad_home(value, needle, tmp_path):
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "fly", "--out", str(tmp_path / "o"), f"--home={value}"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    run = run_cli("fly", "--out", str(tmp_path / "o"), f"--home={value}", timeout=60)
     assert run.returncode == 2 and needle in run.stderr and len(run.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
 

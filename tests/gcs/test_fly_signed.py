@@ -5,15 +5,14 @@ file, the flight completes and its summary holds; during it, unsigned commands f
 from __future__ import annotations
 
 import hashlib
-import subprocess
 import time
 
 import pytest
 from pymavlink import mavutil
 
-from gcs.processes import cropwing_argv
 from mavwire.dialect import mav
 from tests.gcs.fuzz_link import short_mission, start_fly, vehicle_changes
+from tests.gcs.gcs_testutil import run_cli
 
 PASSPHRASE = "cropwing signed flight"
 LOITER = 12
@@ -84,7 +83,7 @@ def test_bad_signing_and_link_options_exit_2_with_one_line(tmp_path, argv, names
     key = tmp_path / "key.txt"
     key.write_text(PASSPHRASE)
     args = [a.format(missing=tmp_path / "nope.txt", key=key) for a in argv]
-    run = subprocess.run(cropwing_argv(*args), capture_output=True, text=True, timeout=120)
+    run = run_cli(*args)
     assert run.returncode == 2
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and names in lines[0] and "Traceback" not in run.stderr, run.stderr

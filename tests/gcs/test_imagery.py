@@ -9,7 +9,6 @@ import json
 import re
 import shutil
 import subprocess
-import sys
 import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
 
@@ -22,15 +21,14 @@ from shapely.geometry import shape
 
 from gcs.report.discrepancy import plant_truth
 from gcs.tlog import read_tlog
+from tests.gcs.gcs_testutil import run_cli
 
 GEOD = Geod(ellps="WGS84")
 KML = "{http://www.opengis.net/kml/2.2}"
 
 
 def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "gcs.cli", *args], capture_output=True, text=True, timeout=300
-    )
+    return run_cli(*args, timeout=300)
 
 
 @pytest.fixture(scope="module")

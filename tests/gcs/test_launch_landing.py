@@ -8,14 +8,13 @@ from __future__ import annotations
 import json
 import math
 import re
-import subprocess
-import sys
 
 import pytest
 
 from gcs.tlog import read_tlog
 from mavwire.dialect import mav
 from sim.geo import LocalFrame
+from tests.gcs.gcs_testutil import run_cli
 
 #: home (Canberra model aircraft club, as ArduPilot's autotest), then in metres north, east of it
 HOME = (-35.363262, 149.165237, 584.0)
@@ -49,12 +48,7 @@ def flown(tmp_path_factory):
     mission = where / "ap1.txt"
     mission.write_text(ap1_text())
     out = where / "report"
-    run = subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "fly", str(mission), "--out", str(out), "--json"],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    run = run_cli("fly", str(mission), "--out", str(out), "--json", timeout=600)
     return run, out
 
 

@@ -6,8 +6,6 @@ import csv
 import json
 import math
 import random
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 
 import pymap3d
@@ -21,7 +19,7 @@ from gcs.report.photos import photos
 from gcs.report.quality import assess, gaps_geojson
 from gcs.report.telemetry import extract
 from gcs.tlog import TlogWriter
-from tests.gcs.gcs_testutil import received
+from tests.gcs.gcs_testutil import received, run_cli
 
 HOME = (45.372833, 8.292861, 130.0)
 H = 100.0
@@ -150,9 +148,7 @@ def test_photos_without_a_sensor_keep_the_centres(tmp_path):
 
 
 def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "photos", *args], capture_output=True, text=True, timeout=60
-    )
+    return run_cli("photos", *args, timeout=60)
 
 
 def test_photos_command_on_a_tlog(tmp_path):

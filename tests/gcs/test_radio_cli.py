@@ -7,6 +7,7 @@ import subprocess
 import pytest
 
 from gcs.processes import cropwing_argv
+from tests.gcs.gcs_testutil import run_cli
 
 BASE = ["radio", "--listen", "udpin:127.0.0.1:0", "--to", "udpout:127.0.0.1:9"]
 
@@ -22,14 +23,13 @@ BASE = ["radio", "--listen", "udpin:127.0.0.1:0", "--to", "udpout:127.0.0.1:9"]
     ],
 )
 def test_bad_values_exit_2_with_one_line(extra, message):
-    run = subprocess.run(cropwing_argv(*BASE, *extra), capture_output=True, text=True, timeout=60)
+    run = run_cli(*BASE, *extra, timeout=60)
     assert run.returncode == 2
     assert message in run.stderr.strip().splitlines()[-1]
 
 
 def test_bad_link_exits_2():
-    argv = cropwing_argv("radio", "--listen", "udpout:127.0.0.1:5", "--to", "udpout:127.0.0.1:9")
-    run = subprocess.run(argv, capture_output=True, text=True, timeout=60)
+    run = run_cli("radio", "--listen", "udpout:127.0.0.1:5", "--to", "udpout:127.0.0.1:9", timeout=60)
     assert run.returncode == 2 and "expected one of udpin:HOST:PORT" in run.stderr
 
 

@@ -1,19 +1,17 @@
 """`cropwing replay` as a user runs it on the golden GCS tlog, and its bad input."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from tests.gcs.gcs_testutil import run_cli
 
 DATA = Path(__file__).parents[1] / "data"
 
 
 def replay(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "replay", *args], capture_output=True, text=True, timeout=120
-    )
+    return run_cli("replay", *args)
 
 
 def test_replay_writes_the_report(tmp_path):

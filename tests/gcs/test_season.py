@@ -4,8 +4,6 @@ with a camera scenario, compared in one table."""
 import csv
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -13,6 +11,7 @@ import pytest
 from gcs.inputs import BadInput
 from gcs.season import COLUMNS
 from gcs.season_plan import read_season, wind_ned
+from tests.gcs.gcs_testutil import run_cli
 
 ROOT = Path(__file__).parents[2]
 FIELD = ROOT / "missions" / "olcenengo.geojson"
@@ -35,9 +34,7 @@ altitude_m = 80
 
 
 def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "gcs.cli", "season", *args], capture_output=True, text=True, timeout=300
-    )
+    return run_cli("season", *args, timeout=300)
 
 
 def test_wind_forecast_direction_is_where_it_blows_from():
