@@ -7,15 +7,19 @@ import dataclasses
 import json
 import math
 import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
+from gcs.planning import energy
 from gcs.planning import wind as wind_mod
 from gcs.planning.errors import PlanningError
 from gcs.planning.field_files import file_stems, read_fields, select
 from gcs.planning.formats import write_files
 from gcs.planning.outputs import output_files
-from gcs.planning.planner import plan_survey
+from gcs.planning.planner import SurveyPlan, plan_survey
 from gcs.planning.scenario import default_scenario, load_scenario
+from gcs.planning.sorties import Sortie, split
 
 DEFAULT_OUT = Path("out") / "plan"
 
@@ -103,8 +107,58 @@ def _parser() -> argparse.ArgumentParser:
         metavar="M",
         help="with --fence: the margin (m; default the turn radius)",
     )
+    p.add_argument(
+        "--airframe",
+        choices=sorted(energy.AIRCRAFT),
+        default=energy.DEFAULT_AIRFRAME,
+        help="whose electrical figures the energy estimate uses (default %(default)s)",
+    )
+    p.add_argument(
+        "--battery-wh",
+        type=float,
+        metavar="WH",
+        help=f"battery energy when full (Wh; default {energy.MH850.battery_wh:g} for the MH850)",
+    )
+    p.add_argument(
+        "--cruise-power-w",
+        type=float,
+        metavar="W",
+        help="electrical power in level flight at the airframe's cruise airspeed (W; default "
+        f"{energy.MH850.cruise_power_w:g} for the MH850 at {energy.MH850.cruise_airspeed_mps:g} m/s)",
+    )
+    p.add_argument(
+        "--reserve",
+        type=float,
+        metavar="FRACTION",
+        help=f"part of the battery left at landing, in [0, 1) (default {energy.MH850.reserve:g})",
+    )
+    p.add_argument(
+        "--sorties",
+        metavar="auto|N",
+        help="split the lanes, in flown order, into sorties that each fit one battery and return home: "
+        "auto for the fewest, or N; written as NAME_1.plan, NAME_2.plan, ... (and .waypoints, .geojson)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     return p
+
+
+def _aircraft(args) -> energy.Aircraft:
+    return energy.aircraft(args.airframe, args.battery_wh, args.cruise_power_w, args.reserve)
+
+
+def _sortie_count(text: str | None) -> int | None:
+    """``--sorties``: None without it, 0 for auto (the fewest that fit), else the count asked for."""
+    if text is None:
+        return None
+    if text == "auto":
+        return 0
+    try:
+        count = int(text)
+    except ValueError:
+        count = 0
+    if count < 1:
+        raise PlanningError(f"--sorties {text!r} is not 'auto' or a number of sorties (1 or more)")
+    return count
 
 
 def _overrides(args) -> dict:
@@ -173,7 +227,7 @@ def _wind(text: str, margins_text: str | None) -> dict:
     return {"wind": wind_mod.WindForecast(values[0], values[1], **margins)}
 
 
-def _human(summary: dict, files: list[Path]) -> str:
+def _human(summary: dict, files: list[Path], more: Sequence[str] = ()) -> str:
     pl = summary["path_length_m"]
     lines = [
         f"{summary['lanes']} lanes at {summary['lane_spacing_m']:g} m, "
@@ -183,6 +237,7 @@ def _human(summary: dict, files: list[Path]) -> str:
         f"about {summary['estimated_time_s']['total']:.0f} s; {summary['photos']} photos every "
         f"{summary['trigger']['distance_m']:g} m; turn radius {summary['turns']['radius_m']:.1f} m",
         *_wind_line(summary.get("wind")),
+        *more,
         *[f"wrote {f}" for f in files],
     ]
     return "\n".join(lines)
@@ -200,11 +255,10 @@ def _wind_line(wind: dict | None) -> list[str]:
     ]
 
 
-def _plans(scenario, args) -> list[tuple[str | None, object, dict]]:
-    """(field name or None, plan, files) for each field to plan."""
+def _plans(scenario, args) -> list[tuple[str | None, str, SurveyPlan]]:
+    """(field name or None, output file stem, plan) for each field to plan."""
     if not (args.all or args.field_name):
-        plan = plan_survey(scenario)
-        return [(None, plan, output_files(plan, args.out, scenario.name))]
+        return [(None, scenario.name, plan_survey(scenario))]
     if scenario.field_path is None:
         raise PlanningError("--field and --all need a field file (FIELD or the scenario's [field] path)")
     records = read_fields(scenario.field_path)
@@ -213,7 +267,88 @@ def _plans(scenario, args) -> list[tuple[str | None, object, dict]]:
     out = []
     for record, stem in zip(records, file_stems(records), strict=True):
         plan = plan_survey(dataclasses.replace(scenario, name=stem), record.geometry, record.no_fly)
-        out.append((record.name, plan, output_files(plan, args.out, stem)))
+        out.append((record.name, stem, plan))
+    return out
+
+
+@dataclass
+class _Planned:
+    """One field's plan, its energy estimate, its sorties (None unless --sorties) and its outputs:
+    (mission, {path: text}) per mission written, the plan itself or each of its sorties."""
+
+    name: str | None
+    plan: SurveyPlan
+    estimate: energy.EnergyEstimate
+    sorties: list[Sortie] | None
+    outputs: list[tuple[SurveyPlan, dict[Path, str]]]
+
+    @property
+    def files(self) -> dict[Path, str]:
+        return {path: text for _, each in self.outputs for path, text in each.items()}
+
+    @property
+    def is_split(self) -> bool:
+        return self.sorties is not None and len(self.sorties) > 1
+
+    def energy_warnings(self) -> list[str]:
+        e = self.estimate
+        if e.fits or self.is_split:
+            return []
+        return [
+            f"the mission needs {e.energy_wh:.1f} Wh, more than the {e.usable_wh:.1f} Wh usable of one "
+            f"battery ({100.0 * e.fraction_of_usable:.0f} %): fly it in sorties (--sorties auto)"
+        ]
+
+
+def _planned(
+    name, stem: str, plan: SurveyPlan, craft: energy.Aircraft, count: int | None, out_dir
+) -> _Planned:
+    estimate = energy.plan_estimate(plan, craft)
+    sorties = None if count is None else split(plan, craft, count or None)
+    if sorties is not None and len(sorties) > 1:
+        outputs = [(s.plan, output_files(s.plan, out_dir, f"{stem}_{k}")) for k, s in enumerate(sorties, 1)]
+    else:
+        outputs = [(plan, output_files(plan, out_dir, stem))]
+    return _Planned(name, plan, estimate, sorties, outputs)
+
+
+def _sortie_lines(each: _Planned) -> list[str]:
+    if each.sorties is None:
+        return []
+    if not each.is_split:
+        return ["one sortie: the mission fits one battery"]
+    lanes = len(each.plan.lanes)
+    lines = [f"split into {len(each.sorties)} sorties, each from home and back home:"]
+    for k, ((_, files), s) in enumerate(zip(each.outputs, each.sorties, strict=True), 1):
+        e = s.estimate
+        lines.append(
+            f"  sortie {k}: lanes {s.first + 1}-{s.stop} of {lanes}, {e.energy_wh:.1f} Wh "
+            f"({100.0 * e.fraction_of_usable:.0f} %), flight {e.time_s / 60.0:.1f} min -> "
+            + ", ".join(path.name for path in files)
+        )
+    return lines
+
+
+def _sortie_summaries(each: _Planned) -> list[dict] | None:
+    if each.sorties is None:
+        return None
+    out = []
+    for k, ((_, files), s) in enumerate(zip(each.outputs, each.sorties, strict=True), 1):
+        summary = s.plan.summary
+        out.append(
+            {
+                "sortie": k,
+                "first_lane": s.first + 1,
+                "last_lane": s.stop,
+                "lanes": s.stop - s.first,
+                "photos": summary["photos"],
+                "items": summary["items"],
+                "path_length_m": summary["path_length_m"],
+                "estimated_time_s": summary["estimated_time_s"],
+                "energy": s.estimate.as_dict(),
+                "files": [str(f) for f in files],
+            }
+        )
     return out
 
 
@@ -222,14 +357,24 @@ def main(argv: list[str]) -> int:
     try:
         base = load_scenario(args.scenario) if args.scenario else default_scenario()
         scenario = dataclasses.replace(base, **_overrides(args))
-        plans = _plans(scenario, args)
+        craft = _aircraft(args)
+        count = _sortie_count(args.sorties)
+        planned = [
+            _planned(name, stem, plan, craft, count, args.out) for name, stem, plan in _plans(scenario, args)
+        ]
         if args.fence:
             from gcs.planning.fence import add_fence
 
-            plans = [(name, plan, add_fence(each, plan, args.fence_margin)) for name, plan, each in plans]
+            for each in planned:
+                each.outputs = [(pl, add_fence(files, pl, args.fence_margin)) for pl, files in each.outputs]
         elif args.fence_margin is not None:
             raise PlanningError("--fence-margin needs --fence")
-        files = {path: text for _, _, each in plans for path, text in each.items()}
+        files: dict[Path, str] = {}
+        for each in planned:
+            for path, text in each.files.items():
+                if path in files:
+                    raise PlanningError(f"two outputs would be written to {str(path)!r}")
+                files[path] = text
         source = scenario.field_path.resolve() if scenario.field_path else None
         if source is not None and any(path.resolve() == source for path in files):
             raise PlanningError(f"--out {str(args.out)!r} would overwrite the field file {str(source)!r}")
@@ -241,15 +386,23 @@ def main(argv: list[str]) -> int:
         print(f"cropwing plan: failed: {exc}", file=sys.stderr)
         return 1
     summaries = []
-    for name, plan, each in plans:
-        where = "" if name is None else f" (field {name!r})"
-        for warning in plan.warnings:
+    for each in planned:
+        plan = each.plan
+        where = "" if each.name is None else f" (field {each.name!r})"
+        more_warnings = each.energy_warnings()
+        for warning in [*plan.warnings, *more_warnings]:
             print(f"cropwing plan: warning{where}: {warning}", file=sys.stderr)
-        summary = dict(plan.summary, files=[str(f) for f in each])
-        summaries.append(summary if name is None else {"name": name, **summary})
+        summary = dict(plan.summary, files=[str(f) for f in each.files], energy=each.estimate.as_dict())
+        if more_warnings:
+            summary["warnings"] = [*plan.summary["warnings"], *more_warnings]
+        sorties = _sortie_summaries(each)
+        if sorties is not None:
+            summary["sorties"] = sorties
+        summaries.append(summary if each.name is None else {"name": each.name, **summary})
         if not args.json:
-            head = [] if name is None else [f"field {name!r}:"]
-            print("\n".join([*head, _human(plan.summary, list(each))]), file=sys.stderr)
+            head = [] if each.name is None else [f"field {each.name!r}:"]
+            more = [each.estimate.line(), *_sortie_lines(each)]
+            print("\n".join([*head, _human(plan.summary, list(each.files), more)]), file=sys.stderr)
     if args.json:
         print(json.dumps({"fields": summaries} if args.all else summaries[0]))
     return 0

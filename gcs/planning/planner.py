@@ -49,6 +49,27 @@ ANGLE_CANDIDATES = 2
 CANDIDATE_EXACT_LIMIT = 8
 
 
+@dataclass(frozen=True)
+class LaneLayout:
+    """How a plan's flown lanes are joined, kept so that a run of them can be planned as a mission of
+    its own (:func:`plan_lanes`, the sorties of a split plan). ENU metres, heading rad (see the module
+    docstring).
+
+    start_state: where every mission starts, airborne over home (east, north, heading).
+    lead_in_m, run_out_m: the straight flown before and after each lane.
+    swath_m: the swath coverage is counted with.
+    trigger: the trigger check of the whole plan (:func:`gcs.planning.camera.trigger_check`).
+    keep_out: the no-fly zones grown by the margin (None without any).
+    """
+
+    start_state: tuple[float, float, float]
+    lead_in_m: float
+    run_out_m: float
+    swath_m: float
+    trigger: dict
+    keep_out: Polygon | MultiPolygon | None = None
+
+
 @dataclass
 class SurveyPlan:
     """A planned survey. ENU metres in the field's frame; see the package docstring.
@@ -72,6 +93,8 @@ class SurveyPlan:
     summary: dict
     warnings: list[str] = field(default_factory=list)
     no_fly: Polygon | MultiPolygon | None = None
+    #: what :func:`plan_lanes` needs to plan a run of the lanes alone
+    layout: LaneLayout | None = None
 
     @property
     def footprint_m(self) -> tuple[float, float]:
@@ -430,8 +453,94 @@ def plan_survey(
             }
             for part, r in zip(parts, routes, strict=True)
         ]
+    layout = LaneLayout(start_state, design.lead_in, design.run_out, swath, trig, keep_out)
     return SurveyPlan(
-        scenario, fld, flown, path, mission, home, cov, radius, best.bearing_deg, summary, warnings, zones
+        scenario,
+        fld,
+        flown,
+        path,
+        mission,
+        home,
+        cov,
+        radius,
+        best.bearing_deg,
+        summary,
+        warnings,
+        zones,
+        layout,
+    )
+
+
+def plan_lanes(plan: SurveyPlan, first: int, stop: int) -> SurveyPlan:
+    """The mission flying only the plan's flown lanes ``first`` to ``stop - 1``, in the plan's order
+    and directions with the plan's turns between them, from the start over home and home again (the
+    plan's own end item): one sortie of a split plan. ``plan_lanes(plan, 0, len(plan.lanes))`` is
+    the plan's own mission.
+
+    The summary is the plan's, its figures for these lanes (coverage counts only them).
+    """
+    layout = plan.layout
+    if layout is None:
+        raise PlanningError("this plan keeps no lane layout (plan it with plan_survey)")
+    if not 0 <= first < stop <= len(plan.lanes):
+        raise PlanningError(f"lanes {first} to {stop - 1} are not lanes of a {len(plan.lanes)}-lane plan")
+    scenario, fld, cov, radius = plan.scenario, plan.field, plan.coverage, plan.turn_radius_m
+    lanes = plan.lanes[first:stop]
+    entries, exits = lane_states(lanes, layout.lead_in_m, layout.run_out_m)
+    hx, hy = (float(v) for v in fld.to_enu(plan.home[0], plan.home[1]))
+    end = np.hypot(exits[:, 0] - hx, exits[:, 1] - hy)
+    nodes = [2 * i for i in range(len(lanes))]  # node 2i: lane i as it is oriented, i.e. as flown
+    empty = np.empty((0, 0))
+    route = _Route(plan.angle_deg, lanes, nodes, entries, exits, empty, empty, end)
+    flown, path, mission, lengths = _assemble(
+        route, fld, layout.start_state, radius, scenario.band_m, cov.altitude_m, cov, scenario, plan.home
+    )
+    if layout.keep_out is not None and LineString(path).intersects(layout.keep_out):
+        raise PlanningError(
+            f"the way from home to lane {first + 1} enters a no-fly zone (margin "
+            f"{scenario.no_fly_margin_m:g} m); try another split, home or --angle"
+        )
+    summary = _summary(
+        scenario,
+        fld,
+        flown,
+        path,
+        mission,
+        cov,
+        radius,
+        plan.angle_deg,
+        lengths,
+        layout.trigger,
+        plan.home,
+        plan.warnings,
+        layout.swath_m,
+    )
+    summary["wind"] = plan.summary["wind"]
+    wind = scenario.wind
+    if summary["wind"] is not None and wind is not None:
+        # the time in the forecast wind, as the whole plan's (_wind_summary)
+        v = scenario.airspeed_mps
+        flown_s = wind_mod.path_time_s(path, v, wind)
+        back_s = wind_mod.path_time_s(np.vstack([path[-1], (hx, hy)]), v, wind)
+        summary["estimated_time_s"] = {
+            "survey": round(flown_s - lengths["transit"] / v, 1),
+            "total": round(flown_s + back_s, 1),
+        }
+        summary["turns"] = plan.summary["turns"]
+    return SurveyPlan(
+        scenario,
+        fld,
+        flown,
+        path,
+        mission,
+        plan.home,
+        cov,
+        radius,
+        plan.angle_deg,
+        summary,
+        list(plan.warnings),
+        plan.no_fly,
+        layout,
     )
 
 
