@@ -150,7 +150,14 @@ def main(argv: list[str]) -> int:
     if args.tlog:
         vehicle.onboard_logs.add(args.tlog)  # ground stations may download it (LOG_*, MAVFTP /logs)
     plant_tlog = TlogFile(args.tlog_plant) if args.tlog_plant else None
-    loop = Loop(vehicle, conns, PlantLink(sim_url, plant_tlog, key), tlog)
+
+    def rebuild():  # PREFLIGHT_REBOOT_SHUTDOWN: the same build, from the state files as they are now
+        fresh = build_vehicle(config, lambda text: print(f"cropwing autopilot: {text}", file=sys.stderr))
+        if args.tlog:
+            fresh.onboard_logs.add(args.tlog)
+        return fresh
+
+    loop = Loop(vehicle, conns, PlantLink(sim_url, plant_tlog, key), tlog, rebuild=rebuild)
 
     def stop(signum, frame):
         loop.stopping = True

@@ -282,3 +282,39 @@ def land(vehicle, link: int, r) -> int:
 
         return land_start(vehicle, link, r)
     return request_mode(vehicle, Mode.LAND)
+
+
+# -- the battery failsafe (its levels decided by autopilot/battery.py) -------------------------------
+def battery_failsafe(vehicle, level) -> None:
+    """The battery just reached ``level`` (autopilot.battery.Level LOW or CRITICAL): ArduPilot's text
+    once, then, armed and in the air, the level's action (BATT_FS_LOW_ACT, BATT_FS_CRT_ACT): RTL that
+    lands at home; land (straight ahead where it is, or at home when home is within one approach run,
+    autopilot/navigator/rtl.py); terminate. A landing already flown is kept."""
+    from autopilot.battery import ACTION_LAND, ACTION_NAMES, ACTION_RTL, ACTION_TERMINATE, Level
+    from autopilot.navigator.rtl import approach_run_m
+
+    critical = level is Level.CRITICAL
+    severity = mav.MAV_SEVERITY_CRITICAL if critical else mav.MAV_SEVERITY_WARNING
+    vehicle.statustext(vehicle.battery.text(level), severity)
+    action = int(vehicle.params["BATT_FS_CRT_ACT" if critical else "BATT_FS_LOW_ACT"])
+    commander = vehicle.commander
+    if action not in ACTION_NAMES or action == 0 or not commander.armed or not commander.airborne:
+        return
+    rtl = vehicle.navigator.modes[Mode.RTL]
+    homing = commander.mode == Mode.RTL and rtl.autoland
+    if vehicle.phase in LANDING or rtl.landing_begun:
+        return  # on the way down already: that landing is the one to finish
+    if action == ACTION_TERMINATE:
+        vehicle.terminate_flight()
+        return
+    s = vehicle.estimate.state
+    near_home = (s.north_m**2 + s.east_m**2) ** 0.5 <= approach_run_m(vehicle.params)
+    if action == ACTION_RTL or near_home:
+        if not homing:
+            vehicle.statustext("battery failsafe: RTL, landing at home", severity)
+            rtl.land_next = True
+            vehicle.switch(Mode.RTL)
+        return
+    if action == ACTION_LAND and commander.mode != Mode.LAND:
+        vehicle.statustext("battery failsafe: landing here", severity)
+        vehicle.switch(Mode.LAND)

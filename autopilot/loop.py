@@ -3,6 +3,13 @@
 Everything with a decision in it lives in the vehicle core, :class:`autopilot.vehicle.Vehicle` and
 the stages it composes (when a tick is answered: armed, so an airborne start is parked in time until
 armed; when the plant counts as lost); this loop only moves bytes and reads the clocks.
+
+A reboot (PREFLIGHT_REBOOT_SHUTDOWN accepted by the core, autopilot/restart.py) is the one thing the
+loop does besides: once the COMMAND_ACK is out it builds a new core with ``rebuild`` (the composition
+root, autopilot/build.py, from the same configuration and state files, as a restart after a kill
+reads them) and runs it over the same GCS links and plant connection, which stay open. The plant's
+last tick, if still unanswered (the plant is held while disarmed), goes to the new core at once, so it
+has its first fix without waiting for the plant to send the tick again.
 """
 
 from __future__ import annotations
@@ -10,10 +17,12 @@ from __future__ import annotations
 import selectors
 import time
 from collections import deque
+from collections.abc import Callable
 
+from autopilot.build import BuildError
 from autopilot.commander import PlantVerdict
 from autopilot.link.mavconn import MavConn, TlogFile, new_codec
-from autopilot.mavlink.plant import PlantLink
+from autopilot.mavlink.plant import PlantLink, PlantTick
 from autopilot.vehicle import RECORD_LINK, Out, Vehicle
 
 POLL_S = 0.005  # wall time between telemetry/failsafe polls
@@ -23,7 +32,9 @@ TLOG_FLUSH_S = 1.0  # the tlog is an onboard log ground stations download while 
 
 
 class Loop:
-    """Runs ``vehicle`` over ``links`` (MavConn per GCS link, index = link id) and ``plant``."""
+    """Runs ``vehicle`` over ``links`` (MavConn per GCS link, index = link id) and ``plant``.
+    ``rebuild() -> Vehicle``: a new core for a reboot (None: a reboot the core accepts is not carried
+    out; the core goes on)."""
 
     def __init__(
         self,
@@ -33,8 +44,11 @@ class Loop:
         tlog: TlogFile | None = None,
         clock=time.monotonic,
         unix_clock=time.time,
+        rebuild: Callable[[], Vehicle] | None = None,
     ) -> None:
         self.vehicle = vehicle
+        self._rebuild = rebuild
+        self._unanswered: PlantTick | None = None  # the plant's last tick, until it is answered
         self.links = links
         self.plant = plant
         self.tlog = tlog
@@ -127,6 +141,8 @@ class Loop:
                 for peer, msg, raw in conn.recv(wall):
                     self._record(msg, raw)
                     self.dispatch(self.vehicle.handle(index, peer, msg, wall), wall)
+                    if self.vehicle.reboot_requested:
+                        self._reboot(wall)  # its COMMAND_ACK went out just above
         self._answer_pending(wall)
         if wall - self._last_poll >= POLL_S:
             self._last_poll = wall
@@ -151,6 +167,7 @@ class Loop:
         if data:
             self.dispatch(self.vehicle.plant_heard(len(ticks), wall), wall)
         for tick in ticks:
+            self._unanswered = tick
             self.dispatch(self.vehicle.observe(tick), wall)
             self._answer_pending(wall)
 
@@ -163,6 +180,7 @@ class Loop:
         answer, outs = self.vehicle.actuate()
         t2 = self._clock()
         self.plant.send(answer, self._tlog_us())
+        self._unanswered = None
         t3 = self._clock()
         self.tick_times.append((self._rx_s + t3 - t2, t1 - t0, t2 - t1))
         self._rx_s = 0.0
@@ -171,6 +189,30 @@ class Loop:
         if self.tlog is not None:
             # the recording follows HIL time tick by tick, however fast the run
             self.dispatch(self.vehicle.poll_streams([RECORD_LINK], wall), wall)
+
+    def _reboot(self, wall: float) -> None:
+        """Replace the core by a new one from ``rebuild`` over the open links and plant connection."""
+        old = self.vehicle
+        old.reboot_requested = False
+        if self._rebuild is None:
+            return
+        try:
+            fresh = self._rebuild()
+        except BuildError as exc:  # the old core flies on, and says why
+            old.statustext(f"Reboot failed: {exc}")
+            self.dispatch(old.poll_streams([], wall), wall)
+            return
+        self.vehicle = fresh
+        if self.plant.connected:
+            fresh.plant_connected(wall)
+            self._last_plant_hb = -1.0
+        self.dispatch(fresh.booted("Initialising: parameters, mission, fence and rally kept"), wall)
+        tick, self._unanswered = self._unanswered, None
+        if tick is not None and self.plant.connected:
+            self.dispatch(fresh.plant_heard(1, wall), wall)
+            self._unanswered = tick
+            self.dispatch(fresh.observe(tick), wall)
+            self._answer_pending(wall)
 
     def _plant_heartbeat(self, wall: float) -> None:
         if wall - self._last_plant_hb < PLANT_HEARTBEAT_S:

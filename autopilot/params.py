@@ -117,7 +117,29 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("EST_NOISE_ATT", 0.0, 0.0, 5.0, "estimator: attitude noise standard deviation (deg)"),
     _f("EST_WIND_TAU", 5.0, 0.5, 120.0, "estimator: wind estimate time constant (s)"),
     _f("SR_WALL_MAX", 50.0, 0.0, 1000.0, "cap on each stream's wall-clock rate per link (Hz, 0 none)"),
-    _f("BATT_ENDURANCE", 3600.0, 60.0, 36000.0, "battery endurance when armed (s)"),
+    # the battery monitor (autopilot/battery.py), with ArduPilot's names; defaults for the MH850's
+    # 4S 4300 mAh pack (sim/airframes/mh850.toml): 3.5 V and 3.3 V per cell, 20 % and 10 % left
+    _f("BATT_CAPACITY", 4300.0, 0.0, 1.0e6, "battery capacity (mAh; 0: the power module's remaining)"),
+    _f("BATT_LOW_VOLT", 14.0, 0.0, 100.0, "voltage below which the battery is low (V, 0 off)"),
+    _f("BATT_LOW_MAH", 860.0, 0.0, 1.0e6, "remaining charge below which the battery is low (mAh, 0 off)"),
+    _f("BATT_CRT_VOLT", 13.2, 0.0, 100.0, "voltage below which the battery is critical (V, 0 off)"),
+    _f("BATT_CRT_MAH", 430.0, 0.0, 1.0e6, "remaining charge below which it is critical (mAh, 0 off)"),
+    _f("BATT_LOW_TIMER", 10.0, 0.0, 120.0, "time the voltage must stay below a threshold to count (s)"),
+    _i(
+        "BATT_FS_LOW_ACT",
+        1,
+        0,
+        3,
+        "low-battery action: 0 none, 1 RTL (and land at home), 2 land, 3 terminate",
+    ),
+    _i(
+        "BATT_FS_CRT_ACT",
+        2,
+        0,
+        3,
+        "critical-battery action: 0 none, 1 RTL, 2 land (at home if close), 3 terminate",
+    ),
+    _i("RTL_AUTOLAND", 0, 0, 1, "1: every RTL lands at home (a battery failsafe's RTL always does)"),
     # the plant's ground is flat at home altitude: an armed aircraft at rest this low, other than after
     # a landing or before a launch, has hit it
     _f("CRASH_AGL", 0.5, 0.0, 10.0, "height above home at or below which an armed aircraft has crashed (m)"),
@@ -141,8 +163,16 @@ SPECS: tuple[ParamSpec, ...] = (
         1,
         0,
         7,
-        "fence breach action: 0 report only, 6 or 7 GUIDED to the return point (else the nearest rally "
-        "point, else home), any other RTL (1, ArduPlane's default)",
+        "fence breach action (ArduPlane's): 0 report only, 1 RTL, 2-5 report only (Copter and Rover "
+        "actions), 6 or 7 GUIDED to the return point (autopilot/fence_guard.py)",
+    ),
+    _i("FENCE_RET_RALLY", 0, 0, 1, "1: a GUIDED fence return flies to the nearest rally point instead"),
+    _f(
+        "FENCE_RET_ALT",
+        0.0,
+        0.0,
+        1000.0,
+        "altitude above home of a GUIDED fence return (m; 0: half way between FENCE_ALT_MIN and _MAX)",
     ),
     _f("FENCE_ALT_MAX", 100.0, 10.0, 1000.0, "fence: maximum altitude above home (m, FENCE_TYPE bit 1)"),
     _f("FENCE_ALT_MIN", -10.0, -100.0, 100.0, "fence: minimum altitude above home (m, FENCE_TYPE bit 8)"),

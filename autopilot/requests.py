@@ -4,8 +4,8 @@
 typed requests; :data:`ROUTES` names, per request type, the handler that answers it: modes, arming,
 take-off and mission start in the commander (autopilot/commander.py), where and how fast to fly in
 the navigator (autopilot/navigator/requests.py), what to stream in telemetry
-(autopilot/mavlink/telemetry.py). A new MAVLink command is one request type, one handler in the stage
-that owns it and one line here.
+(autopilot/mavlink/telemetry.py), a reboot in autopilot/restart.py. A new MAVLink command is one
+request type, one handler in the stage that owns it and one line here.
 
 A handler is ``handler(vehicle, link, request) -> MAV_RESULT``; ``vehicle`` is the
 :class:`RequestContext` (the vehicle composing the stages), ``link`` the id of the link it came on.
@@ -21,6 +21,7 @@ from autopilot.mavlink import camera as cam
 from autopilot.mavlink import requests as rq
 from autopilot.mavlink import telemetry as tm
 from autopilot.navigator import requests as nav
+from autopilot.restart import reboot
 from autopilot.termination import terminate
 
 
@@ -37,6 +38,8 @@ class RequestContext(Protocol):
     frame: object | None
     estimate: object | None
     time_s: float
+    #: PREFLIGHT_REBOOT_SHUTDOWN accepted: the I/O shell rebuilds the core after the ack
+    reboot_requested: bool
 
     def health(self) -> cmdr.Health: ...
     def snapshot(self) -> tm.Snapshot: ...
@@ -83,6 +86,7 @@ ROUTES = {
     rq.DigicamRequest: nav.digicam_control,
     rq.FlightTerminationRequest: terminate,
     rq.FenceEnableRequest: fence_guard.fence_enable,
+    rq.RebootRequest: reboot,
     rq.CameraMessageRequest: cam.request_camera_message,
     rq.ImageCaptureRequest: cam.image_capture,
     rq.MessageIntervalRequest: tm.message_interval,

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from autopilot.modes import Mode
+from mavwire.dialect import mav
 
 FORMAT = "cropwing-flight-1"
 
@@ -124,3 +125,25 @@ def resume(
     airborne = plant_alt_amsl_m - record.home[2] > crash_agl_m or plant_speed_mps >= rest_speed_mps
     fly_in = RESTART_MODES.get(int(restart_mode), Mode.RTL) if airborne else None
     return Resume(record.home, record.seq, fly_in, record.speed_mps, record.camera_m)
+
+
+# -- PREFLIGHT_REBOOT_SHUTDOWN (routed by autopilot/requests.py) ---------------------------------
+#: param1 values that reboot the autopilot: 1, and 3 (to the bootloader; like ArduPilot's SITL, which
+#: has none to stay in, it restarts)
+REBOOT_ACTIONS = (1.0, 3.0)
+
+
+def reboot(vehicle, link: int, r) -> int:
+    """ArduPilot's rule (GCS_MAVLINK::handle_preflight_reboot): refused while armed unless forced
+    (FAILED, whatever param1 asks), then UNSUPPORTED unless param1 asks a reboot. Accepted, the core
+    raises ``reboot_requested``: the I/O shell sends the COMMAND_ACK first, then builds the vehicle core
+    afresh from its state files (parameters, mission, fence, rally, this flight file) over the same
+    links, as a restart after a kill would (autopilot/loop.py)."""
+    if vehicle.commander.armed and not r.force:
+        vehicle.statustext("Reboot refused: armed (force: param6 20190226)", mav.MAV_SEVERITY_WARNING)
+        return mav.MAV_RESULT_FAILED
+    if r.action not in REBOOT_ACTIONS:
+        return mav.MAV_RESULT_UNSUPPORTED
+    vehicle.statustext("Rebooting", mav.MAV_SEVERITY_NOTICE)
+    vehicle.reboot_requested = True
+    return mav.MAV_RESULT_ACCEPTED

@@ -17,13 +17,14 @@ import math
 from dataclasses import dataclass
 
 from autopilot import commander as cmdr
+from autopilot.battery import BatteryMonitor
 from autopilot.camera import DistanceTrigger
 from autopilot.commander import Commander, Health, PlantVerdict
 from autopilot.control.api import ActuatorCommand, Controller, Setpoint
 from autopilot.control.figures import TubeErrorLog, named_values, status_text
 from autopilot.envelope import Envelope, Limits
 from autopilot.estimator import Estimate, Estimator
-from autopilot.fence_guard import FenceGuard, enforce
+from autopilot.fence_guard import FenceGuard, FenceStep, Response
 from autopilot.geo import LocalFrame
 from autopilot.guidance import LAWS
 from autopilot.mavlink import requests as rq
@@ -42,6 +43,7 @@ from autopilot.modes import Identity, Mode
 from autopilot.navigator import Navigator
 from autopilot.navigator.base import CurrentChanged, ItemReached, Landed, NavStep, Terminate, Text
 from autopilot.navigator.phases import ON_GROUND as ON_GROUND_PHASES
+from autopilot.navigator.phases import THROTTLE_OFF as FINAL_LANDING_PHASES
 from autopilot.onboard_logs import OnboardLogs
 from autopilot.outputs import AuxOutputs
 from autopilot.params import CONTROL_PARAMS, Params
@@ -144,6 +146,8 @@ class Vehicle:
         self.outputs = AuxOutputs()
         self.navigator = Navigator(params, self.camera, identity, self.outputs)
         self.terminated = False  # DO_FLIGHTTERMINATION: throttle off, surfaces neutral from now on
+        #: PREFLIGHT_REBOOT_SHUTDOWN accepted (autopilot/restart.py): the shell rebuilds the core
+        self.reboot_requested = False
         self._built_law = guidance
         self.guidance = self._law()
         self.envelope = Envelope()
@@ -171,11 +175,12 @@ class Vehicle:
         self.estimate: Estimate | None = None
         self.time_s = 0.0
         self.gps = (0, 9999, 9999, 0)
+        #: the power module's latest reading and the battery failsafe level (autopilot/battery.py)
+        self.battery = BatteryMonitor()
         self.actuators: ActuatorCommand | None = None
         self.nav = tm.NavStatus()
         self._setpoint: Setpoint | None = None
         self._ticks = 0
-        self._armed_time_s = 0.0
         self._qp_report = QpFallbackReport()
         self._figures_report = FiguresReport()
         self._tube_log = TubeErrorLog()  # x - z per MPC tick, to the onboard log only
@@ -373,6 +378,29 @@ class Vehicle:
     def heartbeat_now(self) -> None:
         self.send(tm.build(tm.HEARTBEAT, self.snapshot()))
 
+    def apply_fence(self, step: FenceStep) -> None:
+        """Carry out what a fence check asks (autopilot/fence_guard.py): its texts, then its response."""
+        for text, severity in step.texts:
+            self.statustext(text, severity)
+        before = self.commander.mode
+        if step.response is Response.RTL:
+            if before != Mode.RTL:
+                self.switch(Mode.RTL)
+        elif step.response is Response.GUIDED:
+            self.navigator.set_guided_target(*step.target)
+            self.switch(Mode.GUIDED)  # entered again even if already GUIDED: the target moved
+        elif step.response is Response.PREVIOUS_MODE:
+            self.switch(step.mode)
+        if step.response in (Response.RTL, Response.GUIDED):
+            self.fence.recovery(self.commander.mode, before)
+
+    def booted(self, text: str) -> list[Out]:
+        """The shell (re)built this core over links already open: ``text`` and a HEARTBEAT to every
+        link at once (as ArduPilot's boot banner), so ground stations see the new core now."""
+        self.statustext(text, INFO)
+        self.heartbeat_now()
+        return self._drain()
+
     # ================================================================ parameters
     def _law(self):
         """The guidance law GUID_LAW names (0: the one the vehicle was built with)."""
@@ -446,6 +474,10 @@ class Vehicle:
         if self.commander.check_crash(state.altitude_m, speed, self.params["CRASH_AGL"], expect_ground):
             self._report_crash()
         self.commander.track_ground(state.altitude_m, speed, self.params["CRASH_AGL"])
+        if tick.battery is not None:
+            level = self.battery.update(tick.battery, sample.time_s, self.params)
+            if level is not None:
+                cmdr.battery_failsafe(self, level)
         return self._drain()
 
     # ================================================================ surviving a restart
@@ -549,7 +581,6 @@ class Vehicle:
         if self.terminated:
             command = TERMINATED_OUTPUT
         self.actuators = command
-        self._armed_time_s += BOARD_PERIOD_S
         if self._armed_at_s is None:
             self._armed_at_s = state.time_s
         if self.camera.step(state.north_m, state.east_m):
@@ -574,7 +605,10 @@ class Vehicle:
             self.statustext(status_text(status), INFO)
 
     def _guide(self) -> None:
-        enforce(self)  # a breach's action switches mode before this step is flown
+        if self.estimate is not None:  # a breach's response switches mode before this step is flown
+            mode, s = self.commander.mode, self.estimate.state
+            final = self.phase in FINAL_LANDING_PHASES
+            self.apply_fence(self.fence.step(self.params, self.frame, s, self.commander.armed, mode, final))
         step = self.navigator.step(self.commander.mode, self.estimate)
         self._nav_step(step)
         if step.target is not None:
@@ -680,7 +714,6 @@ class Vehicle:
     def snapshot(self, wall_s: float = 0.0) -> tm.Snapshot:
         home = (self.frame.lat_deg, self.frame.lon_deg, self.frame.alt_m) if self.frame else None
         state, mode = self.mission_state()
-        remaining = max(0.0, 1.0 - self._armed_time_s / self.params["BATT_ENDURANCE"])
         return tm.Snapshot(
             time_s=self.time_s,
             identity=self.identity,
@@ -700,7 +733,7 @@ class Vehicle:
             mission_total=len(self.store.items),
             mission_state=state,
             mission_mode=mode,
-            battery_remaining=remaining,
+            battery=self.battery.figures(self.params),
             wall_unix_s=self._wall_unix_start + wall_s,
             armed_unix_s=None
             if self._armed_at_s is None or not self.commander.armed

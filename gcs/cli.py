@@ -30,6 +30,7 @@ SUBCOMMANDS: dict[str, tuple[str, str, str]] = {
     "takeoff": ("gcs.takeoff_land", "takeoff_main", "take off (TAKEOFF mode; on the ground, the launch)"),
     "land": ("gcs.takeoff_land", "land_main", "land: the mission's DO_LAND_START sequence or straight ahead"),
     "params": ("gcs.commands", "params_main", "list, get or set a vehicle's parameters"),
+    "reboot": ("gcs.reboot", "main", "reboot a vehicle's autopilot (state kept) and wait until it is back"),
     "monitor": ("gcs.monitor", "main", "live view of position, mode, mission progress and cross-track error"),
     "replay": ("gcs.replay", "main", "metrics and plots from a .tlog"),
     "photos": ("gcs.photos", "main", "photo geotags (csv, ODM geo.txt, GeoJSON, KML) from a .tlog"),

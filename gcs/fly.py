@@ -24,6 +24,7 @@ import time
 
 from rich.console import Console
 
+from gcs.monitor import battery_figures
 from gcs.report.table import print_summary
 from gcs.runner import session
 from gcs.runner.crash import find_crash
@@ -64,7 +65,14 @@ def main(argv: list[str]) -> int:
         return 1
     summary = flown.analysis.summary
     sim_time = summary["flight_time_s"] or 0.0
+    battery = battery_figures(
+        next((m for m in reversed(messages) if m.get_type() == "BATTERY_STATUS"), None),
+        next((m for m in reversed(messages) if m.get_type() == "SYS_STATUS"), None),
+    )
     extra = {
+        # the autopilot's last battery report (its power module on the plant link)
+        "energy_used_wh": battery.get("energy_used_wh"),
+        "battery_remaining_pct": battery.get("battery_remaining_pct"),
         "wall_time_s": round(run.wall_s, 2),
         "real_time_factor": round(sim_time / run.wall_s, 1) if run.wall_s else None,
     }
@@ -100,7 +108,12 @@ def main(argv: list[str]) -> int:
         print_summary(
             summary,
             f"{PROG}: summary",
-            {"wall time [s]": extra["wall_time_s"], "real-time factor": extra["real_time_factor"]},
+            {
+                "energy used [Wh]": extra["energy_used_wh"],
+                "battery remaining [%]": extra["battery_remaining_pct"],
+                "wall time [s]": extra["wall_time_s"],
+                "real-time factor": extra["real_time_factor"],
+            },
             console,
         )
         console.print(f"report written to {out}  (replay: cropwing replay {run.tlog})")

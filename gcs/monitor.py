@@ -63,9 +63,37 @@ def snapshot(latest: dict, autopilot: int) -> dict:
         out.update(
             xtrack_m=round(nav.xtrack_error, 2), alt_error_m=round(nav.alt_error, 2), wp_dist_m=nav.wp_dist
         )
+    out.update(battery_figures(latest.get("BATTERY_STATUS"), latest.get("SYS_STATUS")))
     text = latest.get("STATUSTEXT")
     if text is not None:
         out["status"] = text.text if isinstance(text.text, str) else text.text.decode(errors="replace")
+    return out
+
+
+def battery_figures(status, sys_status=None) -> dict:
+    """The battery as the vehicle reports it: BATTERY_STATUS (voltage V, current A, charge mAh and
+    energy Wh used, remaining %), else what SYS_STATUS carries (voltage, current, remaining); a figure
+    the vehicle marks unknown is left out."""
+    out: dict = {}
+    if status is not None:
+        cells = [v for v in status.voltages if v != 0xFFFF]
+        if cells:
+            out["battery_v"] = round(sum(cells) / 1000, 2)
+        if status.current_battery != -1:
+            out["battery_a"] = round(status.current_battery / 100, 2)
+        if status.current_consumed != -1:
+            out["battery_used_mah"] = status.current_consumed
+        if status.energy_consumed != -1:
+            out["energy_used_wh"] = round(status.energy_consumed / 36, 2)  # hJ -> Wh
+        if status.battery_remaining != -1:
+            out["battery_remaining_pct"] = status.battery_remaining
+    elif sys_status is not None:
+        if sys_status.voltage_battery != 0xFFFF:
+            out["battery_v"] = round(sys_status.voltage_battery / 1000, 2)
+        if sys_status.current_battery != -1:
+            out["battery_a"] = round(sys_status.current_battery / 100, 2)
+        if sys_status.battery_remaining != -1:
+            out["battery_remaining_pct"] = sys_status.battery_remaining
     return out
 
 
@@ -87,6 +115,11 @@ ROWS = [
     ("xtrack_m", "cross-track error", "m"),
     ("alt_error_m", "altitude error", "m"),
     ("wp_dist_m", "distance to waypoint", "m"),
+    ("battery_v", "battery voltage", "V"),
+    ("battery_a", "battery current", "A"),
+    ("battery_used_mah", "battery used", "mAh"),
+    ("energy_used_wh", "energy used", "Wh"),
+    ("battery_remaining_pct", "battery remaining", "%"),
     ("status", "last status text", ""),
 ]
 

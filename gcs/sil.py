@@ -26,7 +26,7 @@ from gcs.mavlink import mavlink
 
 BOARD_PERIOD_S = 0.05
 GCS_ADDR = ("sil", 0)
-TICK_TYPES = ("HIL_GPS", "HIL_STATE_QUATERNION", "HIL_SENSOR")
+TICK_TYPES = ("HIL_GPS", "BATTERY_STATUS", "HIL_STATE_QUATERNION", "HIL_SENSOR")
 SIM_COMPONENT = 51  # docs/hil-link.md: the sim speaks as 1/51, the autopilot as 1/1
 
 
@@ -219,13 +219,16 @@ def run_sil(
     on_tick: Callable[[float], None] | None = None,
     home: tuple[float, float, float] | None = None,
     start: str = "air",
+    battery_mah: float | None = None,
 ) -> SilResult:
     """Fly ``items`` (objects with MISSION_ITEM_INT fields) in-process until the mission completes, the
     plant crashes, or ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back
     that many board ticks (the same :class:`~gcs.delay.DelayLine` the HIL delay proxy uses).
     ``artifact``: a design artifact file the autopilot core flies instead of the shipped one. ``home``:
     (lat deg, lon deg, ground alt m AMSL) where the plant starts (None: the sim's default home);
-    ``start``: "air" (airborne over home) or "ground" (at rest at home, sim.plant.PlantConfig)."""
+    ``start``: "air" (airborne over home) or "ground" (at rest at home, sim.plant.PlantConfig);
+    ``battery_mah``: the pack's capacity instead of the airframe's (its BATTERY_STATUS rides the
+    same tick bytes as in HIL, docs/hil-link.md)."""
     from autopilot.estimator import quat_to_euler
     from sim.airframe import load_airframe
     from sim.hil import Lockstep
@@ -239,6 +242,7 @@ def run_sil(
         disturbance=disturbance,
         spread=spread,
         start=start,
+        battery_mah=battery_mah,
         **where,
     )
     plant = Plant(load_airframe(airframe), config)

@@ -7,7 +7,8 @@ expected is caught); the error names the field and the file.
 
 Units: SI; aerodynamic derivatives are dimensionless and per radian (Beard & McLain convention);
 ``surface_limit_deg`` and ``surface_rate_dps`` are the only degree-valued fields and are converted to
-radians on load (``Airframe.surface_limit_rad``, ``Airframe.surface_rate_radps``).
+radians on load (``Airframe.surface_limit_rad``, ``Airframe.surface_rate_radps``). The ``[battery]``
+table is optional (sim/battery.py documents its fields); without it the plant has no energy model.
 
 The physics kernels take the airframe as a flat float64 vector (``Airframe.vector()``); the ``P_*``
 constants below are its indices.
@@ -22,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from sim.battery import BatterySpec
 
 AIRFRAME_DIR = Path(__file__).resolve().parent / "airframes"
 
@@ -102,6 +105,16 @@ _PROPULSION: dict[str, dict[str, tuple]] = {
         "c_t1": _ANY,
         "c_t0": _ANY,
     },
+}
+
+#: the optional ``[battery]`` table (sim/battery.py); without it the plant has no battery model
+_BATTERY: dict[str, tuple] = {
+    "cells": (1.0, 24.0),
+    "capacity_mah": (1.0, 1.0e6),
+    "resistance_ohm": (1e-4, 10.0),
+    "cutoff_v_per_cell": (2.5, 4.0),
+    "propulsive_efficiency": (0.05, 1.0),
+    "avionics_w": (0.0, 1000.0),
 }
 
 # Indices into Airframe.vector() (the kernels' parameter layout).
@@ -194,6 +207,16 @@ class Airframe:
     propulsion: dict
     surface_limit_rad: float
     surface_rate_radps: float
+    #: the pack and electrical loads (None: the file has no [battery] table, no energy model)
+    battery: BatterySpec | None = None
+
+    @property
+    def disk_area_m2(self) -> float:
+        """The propeller's disk area (m^2): S_prop of the first-edition model, pi d^2 / 4 of the
+        motor-and-propeller one."""
+        if self.propulsion_model == "kmotor":
+            return self.propulsion["s_prop_m2"]
+        return math.pi * self.propulsion["prop_diameter_m"] ** 2 / 4.0
 
     @property
     def aspect_ratio(self) -> float:
@@ -328,7 +351,7 @@ def parse_airframe(text: str, where: str) -> Airframe:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise AirframeError(f"{where}: not valid TOML: {exc}") from None
-    known = set(_SCHEMA) | {"propulsion"}
+    known = set(_SCHEMA) | {"propulsion", "battery"}
     for section in data:
         if section not in known:
             raise AirframeError(f"{where}: unknown section [{section}]")
@@ -353,6 +376,19 @@ def parse_airframe(text: str, where: str) -> Airframe:
             f"{where}: field mass.jxz_kgm2 = {m['jxz_kgm2']!r} makes the inertia tensor singular"
         )
     g = s["geometry"]
+    battery = None
+    if "battery" in data:
+        b = _check_section(data, "battery", _BATTERY, where)
+        if b["cells"] != round(b["cells"]):
+            raise AirframeError(f"{where}: field battery.cells = {b['cells']!r} must be a whole number")
+        battery = BatterySpec(
+            int(b["cells"]),
+            b["capacity_mah"],
+            b["resistance_ohm"],
+            b["cutoff_v_per_cell"],
+            b["propulsive_efficiency"],
+            b["avionics_w"],
+        )
     return Airframe(
         name=s["airframe"]["name"],
         description=s["airframe"]["description"],
@@ -374,6 +410,7 @@ def parse_airframe(text: str, where: str) -> Airframe:
         propulsion=prop_fields,
         surface_limit_rad=math.radians(s["actuators"]["surface_limit_deg"]),
         surface_rate_radps=math.radians(s["actuators"]["surface_rate_dps"]),
+        battery=battery,
     )
 
 

@@ -104,6 +104,11 @@ def _server_parser() -> argparse.ArgumentParser:
         default="air",
         help="air: airborne at trim, --altitude over home (default); ground: at rest on the belly at home",
     )
+    p.add_argument(
+        "--battery-mah",
+        type=float,
+        help="battery capacity in mAh instead of the airframe's [battery] table's (sim/battery.py)",
+    )
     p.add_argument("--log", help="ground-truth log FILE.csv or FILE.npz (one row per board tick)")
     p.add_argument("--duration", type=float, help="stop after this many simulated seconds")
     p.add_argument("--resend", type=float, default=1.0, help="wall s before an unanswered tick is re-sent")
@@ -251,6 +256,11 @@ def _server_main(argv: list[str]) -> int:
         raise BadInput(f"--duration must be a positive number of seconds, got {args.duration!r}")
     if not (math.isfinite(args.resend) and args.resend > 0):
         raise BadInput(f"--resend must be a positive number of seconds, got {args.resend!r}")
+    if args.battery_mah is not None:
+        if af.battery is None:
+            raise BadInput(f"--battery-mah: airframe {af.name!r} has no [battery] table")
+        if not (math.isfinite(args.battery_mah) and 1.0 <= args.battery_mah <= 1.0e6):
+            raise BadInput(f"--battery-mah must be within 1..1e6 mAh, got {args.battery_mah!r}")
     link = _serial(args.serial) if args.serial else _listen(args.listen)
     signing = _signing(args.signing_key)
     home = _floats(args.home, 3, "--home") if args.home else DEFAULT_HOME
@@ -265,6 +275,7 @@ def _server_main(argv: list[str]) -> int:
         airspeed=args.airspeed,
         altitude=args.altitude,
         start=args.start,
+        battery_mah=args.battery_mah,
     )
     try:
         cfg.validate()
@@ -289,6 +300,7 @@ def _server_main(argv: list[str]) -> int:
         "heading_deg": args.heading,
         "start": cfg.start,
         "board_period_s": args.board_period,
+        "battery_mah": None if plant.battery is None else plant.battery.spec.capacity_mah,
     }
     try:
         log = TruthLog(args.log, meta) if args.log else None
@@ -301,9 +313,11 @@ def _server_main(argv: list[str]) -> int:
             log.close()
         print(f"cropwing sim: cannot open the link {args.serial or args.listen}: {exc}", file=sys.stderr)
         return 1
+    pack = plant.battery.spec if plant.battery is not None else None
     print(
         f"sim: {af.name}, seed {cfg.seed}, spread factors V0 {spread.airspeed_factor:.4f} "
-        f"m {spread.mass_factor:.4f} J {spread.inertia_factor:.4f}",
+        f"m {spread.mass_factor:.4f} J {spread.inertia_factor:.4f}"
+        + (f", battery {pack.cells}S {pack.capacity_mah:g} mAh" if pack is not None else ", no battery"),
         file=sys.stderr,
         flush=True,
     )
@@ -330,6 +344,14 @@ def _server_main(argv: list[str]) -> int:
         endpoint.close()
     if log is not None:
         log.close({"link": vars(stats)})
+    if plant.battery is not None:
+        r = plant.battery.reading()
+        print(
+            f"sim: battery used {r.consumed_mah:.0f} mAh, {r.consumed_wh:.2f} Wh; {r.voltage_v:.2f} V, "
+            f"{100 * r.remaining:.1f} % left{' (flat: cut off)' if r.flat else ''}",
+            file=sys.stderr,
+            flush=True,
+        )
     print(
         f"sim: stopped at t={plant.truth.time_s:.2f} s; ticks {stats.ticks}, answers {stats.answers}, "
         f"bad frames {stats.bad_frames}, unexpected {stats.unexpected}, stale {stats.stale}, "

@@ -11,7 +11,9 @@ with ``--signing-key``), is the plant client whose answers step the plant. The o
 one that sends no such frame soon is closed. When the client goes, the next connection to send a valid
 frame takes over (a restarted autopilot resumes the flight).
 
-One tick: HIL_GPS (when a fix is due) + HIL_STATE_QUATERNION + HIL_SENSOR, all with the same time_usec.
+One tick: HIL_GPS (when a fix is due) + BATTERY_STATUS (with the fix, when the airframe has a
+battery: the plant's power module) + HIL_STATE_QUATERNION + HIL_SENSOR, all with the same time_usec
+(BATTERY_STATUS has no time field: it belongs to the tick it arrives in).
 The sim then waits for HIL_ACTUATOR_CONTROLS whose time_usec is not older than that tick (older answers
 are stale duplicates and are ignored), steps the plant one board period and sends the next tick. Bytes
 that do not parse, truncated frames and other messages are counted and ignored. If a tick stays
@@ -47,6 +49,37 @@ SIM_COMPID = 51
 RHO0 = 1.225
 #: MAV_MODE_FLAG_SAFETY_ARMED in HIL_ACTUATOR_CONTROLS.mode: the autopilot is armed (the launcher's cue)
 ARMED_FLAG = mav.MAV_MODE_FLAG_SAFETY_ARMED
+MSG_BATTERY_STATUS = mav.MAVLINK_MSG_ID_BATTERY_STATUS
+# BATTERY_STATUS wire order: current_consumed mAh, energy_consumed hJ, temperature cdegC,
+# voltages[10] mV, current_battery cA, id, battery_function, type, battery_remaining %, then the
+# extensions time_remaining s, charge_state, voltages_ext[4], mode, fault_bitmask
+BATTERY_STATUS = struct.Struct("<iih10HhBBBbiB4HBI")
+UINT16_MAX = 0xFFFF
+INT16_MAX = 0x7FFF
+
+
+def battery_status_payload(reading) -> bytes:
+    """BATTERY_STATUS for a :class:`sim.battery.BatteryReading`, as an analog power module reports the
+    pack: the whole-pack voltage in cell 0 (cells unknown: the others UINT16_MAX), current, charge and
+    energy used, remaining; temperature unknown (INT16_MAX)."""
+    mv = min(max(round(reading.voltage_v * 1000), 0), UINT16_MAX - 1)
+    return BATTERY_STATUS.pack(
+        max(0, min(2**31 - 1, round(reading.consumed_mah))),
+        max(0, min(2**31 - 1, round(reading.consumed_wh * 36.0))),  # 1 Wh = 36 hJ
+        INT16_MAX,
+        mv,
+        *([UINT16_MAX] * 9),
+        _i16(reading.current_a * 100),
+        0,
+        mav.MAV_BATTERY_FUNCTION_ALL,
+        mav.MAV_BATTERY_TYPE_LIPO,
+        max(0, min(100, round(reading.remaining * 100))),
+        0,
+        mav.MAV_BATTERY_CHARGE_STATE_UNDEFINED,
+        *([0] * 4),
+        0,
+        0,
+    )
 
 
 def _i16(v: float) -> int:
@@ -156,6 +189,9 @@ class Lockstep:
                     ),
                 )
             )
+        battery = self.plant.battery_reading
+        if battery is not None and s.gps is not None:
+            out.append(enc.frame(MSG_BATTERY_STATUS, battery_status_payload(battery)))
         # indicated airspeed from the true one and the local density (EAS: no compressibility at these speeds)
         ias = t.airspeed_mps * math.sqrt(isa_density(t.alt_amsl_m) / RHO0)
         sf = t.specific_force_mps2

@@ -17,6 +17,12 @@ it overcome static friction or lift it, or the launcher fires (armed, throttle u
 :meth:`Plant.step`). All randomness comes from
 ``seed`` through independent streams (spread, turbulence, disturbance, sensor noise), so one seed gives
 one trajectory and one byte-identical sensor stream whatever else is switched on.
+
+The battery (sim/battery.py, the airframe's ``[battery]`` table; ``battery_mah`` overrides its
+capacity) is stepped with the physics: after each integration chunk the pack delivers the power that
+chunk's final thrust, airspeed and density ask for, over the chunk's time (deterministic: no clock).
+A flat pack (used up, or below its cutoff voltage) gives the motor nothing: the throttle command is
+held at zero from then on. An airframe without a ``[battery]`` table has no energy model.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ import numpy as np
 
 from sim import dynamics as dyn
 from sim.airframe import P_MASS, Airframe
+from sim.battery import Battery, BatteryReading
 from sim.geo import LocalFrame
 from sim.ground import CAUSES, N_CONTACT, GroundModel, Launcher, stall_speed
 from sim.observe import (
@@ -114,7 +121,8 @@ class PlantConfig:
     (lat deg, lon deg, ground altitude m AMSL); heading rad from north; airspeed m/s; altitude m above home;
     turn_radius m: start in a steady coordinated turn of that radius (+ right; inf = straight and level);
     start: "air" (airborne at trim, as above) or "ground" (at rest on the belly at home); ground and
-    launcher: the belly contact and the catapult (sim/ground.py).
+    launcher: the belly contact and the catapult (sim/ground.py); battery_mah: the pack's capacity
+    (mAh) instead of the airframe's (None: the airframe's).
     """
 
     seed: int = 1
@@ -130,6 +138,7 @@ class PlantConfig:
     start: str = "air"
     ground: GroundModel = field(default_factory=GroundModel)
     launcher: Launcher = field(default_factory=Launcher)
+    battery_mah: float | None = None
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad setting."""
@@ -156,6 +165,12 @@ class PlantConfig:
             raise ValueError(f"altitude must be within 1..3000 m above home, got {self.altitude!r}")
         if self.start not in START_CHOICES:
             raise ValueError(f"start must be one of {', '.join(START_CHOICES)}, got {self.start!r}")
+        if self.battery_mah is not None and not (
+            isinstance(self.battery_mah, int | float)
+            and math.isfinite(self.battery_mah)
+            and 1.0 <= self.battery_mah <= 1.0e6
+        ):
+            raise ValueError(f"battery_mah must be within 1..1e6 mAh, got {self.battery_mah!r}")
         if math.isnan(self.turn_radius) or abs(self.turn_radius) < 5.0:
             raise ValueError(
                 f"turn_radius must be at least 5 m in magnitude (inf = straight), got {self.turn_radius!r}"
@@ -331,6 +346,12 @@ class Plant:
             self._put_at_rest(cfg.heading_rad)
             self._surf[:] = 0.0
         self._cmd = self._surf.copy()
+        spec = self.nominal.battery
+        if spec is not None and cfg.battery_mah is not None:
+            spec = spec.with_capacity(cfg.battery_mah)
+        #: the pack (None: the airframe has no [battery] table)
+        self.battery: Battery | None = Battery(spec) if spec is not None else None
+        self._disk_area = self.nominal.disk_area_m2
         self._w20 = TURBULENCE_W20[cfg.turbulence]
         self._gust_state = np.zeros(dyn.N_GUST_STATE)
         self._gust = np.zeros(3)
@@ -377,6 +398,11 @@ class Plant:
         return self._stroke is not None
 
     @property
+    def battery_reading(self) -> BatteryReading | None:
+        """What a power module on the pack reads after the last step (None: no battery model)."""
+        return self.battery.reading() if self.battery is not None else None
+
+    @property
     def steps(self) -> int:
         """Physics steps taken so far (time = steps x 0.01 s)."""
         return self._steps
@@ -403,6 +429,8 @@ class Plant:
         if n < 1 or abs(n * DT - duration) > 1e-9:
             raise ValueError(f"duration must be a positive multiple of {DT} s, got {duration!r}")
         self._cmd[:] = cmd
+        if self.battery is not None and self.battery.flat:
+            self._cmd[2] = 0.0  # the speed controller's cutoff latched: no power to the motor
         if self._resting and armed and not self._crashed and cmd[2] >= self.config.launcher.arm_throttle:
             self._fire_launcher()
         gps_before = self._steps // 10
@@ -413,9 +441,11 @@ class Plant:
                     self._apply_disturbance()
                 chunk = min(remaining, DISTURBANCE_PERIOD_STEPS - self._steps % DISTURBANCE_PERIOD_STEPS)
                 self._integrate(chunk)
+                self._discharge(chunk)
                 remaining -= chunk
         else:
             self._integrate(n)
+            self._discharge(n)
         self._truth = self._make_truth()
         self._sensors = self._sensor_model.sample(
             self._x, self._aux, self._truth, self._alt_amsl(), gps_due=self._steps // 10 != gps_before
@@ -435,6 +465,18 @@ class Plant:
         )
 
     # ---- internals ----------------------------------------------------------------------------
+    def _discharge(self, n: int) -> None:
+        """The pack delivers ``n`` steps of the power the state now asks for (thrust from the last
+        forces evaluation: aux = airspeed, ..., thrust, rho)."""
+        if self.battery is None:
+            return
+        battery = self.battery
+        aux = self._aux
+        thrust = 0.0 if self._surf[2] <= 0.0 or self._crashed else float(aux[6])
+        battery.step(battery.demand_w(thrust, float(aux[0]), float(aux[7]), self._disk_area), n * DT)
+        if battery.flat:
+            self._cmd[2] = 0.0
+
     def _record_crash(self, t: Truth, cause: str) -> None:
         vn, ve, vd = t.velocity_ned_mps
         self.crash = Crash(

@@ -1,7 +1,8 @@
 """The plant link (docs/hil-link.md): TCP client to the simulator's HIL server (or a serial port).
 
 :class:`TickAssembler` (pure) turns the link's bytes into board ticks (HIL_GPS when due,
-HIL_STATE_QUATERNION, then HIL_SENSOR closing it); :class:`PlantLink` is the socket around it, which
+BATTERY_STATUS from the plant's power module when it sends one, HIL_STATE_QUATERNION, then
+HIL_SENSOR closing it); :class:`PlantLink` is the socket around it, which
 sends exactly one HIL_ACTUATOR_CONTROLS per tick, lockstep flag set. The autopilot's clock is the
 tick's time_usec. Reconnects when the connection drops. With a signing key it signs what it sends (the
 sim started with the same key lets only signed frames step the plant).
@@ -13,6 +14,7 @@ import errno
 import socket
 from dataclasses import dataclass
 
+from autopilot.battery import PowerReading, reading_from_fields
 from autopilot.control.api import ActuatorCommand
 from autopilot.estimator import TruthSample
 from autopilot.link.hilcodec import FrameReader
@@ -30,6 +32,7 @@ PLANT_SIGNING_LINK_ID = 0  # the plant link is its own signing channel: the sim 
 MSG_HIL_SENSOR = mav.MAVLINK_MSG_ID_HIL_SENSOR
 MSG_HIL_GPS = mav.MAVLINK_MSG_ID_HIL_GPS
 MSG_HIL_STATE_QUATERNION = mav.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
+MSG_BATTERY_STATUS = mav.MAVLINK_MSG_ID_BATTERY_STATUS
 
 
 def truth_from_fields(f: tuple) -> TruthSample:
@@ -60,12 +63,13 @@ def actuator_msg(cmd: ActuatorCommand, time_usec: int, base_mode: int):
 
 @dataclass(frozen=True, slots=True)
 class PlantTick:
-    """One closed board tick: its time (us), the ground truth, and the HIL_GPS fix info (fix_type,
-    eph, epv, satellites) when the tick carried one."""
+    """One closed board tick: its time (us), the ground truth, the HIL_GPS fix info (fix_type,
+    eph, epv, satellites) and the power module's BATTERY_STATUS reading when the tick carried them."""
 
     time_usec: int
     truth: TruthSample
     gps: tuple[int, int, int, int] | None
+    battery: PowerReading | None = None
 
 
 class TickAssembler:
@@ -75,13 +79,20 @@ class TickAssembler:
     def __init__(self) -> None:
         self.restart()
         self._gps: tuple[int, int, int, int] | None = None
+        self._battery: PowerReading | None = None
         self._truth: TruthSample | None = None
         self.unexpected = 0
 
     def restart(self) -> None:
         """A new connection: drop any partial frame (the last truth and fix info stay)."""
         self._reader = FrameReader(
-            (mav.MAVLINK_MSG_ID_HEARTBEAT, MSG_HIL_SENSOR, MSG_HIL_GPS, MSG_HIL_STATE_QUATERNION)
+            (
+                mav.MAVLINK_MSG_ID_HEARTBEAT,
+                MSG_HIL_SENSOR,
+                MSG_HIL_GPS,
+                MSG_HIL_STATE_QUATERNION,
+                MSG_BATTERY_STATUS,
+            )
         )
 
     def feed(self, data: bytes, on_frame=None) -> list[PlantTick]:
@@ -94,14 +105,18 @@ class TickAssembler:
                 self._truth = truth_from_fields(f)
             elif msgid == MSG_HIL_GPS:
                 self._gps = (f[11], f[4], f[5], f[12])  # fix_type, eph, epv, satellites
+            elif msgid == MSG_BATTERY_STATUS:
+                if f[14] == 0:  # battery id 0: the pack the plant's power module measures
+                    self._battery = reading_from_fields(f)
             elif msgid == MSG_HIL_SENSOR:
                 if f[15] != 0:
                     continue  # only the primary IMU paces lockstep
                 if self._truth is None:
                     self.unexpected += 1  # a tick without ground truth cannot be flown; skip it
                     continue
-                ticks.append(PlantTick(f[0], self._truth, self._gps))
+                ticks.append(PlantTick(f[0], self._truth, self._gps, self._battery))
                 self._gps = None
+                self._battery = None
         return ticks
 
 

@@ -24,6 +24,9 @@ _CAMERA_REQUESTS = {
     mav.MAV_CMD_REQUEST_CAMERA_CAPTURE_STATUS: mav.MAVLINK_MSG_ID_CAMERA_CAPTURE_STATUS,
 }
 ARM_FORCE_MAGIC = 21196  # param2 of ARM_DISARM that skips the pre-arm checks (as ArduPilot)
+#: param6 of PREFLIGHT_REBOOT_SHUTDOWN that lets an armed vehicle reboot (ArduPilot's
+#: GCS_MAVLINK::handle_preflight_reboot)
+REBOOT_FORCE_MAGIC = 20190226
 
 
 @dataclass(frozen=True, slots=True)
@@ -150,6 +153,15 @@ class FenceEnableRequest:
 
 
 @dataclass(frozen=True, slots=True)
+class RebootRequest:
+    """PREFLIGHT_REBOOT_SHUTDOWN: ``action`` is param1 (1 reboot, 3 reboot to the bootloader, others
+    not a reboot); ``force``: param6 is :data:`REBOOT_FORCE_MAGIC` (reboot even while armed)."""
+
+    action: float
+    force: bool
+
+
+@dataclass(frozen=True, slots=True)
 class CameraMessageRequest:
     msg_id: int  # one of autopilot.mavlink.camera.CAMERA_MESSAGES
 
@@ -247,6 +259,9 @@ def decode_command(msg, identity: Identity):
         if p[0] not in (0, 1):
             return Refused(mav.MAV_RESULT_DENIED, f"DO_FENCE_ENABLE: param1 {p[0]!r} is not 0 or 1")
         return FenceEnableRequest(p[0] == 1)
+    if c == mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN:
+        magic = msg.y if msg.get_type() == "COMMAND_INT" else msg.param6  # param6, not a position
+        return RebootRequest(p[0], magic == REBOOT_FORCE_MAGIC)
     if c in (mav.MAV_CMD_DO_SET_ROI_LOCATION, mav.MAV_CMD_DO_SET_ROI):
         return Refused(mav.MAV_RESULT_UNSUPPORTED, f"command {c} (region of interest): no gimbal to point")
     return Refused(mav.MAV_RESULT_UNSUPPORTED)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from autopilot.battery import BatteryFigures, Level
 from autopilot.control.api import ActuatorCommand
 from autopilot.estimator import Estimate
 from autopilot.modes import AUTOPILOT_ID, Identity, Mode, custom_mode
@@ -207,13 +208,33 @@ class Snapshot:
     mission_total: int = 0
     mission_state: int = 1
     mission_mode: int = 0
-    battery_remaining: float = 1.0
+    battery: BatteryFigures | None = None  # the power module's figures (None: no reading yet)
     wall_unix_s: float = 0.0
     hil: bool = True
     crashed: bool = False  # down on the ground after a crash (landed state ON_GROUND)
     landed_state: int | None = None  # MAV_LANDED_STATE the vehicle works out (None: from ``crashed``)
     armed_unix_s: float | None = None  # when it armed (Unix s on the autopilot's HIL clock), None disarmed
     fence: FenceReport | None = None  # None: no fence (SYS_STATUS claims none)
+
+
+#: battery failsafe level -> MAV_BATTERY_CHARGE_STATE
+CHARGE_STATES = {
+    Level.NONE: mav.MAV_BATTERY_CHARGE_STATE_OK,
+    Level.LOW: mav.MAV_BATTERY_CHARGE_STATE_LOW,
+    Level.CRITICAL: mav.MAV_BATTERY_CHARGE_STATE_CRITICAL,
+}
+
+
+def battery_figures(battery: BatteryFigures | None) -> tuple[int, int, int]:
+    """(voltage mV, current cA, remaining %) as SYS_STATUS and BATTERY_STATUS carry them; unknown:
+    UINT16_MAX, -1, -1."""
+    if battery is None:
+        return 0xFFFF, -1, -1
+    r = battery.reading
+    volts_mv = min(max(round(r.voltage_v * 1000), 0), 0xFFFE)
+    current_ca = -1 if r.current_a is None else min(max(round(r.current_a * 100), -1), 0x7FFF)
+    remaining_pct = -1 if battery.remaining is None else min(max(round(battery.remaining * 100), 0), 100)
+    return volts_mv, current_ca, remaining_pct
 
 
 def landed_state(snap: Snapshot) -> int:
@@ -269,20 +290,23 @@ def build(msg_id: int, snap: Snapshot):
         )
     if msg_id == SYS_STATUS:
         health = (_SENSORS | _AHRS | _MOTORS) if snap.plant_ok and est is not None else 0
-        health |= _BATTERY | (_PREARM if snap.prearm_ok else 0)
+        battery = snap.battery
+        # as ArduPilot: the battery is unhealthy once a failsafe level is reached
+        healthy_battery = battery is None or battery.level == Level.NONE
+        health |= (_BATTERY if healthy_battery else 0) | (_PREARM if snap.prearm_ok else 0)
         fence = snap.fence
         health |= 0 if fence is not None and fence.enabled and fence.breached else _GEOFENCE
         present = SENSORS_PRESENT | (_GEOFENCE if fence is not None else 0)
         enabled = SENSORS_PRESENT | (_GEOFENCE if fence is not None and fence.enabled else 0)
-        volts = int(11100 + 1500 * snap.battery_remaining)
+        volts_mv, current_ca, remaining_pct = battery_figures(battery)
         return mav.MAVLink_sys_status_message(
             present,
             enabled,
             health,
             200,
-            volts,
-            300,
-            int(100 * snap.battery_remaining),
+            volts_mv,
+            current_ca,
+            remaining_pct,
             0,
             0,
             0,
@@ -336,9 +360,24 @@ def build(msg_id: int, snap: Snapshot):
         armed_us = int(snap.armed_unix_s * 1e6) if snap.armed_unix_s is not None else 0
         return mav.MAVLink_flight_information_message(boot_ms, armed_us, armed_us, armed_us, 0)
     if msg_id == BATTERY_STATUS:
-        volts = int(11100 + 1500 * snap.battery_remaining)
+        battery = snap.battery
+        if battery is None:
+            return None
+        volts_mv, current_ca, remaining_pct = battery_figures(battery)
+        r = battery.reading
+        energy_hj = -1 if r.consumed_wh is None else min(round(r.consumed_wh * 36.0), 2**31 - 1)
         return mav.MAVLink_battery_status_message(
-            0, 1, 3, 2500, [volts] + [0xFFFF] * 9, 300, -1, -1, int(100 * snap.battery_remaining)
+            0,
+            mav.MAV_BATTERY_FUNCTION_ALL,
+            mav.MAV_BATTERY_TYPE_LIPO,
+            0x7FFF,  # temperature unknown
+            [volts_mv] + [0xFFFF] * 9,  # the whole pack in cell 0: cells not measured
+            current_ca,
+            min(round(r.consumed_mah), 2**31 - 1),
+            energy_hj,
+            remaining_pct,
+            0,
+            CHARGE_STATES[battery.level],
         )
     if est is None:
         return None

@@ -21,8 +21,11 @@ from mavwire.mission import FRAME_GLOBAL, FRAME_RELATIVE, FRAME_TERRAIN, Mission
 ACCEPTED = mav.MAV_MISSION_ACCEPTED
 #: ArduPilot's RALLY_TOTAL limit is its storage; a field needs a few
 MAX_RALLY_POINTS = 100
-#: a rally altitude above home (m) beyond this is a unit mistake (MAVProxy's legacy RALLY file
-#: loader sends the altitude times 1000), not a place to loiter
+#: a rally altitude above home (m) beyond this is a unit mistake, not a place to loiter: MAVProxy
+#: 1.8.75's `rally load` of a legacy "RALLY lat lon alt break_alt land_dir flags" file sends the
+#: altitude times 1000 (pymavlink's MissionItemProtocol_Rally.load), which ArduPilot refuses as
+#: MAV_MISSION_INVALID_PARAM7 beyond its int16 metres (32767) and stores as kilometres below that;
+#: here every such altitude is refused, with the way out in the reason
 MAX_RALLY_ALT_M = 10000.0
 
 
@@ -113,7 +116,10 @@ class RallyStore(_ItemList):
                 f"{where}: longitude {item.y * 1e-7:g} outside [-180, 180]",
             )
         if not (math.isfinite(item.z) and abs(item.z) <= MAX_RALLY_ALT_M):
-            return mav.MAV_MISSION_INVALID_PARAM7, f"{where}: altitude {item.z:g} m is not a rally altitude"
+            return mav.MAV_MISSION_INVALID_PARAM7, (
+                f"{where}: altitude {item.z:g} m is not a rally altitude (a legacy RALLY file's "
+                "altitude x1000? load a QGC WPL 110 file, as MAVProxy's rally save writes)"
+            )
         return ACCEPTED, ""
 
     def check_list(self, items: list[MissionItem]) -> tuple[int, str]:

@@ -102,17 +102,19 @@ def _number(value) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
-#: the MH850 surrogate (sim/airframes/mh850.toml), one figure a line so calibrating it to the sim's
-#: measured battery figures is a one-line change. The induced share is the airframe's own at cruise:
-#: C_L = 0.356 at 13.5 m/s and 100 m, C_Di = C_L^2 / (pi e AR) = 0.0155 against C_D_p = 0.0254.
+#: the MH850 surrogate (sim/airframes/mh850.toml), one figure a line. Power and battery are the sim's
+#: own, measured: 85.7 W electrical at the 13.5 m/s trim 100 m over the 130 m home (3.19 N of thrust,
+#: 5.18 A at 16.55 V), from its ``[battery]`` 4S 4300 mAh pack (about 45 min at cruise). The induced
+#: share is the airframe's own at cruise: C_L = 0.356 at 13.5 m/s and 100 m,
+#: C_Di = C_L^2 / (pi e AR) = 0.0155 against C_D_p = 0.0254.
 MH850 = Aircraft(
     name="mh850",
     mass_kg=1.0,
     cruise_airspeed_mps=13.5,
-    cruise_power_w=60.0,
+    cruise_power_w=85.7,
     induced_share=0.38,
     climb_efficiency=0.5,
-    battery_wh=74.0,  # 4S 5000 mAh LiPo, 14.8 V nominal
+    battery_wh=63.6,  # 4S 4300 mAh LiPo, 14.8 V nominal
     reserve=0.2,
 )
 

@@ -392,3 +392,132 @@ def test_any_fence_or_rally_file_loads_a_checked_list_or_gives_one_reason(tmp_pa
                 )
 
     check()
+
+
+# -- FENCE_ACTION: the pure decision, and each value flown on the core ------------------------------
+
+
+def _situation(**changes):
+    from autopilot.fence_guard import Situation
+
+    base = dict(
+        enabled=True,
+        armed=True,
+        recovering=False,
+        final_landing=False,
+        north_m=310.0,
+        east_m=0.0,
+        alt_m=100.0,
+    )
+    return Situation(**{**base, **changes})
+
+
+RESPONSES = {0: "none", 1: "rtl", 2: "none", 3: "none", 4: "none", 5: "none", 6: "guided", 7: "guided"}
+
+
+@pytest.mark.parametrize("action", sorted(RESPONSES))
+def test_respond_gives_arduplanes_response_to_each_fence_action(action):
+    from autopilot.fence_guard import Response, respond
+
+    target = (50.0, -20.0, 45.0)
+    step = respond(4, False, action, _situation(), target)
+    assert step.response is Response(RESPONSES[action])
+    assert step.target == (target if RESPONSES[action] == "guided" else None)
+    assert [s for _, s in step.texts] == [mav.MAV_SEVERITY_CRITICAL]
+    assert step.texts[0][0] == "fence breached: boundary at N310 E0 alt 100 m"
+    # no new breach, disarmed, flaring or rolling out, or flying a breach's recovery: no response
+    for new, at in (
+        (0, _situation()),
+        (4, _situation(armed=False)),
+        (4, _situation(final_landing=True)),
+        (4, _situation(recovering=True)),
+    ):
+        quiet = respond(new, False, action, at, target)
+        assert quiet.response is Response.NONE and quiet.texts == ()
+
+
+def test_respond_clears_and_gives_the_mode_back_when_the_fence_is_disabled_in_a_guided_recovery():
+    from autopilot.fence_guard import Response, respond
+
+    cleared = respond(0, True, 6, _situation(recovering=True))
+    assert cleared.texts == (("fence breach cleared", mav.MAV_SEVERITY_INFO),)
+    assert cleared.response is Response.NONE
+    off = _situation(enabled=False, recovering=True, mode_before=Mode.AUTO, recovery_mode=Mode.GUIDED)
+    back = respond(0, False, 6, off)
+    assert (back.response, back.mode) == (Response.PREVIOUS_MODE, Mode.AUTO)
+    # an RTL recovery stays in RTL when the fence is disabled (ArduPlane: only GUIDED returns)
+    rtl = _situation(enabled=False, recovering=True, mode_before=Mode.AUTO, recovery_mode=Mode.RTL)
+    assert respond(0, False, 1, rtl).response is Response.NONE
+
+
+def test_guided_return_altitude_and_point_follow_arduplane():
+    from autopilot.fence import Placed
+    from autopilot.fence_guard import return_altitude, return_point
+
+    flight = Flight()
+    params = flight.vehicle.params
+    assert return_altitude(params) == pytest.approx(45.0)  # half way between -10 and 100 m
+    params.set("FENCE_ALT_MIN", 50.0)
+    params.set("FENCE_ALT_MAX", 52.0)
+    assert return_altitude(params) == params["RTL_ALT"]  # no room inside the margins
+    params.set("FENCE_RET_ALT", 70.0)
+    assert return_altitude(params) == 70.0
+    polygon = ((0.0, 0.0), (100.0, 0.0), (100.0, 300.0), (10.0, 10.0))
+    assert return_point(Placed(inclusion_polygons=(polygon,))) == (50.0, 150.0)  # its bounding box's middle
+    assert return_point(Placed(inclusion_polygons=(polygon,), return_point=(5.0, 6.0))) == (5.0, 6.0)
+    assert return_point(Placed()) is None
+
+
+def _breach_with(action: int, fence=None, **params):
+    flight = Flight()
+    assert upload(flight, fence or square(300.0), FENCE) == mav.MAV_MISSION_ACCEPTED
+    set_param(flight, "FENCE_ENABLE", 1)
+    set_param(flight, "FENCE_ACTION", action)
+    for name, value in params.items():
+        set_param(flight, name, value)
+    flight.arm()
+    flight.vehicle.switch(Mode.LOITER)
+    flight.sent.clear()
+    _fly_north(flight, 25.0)  # 337 m: out
+    return flight
+
+
+@pytest.mark.parametrize("action", sorted(RESPONSES))
+def test_each_fence_action_flown_on_the_core(action):
+    flight = _breach_with(action)
+    vehicle = flight.vehicle
+    assert any(t.startswith("fence breached: boundary") for t in texts(flight))
+    expected = {"none": Mode.LOITER, "rtl": Mode.RTL, "guided": Mode.GUIDED}[RESPONSES[action]]
+    assert vehicle.commander.mode == expected
+    if expected == Mode.GUIDED:
+        # no return point uploaded: the middle of the inclusion polygon (home here), at 45 m
+        target = vehicle.navigator.target
+        assert target.path.center == pytest.approx((0.0, 0.0), abs=0.5)
+        assert target.alt_m == pytest.approx(45.0)
+    # flying on outside: one breach, one response (the recovery is not entered again)
+    flight.sent.clear()
+    _fly_north(flight, 5.0)
+    assert vehicle.commander.mode == expected
+    assert not any("fence breached" in t for t in texts(flight))
+
+
+def test_guided_fence_return_to_the_rally_point_and_back_to_the_mode_before_when_disabled():
+    rally = [
+        item(0, mav.MAV_CMD_NAV_RALLY_POINT, -200.0, 100.0, z=80.0, frame=mav.MAV_FRAME_GLOBAL_RELATIVE_ALT)
+    ]
+    flight = Flight()
+    assert upload(flight, rally, RALLY) == mav.MAV_MISSION_ACCEPTED
+    assert upload(flight, square(300.0), FENCE) == mav.MAV_MISSION_ACCEPTED
+    for name, value in (("FENCE_ENABLE", 1), ("FENCE_ACTION", 7), ("FENCE_RET_RALLY", 1)):
+        set_param(flight, name, value)
+    flight.arm()
+    flight.vehicle.switch(Mode.LOITER)
+    _fly_north(flight, 25.0)
+    target = flight.vehicle.navigator.target
+    assert flight.vehicle.commander.mode == Mode.GUIDED
+    assert target.path.center == pytest.approx((-200.0, 100.0), abs=0.5)
+    assert target.alt_m == pytest.approx(80.0)
+    # DO_FENCE_ENABLE 0 during the GUIDED recovery: back to LOITER, the mode before the breach
+    flight.send(mav.MAVLink_command_long_message(1, 1, mav.MAV_CMD_DO_FENCE_ENABLE, 0, 0, 0, 0, 0, 0, 0, 0))
+    flight.tick()
+    assert flight.vehicle.commander.mode == Mode.LOITER

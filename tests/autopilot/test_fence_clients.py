@@ -350,3 +350,47 @@ def test_mavsdk_uploads_the_geofence_of_a_cropwing_plan(sim, autopilot, tmp_path
     assert [(m.command, m.param1) for m in stored] == [(5001, len(written))] * len(written)
     # the .plan holds degrees to 1e-7 and MAVSDK converts them back: a unit of the last digit apart at most
     assert max(max(abs(m.x - i.x), abs(m.y - i.y)) for m, i in zip(stored, written, strict=True)) <= 1
+
+
+def test_mavproxy_legacy_rally_file_refused_with_the_reason_and_rally_list_and_save_of_the_stored_points(
+    sim, autopilot, tmp_path
+):
+    """MAVProxy 1.8.75 sends a legacy RALLY file as MISSION_ITEM_INT of mission type RALLY, frame
+    relative, the altitude x1000: refused as ArduPilot refuses it (INVALID_PARAM7), the stored points
+    kept; its `rally list` downloads them and `rally save` writes them back, altitudes in metres."""
+    gcs_port = free_port()
+    _start(sim, autopilot, gcs_port=gcs_port)
+    stored = [(_geodetic(200, 0), 80.0), (_geodetic(-200, 100), 90.0)]
+    wpl = tmp_path / "field.rally"
+    wpl.write_text(
+        "QGC WPL 110\n"
+        + "".join(
+            f"{i}\t0\t3\t5100\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t{alt}\t1\n"
+            for i, ((lat, lon), alt) in enumerate(stored)
+        )
+    )
+    legacy = tmp_path / "old.rally"
+    legacy.write_text("".join(f"RALLY {lat:.7f} {lon:.7f} 70 40 0 0\n" for (lat, lon), _ in stored))
+    saved = tmp_path / "saved.rally"
+    mavproxy = MavProxy(gcs_port, tmp_path)
+    try:
+        assert mavproxy.wait_for("online system 1", 20), mavproxy.text[-3000:]
+        mavproxy.say(f"rally load {wpl}")
+        assert mavproxy.wait_for("rally accepted: 2 items", 20), mavproxy.text[-3000:]
+        mavproxy.say(f"rally load {legacy}")
+        assert mavproxy.wait_for("INVALID_PARAM7", 20), mavproxy.text[-3000:]
+        assert "altitude 70000 m is not a rally altitude" in mavproxy.text.replace("\n", "")
+        mavproxy.say("rally list")
+        assert mavproxy.wait_for("Requesting 2 rally items", 20), mavproxy.text[-3000:]
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not saved.exists():
+            time.sleep(2)
+            mavproxy.say(f"rally save {saved}")
+            mavproxy.wait_for("Saved 2 rally items", 3)
+        assert saved.exists(), mavproxy.text[-3000:]
+    finally:
+        mavproxy.stop()
+    rows = [line.split("\t") for line in saved.read_text().splitlines()[1:]]
+    assert [(int(r[3]), round(float(r[8]), 6), round(float(r[9]), 6), float(r[10])) for r in rows] == [
+        (5100, round(lat, 6), round(lon, 6), alt) for (lat, lon), alt in stored
+    ]

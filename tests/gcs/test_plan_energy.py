@@ -35,11 +35,10 @@ def _straight(length_m, course_rad=0.0, n=20):
     return np.column_stack([s * math.cos(course_rad), s * math.sin(course_rad)])
 
 
-def test_the_table_holds_the_mh850_figures_the_lead_calibrates():
+def test_the_table_holds_the_mh850_and_options_override_it():
     assert AIRCRAFT["mh850"] is MH850
-    assert (MH850.cruise_power_w, MH850.battery_wh, MH850.reserve) == (60.0, 74.0, 0.2)
-    assert MH850.usable_wh == pytest.approx(59.2)
-    assert MH850.level_power_w(V) == pytest.approx(60.0)
+    assert MH850.usable_wh == pytest.approx(MH850.battery_wh * (1.0 - MH850.reserve))
+    assert MH850.level_power_w(V) == pytest.approx(MH850.cruise_power_w)
     a = aircraft("mh850", battery_wh=100.0, cruise_power_w=80.0, reserve=0.1)
     assert (a.battery_wh, a.cruise_power_w, a.reserve, a.usable_wh) == (100.0, 80.0, 0.1, pytest.approx(90.0))
 
@@ -60,7 +59,7 @@ def test_zero_wind_is_the_still_air_plan_time_within_1_pct(reference):
     calm = plan_survey(dataclasses.replace(default_scenario(), wind=WindForecast(0.0, 0.0)))
     assert plan_estimate(calm, MH850).energy_wh == pytest.approx(e.energy_wh, rel=1e-12)
     # the level part is the cruise power for that time
-    assert e.level_wh == pytest.approx(60.0 * e.time_s / 3600.0, rel=1e-9)
+    assert e.level_wh == pytest.approx(MH850.cruise_power_w * e.time_s / 3600.0, rel=1e-9)
 
 
 def test_a_wind_plan_takes_the_time_the_plan_expects_in_its_wind():
@@ -79,7 +78,7 @@ def test_head_and_tail_wind_legs_take_their_ground_speed(w):
     assert tail.time_s == pytest.approx(1000.0 / (V + w), rel=1e-9)
     assert still.time_s == pytest.approx(1000.0 / V, rel=1e-9)
     assert head.energy_wh > still.energy_wh > tail.energy_wh
-    assert head.energy_wh == pytest.approx(60.0 * 1000.0 / (V - w) / 3600.0, rel=1e-9)
+    assert head.energy_wh == pytest.approx(MH850.cruise_power_w * 1000.0 / (V - w) / 3600.0, rel=1e-9)
     # there and back: the headwind leg costs more than the tailwind leg saves
     there_and_back = np.vstack([leg, leg[::-1][1:]])
     windy = path_estimate(there_and_back, MH850, V, 32.0, 30.0, wind_ne_mps=(0.0, w))
@@ -158,7 +157,7 @@ def test_cropwing_plan_prints_the_reference_survey_estimate(tmp_path):
     assert match, proc.stderr
     e = plan_estimate(plan_survey(default_scenario()), MH850)
     assert float(match["wh"]) == pytest.approx(e.energy_wh, abs=0.05)
-    assert float(match["usable"]) == pytest.approx(59.2)
+    assert float(match["usable"]) == pytest.approx(MH850.usable_wh, abs=0.05)
     assert int(match["pct"]) == round(100 * e.fraction_of_usable)
     assert float(match["min"]) == pytest.approx(e.time_s / 60.0, abs=0.05)
     assert "warning" not in proc.stderr
@@ -169,7 +168,7 @@ def test_cropwing_plan_prints_the_reference_survey_estimate(tmp_path):
 def test_json_has_the_estimate_and_the_options_change_it(tmp_path, capsys):
     assert main(["--out", str(tmp_path), "--json"]) == 0
     base = json.loads(capsys.readouterr().out)["energy"]
-    assert base["usable_wh"] == pytest.approx(59.2) and base["fits_one_battery"]
+    assert base["usable_wh"] == pytest.approx(MH850.usable_wh, abs=1e-3) and base["fits_one_battery"]
     assert base["energy_wh"] == pytest.approx(base["level_wh"] + base["turn_wh"] + base["climb_wh"], abs=2e-3)
     argv = [
         "--out",
@@ -185,7 +184,8 @@ def test_json_has_the_estimate_and_the_options_change_it(tmp_path, capsys):
     assert main(argv) == 0
     more = json.loads(capsys.readouterr().out)
     assert more["energy"]["usable_wh"] == pytest.approx(10.0)
-    assert more["energy"]["level_wh"] == pytest.approx(2.0 * base["level_wh"], rel=1e-3)
+    scale = 120.0 / MH850.cruise_power_w
+    assert more["energy"]["level_wh"] == pytest.approx(scale * base["level_wh"], rel=1e-3)
     assert more["energy"]["time_s"] == base["time_s"]
 
 

@@ -159,7 +159,7 @@ def test_balanced_cuts_are_the_best_of_every_cut():
 
 
 def test_cli_sorties_auto_writes_one_mission_per_sortie(tmp_path, capsys):
-    assert main(["--out", str(tmp_path), "--battery-wh", "3", "--sorties", "auto", "--json", "--fence"]) == 0
+    assert main(["--out", str(tmp_path), "--battery-wh", "6", "--sorties", "auto", "--json", "--fence"]) == 0
     cap = capsys.readouterr()
     summary = json.loads(cap.out)
     sorties = summary["sorties"]
@@ -172,7 +172,7 @@ def test_cli_sorties_auto_writes_one_mission_per_sortie(tmp_path, capsys):
     )
     assert summary["files"] == [f for s in sorties for f in s["files"]]
     for k, s in enumerate(sorties, 1):
-        assert s["energy"]["fits_one_battery"] and s["energy"]["usable_wh"] == pytest.approx(2.4)
+        assert s["energy"]["fits_one_battery"] and s["energy"]["usable_wh"] == pytest.approx(4.8)
         for ext in ("plan", "waypoints"):
             mission = read_mission(tmp_path / f"olcenengo_{k}.{ext}")
             triggers = [i for i in mission.items if i.command == mav.MAV_CMD_DO_SET_CAM_TRIGG_DIST]
@@ -181,7 +181,7 @@ def test_cli_sorties_auto_writes_one_mission_per_sortie(tmp_path, capsys):
 
 
 def test_cli_prints_the_list_of_sorties(tmp_path, capsys):
-    assert main(["--out", str(tmp_path), "--battery-wh", "3", "--sorties", "2"]) == 0
+    assert main(["--out", str(tmp_path), "--battery-wh", "6", "--sorties", "2"]) == 0
     err = capsys.readouterr().err
     assert "split into 2 sorties" in err
     assert "sortie 1: lanes 1-" in err and "sortie 2: lanes " in err and "-8 of 8" in err
@@ -202,10 +202,10 @@ def test_cli_sorties_on_a_mission_that_fits_writes_the_plan_as_it_is(tmp_path, c
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["--battery-wh", "3", "--sorties", "1"], "too few"),
-        (["--battery-wh", "3", "--sorties", "9"], "9 sorties for 8 lanes"),
+        (["--battery-wh", "6", "--sorties", "1"], "too few"),
+        (["--battery-wh", "6", "--sorties", "9"], "9 sorties for 8 lanes"),
         (["--battery-wh", "0.5", "--sorties", "auto"], "no split into sorties fits"),
-        (["--battery-wh", "3", "--sorties", "auto", "--end", "loiter"], "--end rtl"),
+        (["--battery-wh", "6", "--sorties", "auto", "--end", "loiter"], "--end rtl"),
     ],
 )
 def test_cli_sorties_that_cannot_be_exit_2(argv, needle, tmp_path, capsys):
@@ -221,7 +221,7 @@ def test_a_later_sortie_flies_its_lanes_and_comes_home(tmp_path):
     """Sortie 2 of the reference survey split for a small battery, flown by `cropwing fly` (real sim
     and autopilot processes): every one of its lanes, then RTL back over home."""
     out = tmp_path / "plan"
-    planned = run_cli("plan", "--out", str(out), "--battery-wh", "3", "--sorties", "auto", "--json")
+    planned = run_cli("plan", "--out", str(out), "--battery-wh", "6", "--sorties", "auto", "--json")
     assert planned.returncode == 0, planned.stderr
     second = json.loads(planned.stdout)["sorties"][1]
     mission = out / "olcenengo_2.plan"

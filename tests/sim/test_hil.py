@@ -34,9 +34,10 @@ def test_lockstep_ticks_rise_by_exactly_the_board_period(sim_process, hil_client
         msgs = client.next_tick()
         expected = ["HIL_STATE_QUATERNION", "HIL_SENSOR"]
         if k % 2 == 0:
-            expected = ["HIL_GPS", *expected]  # 10 Hz GPS at the 20 Hz board rate
+            # 10 Hz GPS at the 20 Hz board rate, the power module's BATTERY_STATUS with it
+            expected = ["HIL_GPS", "BATTERY_STATUS", *expected]
         assert _types(msgs) == expected
-        assert {m.time_usec for m in msgs} == {k * 50_000}
+        assert {m.time_usec for m in msgs if m.get_type() != "BATTERY_STATUS"} == {k * 50_000}
         sensor, state = msgs[-1], msgs[-2]
         assert sensor.id == 0 and sensor.fields_updated == 0x1FFF
         assert sensor.zacc == pytest.approx(-9.8, abs=0.5)

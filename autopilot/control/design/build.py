@@ -126,7 +126,8 @@ def vertex_models(airframe_name: str) -> dict[str, list[tuple[np.ndarray, np.nda
 
 def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
     """sha256 over the airframe parameters (not its file path) and every design setting."""
-    params = {k: v for k, v in dataclasses.asdict(airframe).items() if k != "source"}
+    # the battery (sim/battery.py) plays no part in the control design
+    params = {k: v for k, v in dataclasses.asdict(airframe).items() if k not in ("source", "battery")}
     blob = json.dumps(
         {"airframe": params, "settings": _settings(weights, q_lat_phi, design_airspeed(airframe.name))},
         sort_keys=True,

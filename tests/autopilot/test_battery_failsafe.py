@@ -1,0 +1,270 @@
+"""The battery monitor (autopilot/battery.py) and its failsafes: the levels as ArduPilot decides them
+(voltage held below for BATT_LOW_TIMER, remaining mAh of BATT_CAPACITY), and, on real `cropwing sim
+--battery-mah` + `cropwing autopilot` processes with a pymavlink ground station, a long mission on a
+short battery: ArduPilot's low-battery text, RTL, a landing at home, disarmed. MAVSDK's
+``telemetry.battery`` reads the power module's figures; a critical battery far from home lands where
+it is (in-process SIL)."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+
+import pytest
+
+from autopilot.battery import BatteryMonitor, Level, PowerReading, reading_from_fields
+from autopilot.geo import LocalFrame
+from autopilot.params import Params
+from mavwire.dialect import mav
+from tests.autopilot.ap_helpers import free_port, gcs_connection, wait_msg
+
+HOME = (45.0, 8.0, 200.0)  # lat, lon deg, AMSL m: the sim's home
+RTL_MODE = 11
+
+
+def _reading(volts: float, used_mah: float = 0.0) -> PowerReading:
+    return PowerReading(volts, 5.0, used_mah, None, None)
+
+
+def test_voltage_must_stay_low_for_the_timer_so_a_sag_spike_does_not_trip_it():
+    params = Params()
+    params.set("BATT_LOW_MAH", 0)
+    params.set("BATT_CRT_MAH", 0)
+    monitor = BatteryMonitor()
+    low = params["BATT_LOW_VOLT"]
+    # a 5 s climb sags below the threshold, then the voltage recovers: nothing
+    for t in range(5):
+        assert monitor.update(_reading(low - 0.3), float(t), params) is None
+    assert monitor.update(_reading(low + 0.2), 5.0, params) is None
+    # below again: only after BATT_LOW_TIMER (10 s) without a break
+    events = [(t, monitor.update(_reading(low - 0.1), float(t), params)) for t in range(6, 30)]
+    fired = [(t, level) for t, level in events if level is not None]
+    assert fired == [(6 + int(params["BATT_LOW_TIMER"]), Level.LOW)]
+    assert monitor.level is Level.LOW
+    # the level stays when the voltage recovers (low throttle), and rises to critical
+    assert monitor.update(_reading(low + 1.0), 30.0, params) is None and monitor.level is Level.LOW
+    crt = params["BATT_CRT_VOLT"]
+    assert monitor.update(_reading(crt - 0.1), 31.0, params) is None
+    assert monitor.update(_reading(crt - 0.1), 41.0, params) is Level.CRITICAL
+    assert monitor.update(_reading(crt - 0.5), 60.0, params) is None  # once per level
+
+
+def test_remaining_charge_thresholds_of_the_capacity():
+    params = Params()
+    for name, value in (("BATT_CAPACITY", 1000), ("BATT_LOW_MAH", 300), ("BATT_CRT_MAH", 100)):
+        params.set(name, value)
+    monitor = BatteryMonitor()
+    assert monitor.remaining(params) is None  # no reading yet
+    assert monitor.update(_reading(16.0, 600.0), 0.0, params) is None
+    assert monitor.remaining(params) == pytest.approx(0.4)
+    assert monitor.update(_reading(16.0, 701.0), 1.0, params) is Level.LOW
+    assert monitor.text(Level.LOW) == "Battery 1 is low 16.00V used 701 mAh"
+    # straight to critical from nothing when the charge is that low already
+    other = BatteryMonitor()
+    assert other.update(_reading(16.0, 950.0), 0.0, params) is Level.CRITICAL
+    # BATT_CAPACITY 0: the mAh checks are off and the remaining share is the power module's
+    params.set("BATT_CAPACITY", 0)
+    third = BatteryMonitor()
+    assert third.update(PowerReading(16.0, 5.0, 5000.0, 10.0, 0.37), 0.0, params) is None
+    assert third.remaining(params) == pytest.approx(0.37)
+
+
+def test_battery_status_fields_decode_the_whole_pack_in_cell_zero():
+    msg = mav.MAVLink_battery_status_message(
+        0, 1, 1, 0x7FFF, [16500] + [0xFFFF] * 9, 512, 1234, 2000, 71, 0, 0
+    )
+    enc = mav.MAVLink(None, srcSystem=1, srcComponent=51)
+    payload = msg.pack(enc)[10:-2]
+    fields = type(msg).unpacker.unpack(payload + bytes(type(msg).unpacker.size - len(payload)))
+    r = reading_from_fields(fields)
+    assert (r.voltage_v, r.current_a, r.consumed_mah) == (16.5, 5.12, 1234.0)
+    assert r.consumed_wh == pytest.approx(2000 / 36) and r.remaining == pytest.approx(0.71)
+
+
+# -- real processes ----------------------------------------------------------------------------------
+def _ne(pos, home: LocalFrame) -> tuple[float, float]:
+    n, e, _ = home.to_ned(pos.lat * 1e-7, pos.lon * 1e-7, home.alt_m)
+    return n, e
+
+
+def _upload(conn, items) -> int:
+    conn.mav.mission_count_send(1, 1, len(items), 0)
+    while (m := wait_msg(conn, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], 10)) is not None:
+        if m.get_type() == "MISSION_ACK":
+            return m.type
+        conn.mav.send(items[m.seq].to_message(1, 1, 0))
+    raise AssertionError("upload stalled")
+
+
+def _long_mission(home: LocalFrame):
+    """Home at seq 0, then laps of a 1.5 km square at 100 m: far longer than the battery lasts."""
+    from mavwire.mission import MissionItem
+
+    def wp(seq, north, east):
+        lat, lon, _ = home.to_geodetic(north, east, 0.0)
+        frame = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+        return MissionItem(seq, frame, 16, 0, 1, 0, 0, 0, 0, int(lat * 1e7), int(lon * 1e7), 100.0)
+
+    corners = [(1500.0, 0.0), (1500.0, 1500.0), (0.0, 1500.0), (0.0, 0.0)] * 3
+    return [wp(0, 0.0, 0.0)] + [wp(i + 1, n, e) for i, (n, e) in enumerate(corners)]
+
+
+def test_low_battery_on_a_long_mission_ends_in_rtl_and_a_landing_at_home(sim, autopilot):
+    sim_proc, sim_port = sim(
+        "--home", ",".join(f"{v:.7f}" for v in HOME), "--seed", "1", "--battery-mah", "300"
+    )
+    _, port = autopilot(
+        *("--set", "FS_GCS_ENABL=0", "--set", "BATT_CAPACITY=300", "--set", "BATT_LOW_MAH=200"),
+        *("--set", "BATT_CRT_MAH=0", "--set", "RTL_ALT=40"),
+        sim=f"tcp:127.0.0.1:{sim_port}",
+    )
+    conn = gcs_connection(port)
+    conn.mav.command_long_send(1, 1, mav.MAV_CMD_GET_HOME_POSITION, 0, 0, 0, 0, 0, 0, 0, 0)
+    got = wait_msg(conn, "HOME_POSITION", 10)
+    assert got is not None
+    home = LocalFrame(got.latitude * 1e-7, got.longitude * 1e-7, got.altitude * 1e-3)
+    assert _upload(conn, _long_mission(home)) == mav.MAV_MISSION_ACCEPTED
+    conn.mav.command_long_send(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, 10, 0, 0, 0, 0, 0)
+    conn.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+    texts, modes, statuses, positions, armed_seen = [], [], [], [], False
+    disarmed_at = None
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline:
+        m = conn.recv_match(
+            type=["STATUSTEXT", "HEARTBEAT", "BATTERY_STATUS", "SYS_STATUS", "GLOBAL_POSITION_INT"],
+            blocking=True,
+            timeout=1,
+        )
+        if m is None or m.get_srcSystem() != 1:
+            continue
+        kind = m.get_type()
+        if kind == "STATUSTEXT":
+            texts.append((m.severity, m.text))
+        elif kind == "HEARTBEAT" and m.get_srcComponent() == 1:
+            armed = bool(m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+            armed_seen |= armed
+            if not modes or modes[-1] != (m.custom_mode, armed):
+                modes.append((m.custom_mode, armed))
+            if armed_seen and not armed and disarmed_at is None:
+                disarmed_at = time.monotonic()
+        elif kind in ("BATTERY_STATUS", "SYS_STATUS"):
+            statuses.append(m)
+        else:
+            positions.append(m)
+        if disarmed_at is not None and time.monotonic() - disarmed_at > 1.0:
+            break
+    words = [t for _, t in texts]
+    low = [(s, t) for s, t in texts if t.startswith("Battery 1 is low")]
+    assert len(low) == 1, words  # once
+    severity, text = low[0]
+    assert severity == mav.MAV_SEVERITY_WARNING
+    volts, used = text.split()[-4], int(text.split()[-2])
+    assert volts.endswith("V") and 13.0 < float(volts[:-1]) < 16.8 and 100 <= used <= 102, text
+    after = words[words.index(text) :]
+    assert "mode RTL" in after and "RTL: landing at home" in after and "landed: disarmed" in after, words
+    assert not any("CRASH" in t for t in words), words
+    # AUTO armed, then RTL armed until the landing's auto-disarm
+    assert (10, True) in modes and modes.index((10, True)) < modes.index((RTL_MODE, True))
+    assert modes[-1] == (RTL_MODE, False), modes
+    last = positions[-1]
+    n, e = _ne(last, home)
+    assert math.hypot(n, e) < 60.0 and abs(last.relative_alt) < 2000, (n, e, last.relative_alt)
+    # the reading is the plant's: the voltage falls with the charge used, the remaining share with it
+    batteries = [m for m in statuses if m.get_type() == "BATTERY_STATUS"]
+    first, final = batteries[0], batteries[-1]
+    assert final.voltages[0] < first.voltages[0] and final.current_consumed > used
+    assert final.battery_remaining == round(100 * (300 - final.current_consumed) / 300)
+    assert final.charge_state == mav.MAV_BATTERY_CHARGE_STATE_LOW
+    sys_status = [m for m in statuses if m.get_type() == "SYS_STATUS"][-1]
+    assert abs(sys_status.voltage_battery - final.voltages[0]) < 100
+    assert not sys_status.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_BATTERY
+    assert "touchdown" in sim_proc.stderr and "CRASH" not in sim_proc.stderr
+
+
+async def _mavsdk_battery(url: str):
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(config) as mavsdk:
+        await mavsdk.add_any_connection(url)
+        system = await mavsdk.first_autopilot(timeout_s=15.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        telemetry = TelemetryAsync(system)
+
+        async def from_battery_status():  # MAVSDK also fills voltage and remaining from SYS_STATUS
+            async for battery in telemetry.subscribe_battery():
+                if math.isfinite(battery.current_battery_a):
+                    return battery
+
+        return await asyncio.wait_for(from_battery_status(), 20)
+
+
+def test_mavsdk_telemetry_battery_reads_the_power_module(sim, autopilot):
+    _, sim_port = sim("--seed", "1")
+    api_port = free_port()
+    autopilot(sim=f"tcp:127.0.0.1:{sim_port}", api=f"udpout:127.0.0.1:{api_port}")
+    battery = asyncio.run(_mavsdk_battery(f"udpin://0.0.0.0:{api_port}"))
+    # the full 4S pack at rest (the avionics' 4 W only): 16.8 V less a few mV of sag, 100 %
+    assert 16.7 < battery.voltage_v < 16.8, battery.voltage_v
+    assert 0.1 < battery.current_battery_a < 0.5 and battery.remaining_percent == pytest.approx(100.0)
+    assert battery.capacity_consumed_ah == pytest.approx(0.0)
+
+
+def test_critical_battery_far_from_home_lands_where_it_is():
+    from gcs.sil import run_sil
+    from sim.plant import DEFAULT_HOME
+
+    home = LocalFrame(*DEFAULT_HOME)
+    items = _long_mission(home)[1:]  # no home item: the SIL uploads as `cropwing fly` does
+    # critical at 70 mAh used, about 680 m out: beyond one approach run (40 m / tan 5 deg) of home
+    sets = {"BATT_CAPACITY": 300, "BATT_LOW_MAH": 0, "BATT_CRT_MAH": 230, "BATT_CRT_VOLT": 0, "RTL_ALT": 40}
+    sil = run_sil(items, seed=1, controller="pid", sets=sets, battery_mah=300, max_sim_s=200.0)
+    texts = [m.text for m in sil.messages if m.get_type() == "STATUSTEXT"]
+    critical = [t for t in texts if t.startswith("Battery 1 is critical")]
+    assert len(critical) == 1 and not any(t.startswith("Battery 1 is low") for t in texts), texts
+    after = texts[texts.index(critical[0]) :]
+    assert after[1:3] == ["battery failsafe: landing here", "mode LAND"], texts
+    assert "landed: disarmed" in after and "mode RTL" not in after, texts
+    assert sil.crash is None and len(sil.touchdowns) == 1
+    down = sil.touchdowns[0]
+    assert math.hypot(down.north_m, down.east_m) > 1000.0  # ahead of where it was, not at home
+
+
+def test_low_battery_close_to_home_flies_out_turns_and_lands_at_home():
+    """Low 90 m from home, closer than the approach's start (40 m / tan 5 deg = 457 m out): the RTL
+    flies out to it, turns until it heads home, and lands at home (in-process SIL)."""
+    from gcs import mission_source
+    from gcs.sil import run_sil
+
+    source = mission_source.load(None, None, None, (0.0, 0.0, 0.0))
+    sets = {"BATT_CAPACITY": 300, "BATT_LOW_MAH": 270, "BATT_CRT_MAH": 0, "RTL_ALT": 40}
+    sil = run_sil(source.items, seed=1, controller="pid", sets=sets, battery_mah=300, max_sim_s=150.0)
+    texts = [m.text for m in sil.messages if m.get_type() == "STATUSTEXT"]
+    low = next(t for t in texts if t.startswith("Battery 1 is low"))
+    after = texts[texts.index(low) :]
+    assert after[:4] == [low, "battery failsafe: RTL, landing at home", "mode RTL", "RTL: landing at home"]
+    assert "landed: disarmed" in after, texts
+    assert sil.crash is None and len(sil.touchdowns) == 1
+    down = sil.touchdowns[0]
+    assert math.hypot(down.north_m, down.east_m) < 60.0, down.describe()
+
+
+def test_ground_side_reads_the_battery_from_battery_status_else_sys_status():
+    from gcs.monitor import battery_figures
+
+    status = mav.MAVLink_battery_status_message(
+        0, 1, 1, 0x7FFF, [15234] + [0xFFFF] * 9, 517, 298, 176, 93, 0, 1
+    )
+    assert battery_figures(status) == {
+        "battery_v": 15.23,
+        "battery_a": 5.17,
+        "battery_used_mah": 298,
+        "energy_used_wh": 4.89,
+        "battery_remaining_pct": 93,
+    }
+    sys_status = mav.MAVLink_sys_status_message(0, 0, 0, 200, 15234, -1, 93, 0, 0, 0, 0, 0, 0)
+    assert battery_figures(None, sys_status) == {"battery_v": 15.23, "battery_remaining_pct": 93}
+    unknown = mav.MAVLink_sys_status_message(0, 0, 0, 200, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0)
+    assert battery_figures(None, unknown) == {} and battery_figures(None) == {}
