@@ -53,6 +53,7 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("TKOFF_THR_MINSPD", 10.0, 0.0, 30.0, "ground speed at which a launch counts as made (m/s)"),
     _f("LAND_ARSPD", 13.0, 9.0, 25.0, "airspeed reference of a landing approach (m/s)"),
     _f("LAND_SLOPE", 5.0, 2.0, 15.0, "glide slope of a landing with no approach leg before it (deg)"),
+    _f("LAND_APPROACH_ALT", 30.0, 5.0, 300.0, "height an RTL landing loiters down to before its final (m)"),
     _f("LAND_FLARE_ALT", 1.0, 0.5, 10.0, "height above the land point at which the flare begins (m)"),
     _f("LAND_FLARE_SINK", 0.5, 0.1, 2.0, "sink rate the flare's altitude reference descends at (m/s)"),
     _f("LAND_PITCH_DEG", 4.0, -5.0, 15.0, "pitch held in the flare (deg)"),

@@ -98,6 +98,7 @@ def main(argv: list[str]) -> int:
             "turbulence": s.turbulence,
             "disturbance": s.disturbance,
             "spread": s.spread,
+            "battery_mah": s.battery_mah,
             "speed": "max" if s.speed is None else s.speed,
         },
     }

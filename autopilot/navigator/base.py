@@ -14,11 +14,13 @@ from autopilot.guidance import PathTarget
 
 @dataclass(frozen=True, slots=True)
 class Here:
-    """The aircraft as a mode sees it on entry (before the first estimate: home at RTL_ALT)."""
+    """The aircraft as a mode sees it on entry (before the first estimate: home at RTL_ALT), and the
+    estimated wind then (north, east m/s, the way the air moves)."""
 
     position: tuple[float, float]
     alt_m: float
     course_rad: float
+    wind_ne_mps: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True, slots=True)

@@ -49,7 +49,8 @@ class Navigator:
         """Switch to ``mode``'s path, anchored at ``estimate`` (None before the first one)."""
         if estimate is not None:
             s = estimate.state
-            here = Here((s.north_m, s.east_m), s.altitude_m, s.course_rad)
+            wind = (estimate.wind_ned[0], estimate.wind_ned[1])
+            here = Here((s.north_m, s.east_m), s.altitude_m, s.course_rad, wind)
         else:
             here = Here((0.0, 0.0), self.params["RTL_ALT"], 0.0)
         step = self.modes[mode].enter(self, here)

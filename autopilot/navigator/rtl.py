@@ -2,34 +2,87 @@
 ArduPlane's RTL_AUTOLAND, come home and land there.
 
 The landing at home (RTL_AUTOLAND 1, or an RTL the battery failsafe asked for:
-:attr:`RtlMode.land_next`) is the landing of autopilot/navigator/landing.py with home as its land
-point and its approach along the line from home out towards where the aircraft was when RTL began:
-the approach starts
-``RTL_ALT / tan(LAND_SLOPE)`` out from home (so the glide is LAND_SLOPE from RTL_ALT). The aircraft
-first flies at RTL_ALT to that start (straight on towards home when it is farther out; out, then a
-turn at WP_LOITER_RAD until it heads for home, when it is closer), then flies the approach from
-there, flare, touchdown and roll-out; at rest the vehicle disarms (a
-:class:`~autopilot.navigator.base.Landed` report).
+:attr:`RtlMode.land_next`) is flown as ArduPlane's landing pattern of a NAV_LOITER_TO_ALT before a
+NAV_LAND (:func:`landing_pattern`): a final approach into the wind estimated when RTL began (in
+air calmer than :data:`CALM_WIND_MPS`, along the line from where the aircraft was then to home),
+from :func:`approach_height_m` (LAND_APPROACH_ALT, at most RTL_ALT) at LAND_SLOPE, so it begins
+:func:`approach_run_m` out from home; and a loiter circle of WP_LOITER_RAD tangent to that final
+where it begins, on the side of the final the aircraft was on. The aircraft flies to the circle at
+RTL_ALT; within :data:`DESCENT_RADII` radii of its centre it loiters down to the approach height (a
+landing phase already: below the envelope's mission floor, as the final's glide is); at that height,
+on the tangent (course within :data:`ALIGNED_RAD` of the final's, near the final's start) it leaves
+the circle and flies the landing of autopilot/navigator/landing.py to home: the glide, flare,
+touchdown and roll-out; at rest the vehicle disarms (a :class:`~autopilot.navigator.base.Landed`
+report). The whole landing stays within about the approach run plus two loiter radii of home.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-from autopilot.guidance import Line, Orbit, PathTarget
+from autopilot.guidance import Orbit, PathTarget
 from autopilot.modes import Mode
 from autopilot.navigator.base import Landed, NavMode, NavStep, Text
 from autopilot.navigator.landing import Landing
+from autopilot.navigator.phases import Phase, PhaseTarget
 from mavwire.dialect import mav
 
 HOME = (0.0, 0.0)
-#: the approach begins once the course is within this of the bearing to home (rad)
+#: the final begins once the course is within this of the final's (rad)
 ALIGNED_RAD = math.radians(15.0)
+#: a wind estimate below this (m/s) is too weak to choose the final's direction by
+CALM_WIND_MPS = 1.0
+#: the loiter down begins within this many loiter radii of the circle's centre
+DESCENT_RADII = 2.0
+#: the final may begin this high (m) above the approach height (the loiter's altitude hold settles)
+HEIGHT_TOLERANCE_M = 3.0
+#: the final begins within this share of the loiter radius of its planned start (the tangent point)
+START_TOLERANCE = 0.5
+
+
+def approach_height_m(params) -> float:
+    """Height above home (m) from which an RTL landing's final glides down: LAND_APPROACH_ALT, but
+    no higher than RTL_ALT (an aircraft does not climb to land)."""
+    return min(params["LAND_APPROACH_ALT"], params["RTL_ALT"])
 
 
 def approach_run_m(params) -> float:
-    """Distance (m) from home at which a landing at home begins its glide down from RTL_ALT."""
-    return params["RTL_ALT"] / math.tan(math.radians(params["LAND_SLOPE"]))
+    """Distance (m) from home at which the final of a landing at home begins its glide."""
+    return approach_height_m(params) / math.tan(math.radians(params["LAND_SLOPE"]))
+
+
+@dataclass(frozen=True, slots=True)
+class Pattern:
+    """A landing pattern at home: the final's course (rad from north), where the final begins
+    (north, east m from home) and the loiter circle tangent to the final there."""
+
+    final_course_rad: float
+    final_start: tuple[float, float]
+    loiter: Orbit
+
+
+def landing_pattern(position, course_rad: float, wind_ne_mps, params) -> Pattern:
+    """The pattern for a landing at home chosen with the aircraft at ``position`` (north, east m) on
+    ``course_rad`` in the estimated wind ``wind_ne_mps`` (north, east m/s, the way the air moves)."""
+    wn, we = wind_ne_mps
+    n, e = position
+    d = math.hypot(n, e)
+    if math.hypot(wn, we) >= CALM_WIND_MPS:
+        final = math.atan2(-we, -wn)  # into the wind
+    elif d > 1.0:
+        final = math.atan2(-e, -n)  # from where the aircraft is, towards home
+    else:  # over home: on along the course flown
+        final = course_rad
+    un, ue = math.cos(final), math.sin(final)
+    run = approach_run_m(params)
+    start = (-run * un, -run * ue)
+    # the circle on the aircraft's side of the final (right of it: clockwise), tangent at the start
+    right = (n - start[0]) * -ue + (e - start[1]) * un >= 0.0
+    side = 1.0 if right else -1.0
+    radius = params["WP_LOITER_RAD"]
+    centre = (start[0] - side * radius * ue, start[1] + side * radius * un)
+    return Pattern(final, start, Orbit(centre, radius, ccw=not right))
 
 
 class RtlMode(NavMode):
@@ -40,20 +93,21 @@ class RtlMode(NavMode):
         self.land_next = False
         #: the RTL being flown lands at home
         self.autoland = False
+        #: the landing pattern of an RTL that lands (chosen on entry)
+        self.pattern: Pattern | None = None
         self.landing: Landing | None = None
-        self._approach_start: tuple[float, float] | None = None
-        self._leg: Line | None = None
-        self._turning = False
+        self._descending = False
         self._landed = False
 
     def enter(self, nav, here):
         self.autoland = self.land_next or nav.params["RTL_AUTOLAND"] == 1
         self.land_next = False
         self.landing = None
-        self._turning = False
+        self._descending = False
         self._landed = False
         if self.autoland:
-            return NavStep(self._return_leg(nav, here))
+            self.pattern = landing_pattern(here.position, here.course_rad, here.wind_ne_mps, nav.params)
+            return NavStep(PathTarget(self.pattern.loiter, nav.params["RTL_ALT"]))
         radius = nav.params["WP_LOITER_RAD"]
         if nav.rally_points:
             n, e, alt = min(
@@ -63,60 +117,44 @@ class RtlMode(NavMode):
             return NavStep(PathTarget(Orbit((n, e), radius), alt))
         return NavStep(PathTarget(Orbit(HOME, radius), nav.params["RTL_ALT"]))
 
-    def _return_leg(self, nav, here) -> PathTarget:
-        """The leg at RTL_ALT from here to the approach's start, on the ray from home through here."""
-        n, e = here.position
-        d = math.hypot(n, e)
-        if d > 1.0:
-            un, ue = n / d, e / d
-        else:  # over home: the approach comes in from behind, along the course flown
-            un, ue = -math.cos(here.course_rad), -math.sin(here.course_rad)
-        run = approach_run_m(nav.params)
-        self._approach_start = (run * un, run * ue)
-        self._leg = Line(tuple(here.position), self._approach_start, (HOME,))
-        return PathTarget(self._leg, nav.params["RTL_ALT"])
-
     def step(self, nav, step):
         if not self.autoland:
             return NavStep()
         if self.landing is None:
-            if not self._turning and not self._leg_done(step):
-                return NavStep()
-            n, e = step.position
-            off = _wrap(math.atan2(-e, -n) - step.course_rad)
-            if abs(off) > ALIGNED_RAD:
-                if self._turning:
-                    return NavStep()
-                # heading away from home: turn (towards home's side) on a circle until it heads home
-                self._turning = True
-                radius = nav.params["WP_LOITER_RAD"]
-                side = 1.0 if off > 0 else -1.0  # + : home is to the right
-                right = step.course_rad + side * math.pi / 2
-                centre = (n + radius * math.cos(right), e + radius * math.sin(right))
-                return NavStep(PathTarget(Orbit(centre, radius, ccw=side < 0), nav.params["RTL_ALT"]))
-            self.landing = Landing(tuple(step.position), step.alt_m, HOME, 0.0)
-            text = Text(mav.MAV_SEVERITY_INFO, "RTL: landing at home")
-            return NavStep(self.landing.approach_target(), None, [text])
+            return self._loiter_step(nav, step)
         target, done = self.landing.step(step)
         if done and not self._landed:
             self._landed = True
             return NavStep(target, None, [Text(mav.MAV_SEVERITY_INFO, "landed"), Landed()])
         return NavStep(target)
 
-    def _leg_done(self, step) -> bool:
-        """The return leg's end is reached (within WP_RADIUS, or passed along the leg)."""
-        (n0, e0), (n1, e1) = self._leg.a, self._leg.b
-        dn, de = n1 - n0, e1 - e0
-        length = math.hypot(dn, de)
+    def _loiter_step(self, nav, step) -> NavStep:
+        """To the loiter circle, down it to the approach height, and out on the final's tangent."""
+        loiter = self.pattern.loiter
         n, e = step.position
-        if math.hypot(n1 - n, e1 - e) <= step.wp_radius_m or length < 1e-6:
-            return True
-        return ((n - n0) * dn + (e - e0) * de) / length >= length
+        if not self._descending:
+            off_centre = math.hypot(n - loiter.center[0], e - loiter.center[1])
+            if off_centre > DESCENT_RADII * loiter.radius:
+                return NavStep()
+            self._descending = True
+            height = approach_height_m(nav.params)
+            text = Text(mav.MAV_SEVERITY_INFO, "RTL: landing at home")
+            return NavStep(PhaseTarget(loiter, height, Phase.APPROACH), None, [text])
+        sn, se = self.pattern.final_start
+        low_enough = step.alt_m <= approach_height_m(nav.params) + HEIGHT_TOLERANCE_M
+        aligned = abs(_wrap(step.course_rad - self.pattern.final_course_rad)) <= ALIGNED_RAD
+        at_start = math.hypot(n - sn, e - se) <= START_TOLERANCE * loiter.radius
+        if not (low_enough and aligned and at_start):
+            return NavStep()
+        self.landing = Landing(tuple(step.position), step.alt_m, HOME, 0.0)
+        course = round(math.degrees(self.pattern.final_course_rad)) % 360
+        text = Text(mav.MAV_SEVERITY_INFO, f"RTL: final approach, course {course} deg")
+        return NavStep(self.landing.approach_target(), None, [text])
 
     @property
     def landing_begun(self) -> bool:
-        """The landing at home is being flown (past the return leg)."""
-        return self.autoland and self.landing is not None
+        """The landing at home is being flown (the loiter down to the approach height, or after)."""
+        return self.autoland and (self._descending or self.landing is not None)
 
 
 def _wrap(angle: float) -> float:

@@ -55,6 +55,8 @@ def sim_argv(s: Settings, start: str = "air") -> list[str]:
         "disturbance": s.disturbance,
         "spread": repr(s.spread),
     }
+    if s.battery_mah is not None:
+        options["battery-mah"] = repr(s.battery_mah)
     if s.home is not None:
         options["home"] = ",".join(repr(v) for v in s.home)
     if start != "air":

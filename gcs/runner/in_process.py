@@ -27,5 +27,6 @@ def fly_in_process(s: Settings, items: list, max_sim_s: float, seed: int | None 
         artifact=s.artifact,
         max_sim_s=max_sim_s,
         home=s.home,
+        battery_mah=s.battery_mah,
         start=start_of(items),  # on the ground for a mission that takes off, as over MAVLink
     )

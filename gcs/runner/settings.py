@@ -67,6 +67,8 @@ class Settings:
     #: the wind (m/s NED) a field is planned for when it differs from the wind flown (``--plan-wind``);
     #: None = plan for the wind flown (:meth:`plan_forecast`)
     plan_wind: tuple[float, float, float] | None = None
+    #: the sim's battery capacity (mAh, ``--battery-mah``) instead of the airframe's; None = the airframe's
+    battery_mah: float | None = None
 
     def plan_forecast(self) -> tuple[float, float, float] | None:
         """The wind (m/s NED) to plan a field for: ``--plan-wind``, else the wind flown when there is
@@ -133,6 +135,12 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
         help="start here: deg, deg, ground m AMSL (default: the home of the field or plan flown; "
         "south or west: --home=-33.9,-70.6,500)",
     )
+    p.add_argument(
+        "--battery-mah",
+        metavar="MAH",
+        help="the sim's battery capacity in mAh instead of the airframe's (a short pack: the battery "
+        "failsafe's RTL and landing)",
+    )
     p.add_argument("--turbulence", default="none", help=f"{'|'.join(TURBULENCE)} (default none)")
     p.add_argument(
         "--disturbance", default="paper", help=f"{'|'.join(DISTURBANCES)}: additive W (default paper)"
@@ -183,6 +191,11 @@ def settings_from(args: argparse.Namespace, now: time.struct_time, command: str 
         if len(plan_parts) != 3:
             raise BadInput(f"--plan-wind must be N,E,D in m/s, got {args.plan_wind!r}")
         plan_wind = tuple(number(v, "--plan-wind") for v in plan_parts)
+    battery_mah = None
+    if getattr(args, "battery_mah", None) is not None:
+        battery_mah = number(args.battery_mah, "--battery-mah")
+        if not 1.0 <= battery_mah <= 1.0e6:
+            raise BadInput(f"--battery-mah must be within 1..1e6 mAh, got {args.battery_mah!r}")
     spread = number(args.spread, "--spread")
     if not 0.0 <= spread <= 0.5:
         raise BadInput(f"--spread {args.spread!r} must be within 0..0.5")
@@ -242,6 +255,7 @@ def settings_from(args: argparse.Namespace, now: time.struct_time, command: str 
         signing_secret=_secret(args.signing_key),
         links=tuple(_link(u) for u in args.link),
         plan_wind=plan_wind,
+        battery_mah=battery_mah,
     )
 
 

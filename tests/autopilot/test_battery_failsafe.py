@@ -232,23 +232,111 @@ def test_critical_battery_far_from_home_lands_where_it_is():
     assert math.hypot(down.north_m, down.east_m) > 1000.0  # ahead of where it was, not at home
 
 
-def test_low_battery_close_to_home_flies_out_turns_and_lands_at_home():
-    """Low 90 m from home, closer than the approach's start (40 m / tan 5 deg = 457 m out): the RTL
-    flies out to it, turns until it heads home, and lands at home (in-process SIL)."""
+def _low_battery_rtl(rtl_alt: float, wind=(0.0, 0.0, 0.0), max_sim_s: float = 150.0):
+    """The default mission on a 300 mAh pack, low at 30 mAh used (about 90 m from home): the
+    failsafe's RTL lands at home (in-process SIL, seeded). The SIL result, its texts from the low
+    battery's on, and the track (north, east m of home per board tick)."""
     from gcs import mission_source
     from gcs.sil import run_sil
+    from sim.plant import DEFAULT_HOME
 
     source = mission_source.load(None, None, None, (0.0, 0.0, 0.0))
-    sets = {"BATT_CAPACITY": 300, "BATT_LOW_MAH": 270, "BATT_CRT_MAH": 0, "RTL_ALT": 40}
-    sil = run_sil(source.items, seed=1, controller="pid", sets=sets, battery_mah=300, max_sim_s=150.0)
+    sets = {"BATT_CAPACITY": 300, "BATT_LOW_MAH": 270, "BATT_CRT_MAH": 0, "RTL_ALT": rtl_alt}
+    sil = run_sil(
+        source.items, seed=1, controller="pid", sets=sets, battery_mah=300, wind=wind, max_sim_s=max_sim_s
+    )
     texts = [m.text for m in sil.messages if m.get_type() == "STATUSTEXT"]
     low = next(t for t in texts if t.startswith("Battery 1 is low"))
-    after = texts[texts.index(low) :]
-    assert after[:4] == [low, "battery failsafe: RTL, landing at home", "mode RTL", "RTL: landing at home"]
-    assert "landed: disarmed" in after, texts
+    home = LocalFrame(*DEFAULT_HOME)
+    track = [home.to_ned(la, lo, home.alt_m)[:2] for la, lo in zip(sil.lat, sil.lon, strict=True)]
+    return sil, texts[texts.index(low) :], track
+
+
+def test_low_battery_close_to_home_loiters_down_and_lands_at_home():
+    """Low about 90 m from home in still air: the RTL flies to the loiter circle tangent to the final
+    (the final from LAND_APPROACH_ALT 30 m at LAND_SLOPE 5 deg begins 343 m out, on the aircraft's
+    side of home), loiters down from RTL_ALT to 30 m, leaves on the tangent and lands at home; the
+    whole flight stays within the approach run plus two loiter radii of home (not out to a glide's
+    start from RTL_ALT, 457 m, and a turn there)."""
+    from autopilot.navigator.rtl import approach_run_m
+
+    sil, after, track = _low_battery_rtl(rtl_alt=40.0)
+    assert after[:4] == [
+        after[0],
+        "battery failsafe: RTL, landing at home",
+        "mode RTL",
+        "RTL: landing at home",
+    ]
+    assert after[4].startswith("RTL: final approach, course"), after
+    assert "landed: disarmed" in after, after
     assert sil.crash is None and len(sil.touchdowns) == 1
     down = sil.touchdowns[0]
     assert math.hypot(down.north_m, down.east_m) < 60.0, down.describe()
+    params = Params()
+    params.set("RTL_ALT", 40.0)
+    farthest = max(math.hypot(n, e) for n, e in track)
+    assert approach_run_m(params) < farthest < approach_run_m(params) + 2 * params["WP_LOITER_RAD"], farthest
+
+
+def test_low_battery_rtl_in_a_north_wind_lands_at_home_into_the_wind():
+    """5 m/s from the north, RTL_ALT 100 m: the final is flown northwards into the wind (from 343 m
+    south of home), the touchdown is near home, slower over the ground than the air, and the roll-out
+    short; the loiter down from 100 m keeps the flight near home (in-process SIL, seeded)."""
+    sil, after, track = _low_battery_rtl(rtl_alt=100.0, wind=(-5.0, 0.0, 0.0), max_sim_s=140.0)
+    final = next(t for t in after if t.startswith("RTL: final approach"))
+    assert final == "RTL: final approach, course 0 deg", after
+    assert "landed: disarmed" in after and not any("CRASH" in t for t in after), after
+    assert sil.crash is None and len(sil.touchdowns) == 1
+    down = sil.touchdowns[0]
+    assert math.hypot(down.north_m, down.east_m) < 60.0, down.describe()
+    params = Params()
+    assert down.ground_speed_mps < params["LAND_ARSPD"] - 4.0, down.describe()  # into the wind
+    assert down.sink_mps < 2.0, down.describe()
+    rest = track[-1]
+    assert math.hypot(rest[0] - down.north_m, rest[1] - down.east_m) < 5.0, (rest, down.describe())
+    farthest = max(math.hypot(n, e) for n, e in track)
+    assert farthest < 343.0 + 2 * params["WP_LOITER_RAD"], farthest
+    south = [n for n, e in track if math.hypot(n, e) > 200.0]
+    assert south and max(south) < 0.0  # out only on the downwind (south) side: the final's
+
+
+@pytest.mark.parametrize(
+    ("wind", "course_deg"),
+    [((-5.0, 0.0), 0.0), ((0.0, -5.0), 90.0), ((5.0, 0.0), 180.0), ((0.0, 5.0), 270.0)],
+)
+def test_landing_pattern_finals_into_the_wind_with_the_circle_tangent_at_the_start(wind, course_deg):
+    from autopilot.navigator.rtl import approach_run_m, landing_pattern
+
+    params = Params()
+    pattern = landing_pattern((300.0, 200.0), 1.0, wind, params)
+    assert math.degrees(pattern.final_course_rad) % 360.0 == pytest.approx(course_deg)
+    un, ue = math.cos(pattern.final_course_rad), math.sin(pattern.final_course_rad)
+    sn, se = pattern.final_start
+    # the final's start is the approach run downwind of home, on the line through home
+    assert (sn, se) == pytest.approx((-approach_run_m(params) * un, -approach_run_m(params) * ue))
+    cn, ce = pattern.loiter.center
+    radius = params["WP_LOITER_RAD"]
+    assert math.hypot(cn - sn, ce - se) == pytest.approx(radius)
+    assert (cn - sn) * un + (ce - se) * ue == pytest.approx(0.0, abs=1e-9)  # tangent there
+    # flown on the aircraft's side of the final, in the sense whose course at the start is the final's
+    side = (cn - sn) * -ue + (ce - se) * un  # + : right of the final
+    assert side * ((300.0 - sn) * -ue + (200.0 - se) * un) > 0.0
+    assert pattern.loiter.ccw == (side < 0.0)
+
+
+def test_landing_pattern_in_calm_air_comes_in_from_the_aircraft_or_along_its_course():
+    from autopilot.navigator.rtl import landing_pattern
+
+    params = Params()
+    away = landing_pattern((0.0, -500.0), 0.0, (0.3, 0.2), params)  # 500 m west, calm
+    assert math.degrees(away.final_course_rad) == pytest.approx(90.0)  # eastwards, towards home
+    assert away.final_start[1] < 0.0
+    over = landing_pattern((0.5, 0.0), math.radians(200.0), (0.0, 0.0), params)  # over home
+    assert math.degrees(over.final_course_rad) % 360.0 == pytest.approx(200.0)
+    # LAND_APPROACH_ALT no higher than RTL_ALT: a low RTL glides from its own height
+    params.set("RTL_ALT", 20.0)
+    low = landing_pattern((0.0, -500.0), 0.0, (0.0, 0.0), params)
+    assert math.hypot(*low.final_start) == pytest.approx(20.0 / math.tan(math.radians(5.0)))
 
 
 def test_ground_side_reads_the_battery_from_battery_status_else_sys_status():

@@ -182,6 +182,23 @@ def test_fly_bad_input(argv, needle, tmp_path):
     assert not (tmp_path / "o").exists(), "bad input writes nothing"
 
 
+def test_battery_mah_goes_to_the_sim_child_as_its_pack_and_is_checked(tmp_path):
+    import time as clock
+
+    from gcs.inputs import BadInput
+    from gcs.runner.hil import sim_argv
+    from gcs.runner.settings import parser, settings_from
+
+    def argv(*options):
+        args = parser("cropwing fly", "").parse_args(["--out", str(tmp_path / "o"), *options])
+        return sim_argv(settings_from(args, clock.localtime()))
+
+    assert "--battery-mah=250.0" in argv("--battery-mah=250")
+    assert not any(a.startswith("--battery-mah") for a in argv())  # the airframe's own pack
+    with pytest.raises(BadInput, match="--battery-mah"):
+        argv("--battery-mah=0")
+
+
 def test_a_flight_that_cannot_be_flown_ends_in_the_crash_message_exit_1_and_no_traceback(tmp_path):
     # the PID pitch loop with its gain's sign flipped diverges at once: a forced dive into the ground
     run = run_cli(
