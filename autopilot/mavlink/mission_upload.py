@@ -7,6 +7,15 @@ answers a request at or below it (one below moves it back and counts as a re-sen
 which it allows a few; one at it resets that count) and ignores a request above it. Its position
 is read off the MAVLink packet numbers of its items: the radio reorders and duplicates packets, the
 numbers do not lie. A client that sends items ahead of our requests (cropwing's) takes any request.
+
+What limits a sequential client on a very bad radio: MAVSDK sends an item at most five times between
+two requests for its position, and a request it answers below its position costs one of those sends
+(so does each of its timeouts). An item lost on the way to us can only be asked for below its
+position, and at 50 % loss each way we see the answer to a quarter of our requests, so we cannot tell
+which of them cost it a send. Against a model of MAVSDK's state machine in simulated time
+(tests/autopilot/mavlink/test_mission_mavsdk_model.py) this schedule completes most long uploads at
+30 % loss and few at 50 %. Knowing how many requests it answered would lift that: its MAVLink packet
+numbers count every message it sends (items and its heartbeats), which this module does not yet use.
 """
 
 from __future__ import annotations
