@@ -289,18 +289,21 @@ def battery_failsafe(vehicle, level) -> None:
     """The battery just reached ``level`` (autopilot.battery.Level LOW or CRITICAL): ArduPilot's text
     once, then, armed and in the air, the level's action (BATT_FS_LOW_ACT, BATT_FS_CRT_ACT): RTL that
     lands at home; land (straight ahead where it is, or at home when home is within one approach run,
-    autopilot/navigator/rtl.py); terminate. A landing already flown is kept."""
+    autopilot/navigator/rtl.py); terminate. A landing already flown is kept. From now on every RTL
+    lands at home, whatever enters it (a fence breach's recovery, the GCS-loss failsafe, an operator:
+    :attr:`autopilot.navigator.rtl.RtlMode.battery_low`), whatever the action."""
     from autopilot.battery import ACTION_LAND, ACTION_NAMES, ACTION_RTL, ACTION_TERMINATE, Level
     from autopilot.navigator.rtl import approach_run_m
 
     critical = level is Level.CRITICAL
     severity = mav.MAV_SEVERITY_CRITICAL if critical else mav.MAV_SEVERITY_WARNING
     vehicle.statustext(vehicle.battery.text(level), severity)
+    rtl = vehicle.navigator.modes[Mode.RTL]
+    rtl.battery_low = True  # the level stays (autopilot/battery.py): so does the landing at home
     action = int(vehicle.params["BATT_FS_CRT_ACT" if critical else "BATT_FS_LOW_ACT"])
     commander = vehicle.commander
     if action not in ACTION_NAMES or action == 0 or not commander.armed or not commander.airborne:
         return
-    rtl = vehicle.navigator.modes[Mode.RTL]
     homing = commander.mode == Mode.RTL and rtl.autoland
     if vehicle.phase in LANDING or rtl.landing_begun:
         return  # on the way down already: that landing is the one to finish
@@ -312,7 +315,6 @@ def battery_failsafe(vehicle, level) -> None:
     if action == ACTION_RTL or near_home:
         if not homing:
             vehicle.statustext("battery failsafe: RTL, landing at home", severity)
-            rtl.land_next = True
             vehicle.switch(Mode.RTL)
         return
     if action == ACTION_LAND and commander.mode != Mode.LAND:

@@ -80,6 +80,8 @@ def main(argv: list[str]) -> int:
         **summary,
         "crashed": crash.as_dict() if crash else None,
         "landed": crash is None and landed(messages),
+        # where, when and why it came to rest disarmed, as the ground saw it live (None: it did not)
+        "landing": run.landing.as_dict() if run.landing and crash is None else None,
         **extra,
         "out": str(out),
         "tlog": str(onboard if use_onboard else run.tlog),

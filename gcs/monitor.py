@@ -2,6 +2,8 @@
 error (rich), until Ctrl-C or ``--duration``.
 
 :func:`snapshot` (pure) turns the latest messages into the shown figures; the loop only redraws.
+:class:`LandingWatch` follows a link's messages and says when the vehicle has landed and disarmed,
+where and why (the flight runner ends a flight on it, gcs/runner/hil.py).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import json
 import math
 import sys
 import time
+from dataclasses import asdict, dataclass
 
 from rich.console import Console
 from rich.live import Live
@@ -21,8 +24,11 @@ from gcs.client.modes import mode_name
 from gcs.client.urls import parse_url
 from gcs.commands import signing_key
 from gcs.inputs import BadInput
+from gcs.mavlink import mavlink
 
 MISSION_STATES = {0: "unknown", 1: "no mission", 2: "not started", 3: "active", 4: "paused", 5: "complete"}
+#: MAV_LANDED_STATE -> what the view shows
+LANDED_STATES = {0: "unknown", 1: "on the ground", 2: "in the air", 3: "taking off", 4: "landing"}
 
 
 def snapshot(latest: dict, autopilot: int) -> dict:
@@ -58,6 +64,9 @@ def snapshot(latest: dict, autopilot: int) -> dict:
             mission_total=cur.total,
             mission_state=MISSION_STATES.get(getattr(cur, "mission_state", 0), "?"),
         )
+    ext = latest.get("EXTENDED_SYS_STATE")
+    if ext is not None:
+        out["landed_state"] = LANDED_STATES.get(ext.landed_state, "?")
     nav = latest.get("NAV_CONTROLLER_OUTPUT")
     if nav is not None:
         out.update(
@@ -97,9 +106,107 @@ def battery_figures(status, sys_status=None) -> dict:
     return out
 
 
+#: a vehicle at rest within this distance of home (m) landed at home
+AT_HOME_M = 100.0
+#: the mean Earth radius (m): a few km from home, distances on a sphere are good to well under 1 %
+EARTH_RADIUS_M = 6_371_000.0
+#: the landed states of a vehicle that is flying (or taking off, or landing)
+FLYING_STATES = frozenset(
+    {mavlink.MAV_LANDED_STATE_IN_AIR, mavlink.MAV_LANDED_STATE_TAKEOFF, mavlink.MAV_LANDED_STATE_LANDING}
+)
+#: the start of a status text that says why a vehicle lands -> how the landing message tells it
+#: (the last one said before the landing began counts: ArduPilot's texts, autopilot/commander.py,
+#: autopilot/vehicle.py, autopilot/fence_guard.py)
+LANDING_CAUSES = (
+    ("Battery 1 is", "after the battery failsafe"),
+    ("battery failsafe", "after the battery failsafe"),
+    ("failsafe: GCS heartbeat lost", "after the GCS-loss failsafe"),
+    ("fence breached", "after a fence breach"),
+)
+
+
+@dataclass(frozen=True)
+class Landing:
+    """Where and when a vehicle came to rest on the ground, disarmed: sim time (s since boot), position
+    (deg), distance from home (m; None without a HOME_POSITION) and why it landed (``cause``: "after the
+    battery failsafe", ..., or the mode it landed in, "in RTL")."""
+
+    time_s: float
+    lat_deg: float
+    lon_deg: float
+    home_distance_m: float | None
+    cause: str
+
+    def describe(self) -> str:
+        """``landed at home after the battery failsafe at t=312 s``."""
+        d = self.home_distance_m
+        if d is None:
+            where = f"at {self.lat_deg:.6f}, {self.lon_deg:.6f}"
+        elif d <= AT_HOME_M:
+            where = "at home"
+        else:
+            where = f"{d:.0f} m from home"
+        return f"landed {where} {self.cause} at t={self.time_s:.0f} s"
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+class LandingWatch:
+    """Follows a vehicle's messages (feed it every one, in order); ``landing`` is set once the vehicle,
+    after having flown (landed state IN_AIR, TAKEOFF or LANDING), reports ON_GROUND
+    (EXTENDED_SYS_STATE) and a disarmed HEARTBEAT. A crash comes to rest the same way: tell them apart
+    with :class:`gcs.runner.crash.CrashWatch` first."""
+
+    def __init__(self, autopilot: int = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA) -> None:
+        self.landing: Landing | None = None
+        #: the vehicle's MAV_AUTOPILOT, for the name of the mode it lands in
+        self.autopilot = autopilot
+        self._flown = False
+        self._landing_begun = False
+        self._on_ground = False
+        self._armed: bool | None = None
+        self._mode: int | None = None
+        self._position = None
+        self._home = None
+        self._cause: str | None = None
+
+    def see(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "GLOBAL_POSITION_INT":
+            self._position = msg
+        elif kind == "HOME_POSITION":
+            self._home = msg
+        elif kind == "EXTENDED_SYS_STATE":
+            self._flown = self._flown or msg.landed_state in FLYING_STATES
+            self._landing_begun |= msg.landed_state == mavlink.MAV_LANDED_STATE_LANDING
+            self._on_ground = msg.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+        elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1 and msg.type != mavlink.MAV_TYPE_GCS:
+            self._armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            self._mode = msg.custom_mode
+        elif kind == "STATUSTEXT" and not self._landing_begun:
+            text = msg.text.decode("ascii", "replace") if isinstance(msg.text, bytes) else str(msg.text)
+            why = next((why for start, why in LANDING_CAUSES if text.startswith(start)), None)
+            self._cause = why or self._cause
+        if self.landing is None and self._flown and self._on_ground and self._armed is False:
+            self.landing = self._landing()
+
+    def _landing(self) -> Landing:
+        p, h = self._position, self._home
+        lat, lon = (p.lat * 1e-7, p.lon * 1e-7) if p else (0.0, 0.0)
+        distance = None
+        if p is not None and h is not None:
+            north = math.radians(lat - h.latitude * 1e-7) * EARTH_RADIUS_M
+            east = math.radians(lon - h.longitude * 1e-7) * EARTH_RADIUS_M * math.cos(math.radians(lat))
+            distance = round(math.hypot(north, east), 1)
+        mode = f"in {mode_name(self._mode, self.autopilot)}" if self._mode is not None else "on its own"
+        return Landing(p.time_boot_ms / 1000 if p else 0.0, lat, lon, distance, self._cause or mode)
+
+
 ROWS = [
     ("mode", "mode", ""),
     ("armed", "armed", ""),
+    ("landed_state", "landed state", ""),
     ("time_s", "vehicle time", "s"),
     ("lat_deg", "latitude", "deg"),
     ("lon_deg", "longitude", "deg"),

@@ -220,6 +220,7 @@ def run_sil(
     home: tuple[float, float, float] | None = None,
     start: str = "air",
     battery_mah: float | None = None,
+    until: Callable[[list], bool] | None = None,
 ) -> SilResult:
     """Fly ``items`` (objects with MISSION_ITEM_INT fields) in-process until the mission completes, the
     plant crashes, or ``max_sim_s`` of sim time pass. ``delay_ticks`` holds each actuator command back
@@ -228,7 +229,8 @@ def run_sil(
     (lat deg, lon deg, ground alt m AMSL) where the plant starts (None: the sim's default home);
     ``start``: "air" (airborne over home) or "ground" (at rest at home, sim.plant.PlantConfig);
     ``battery_mah``: the pack's capacity instead of the airframe's (its BATTERY_STATUS rides the
-    same tick bytes as in HIL, docs/hil-link.md)."""
+    same tick bytes as in HIL, docs/hil-link.md); ``until(messages)``: the flight also ends once it is
+    true of the telemetry so far (checked every tick)."""
     from autopilot.estimator import quat_to_euler
     from sim.airframe import load_airframe
     from sim.hil import Lockstep
@@ -261,7 +263,8 @@ def run_sil(
         result.roll.append(quat_to_euler(driver.truth.q)[0])
         if on_tick:
             on_tick(now)
-        if driver.mission_complete or plant.crash is not None or now >= max_sim_s:
+        ended = until is not None and until(result.messages)
+        if driver.mission_complete or plant.crash is not None or now >= max_sim_s or ended:
             result.complete = driver.mission_complete
             result.crash = plant.crash
             result.touchdowns = list(plant.touchdowns)

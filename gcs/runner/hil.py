@@ -5,6 +5,10 @@ The ground side records its link to ``flight.tlog`` in the flight's folder; the 
 the plant link to ``plant.tlog`` and its full-rate telemetry to ``vehicle.tlog`` there, and the
 children's output goes to ``sim.log`` and ``autopilot.log``. The children end with this process,
 also on Ctrl-C or an error (:mod:`gcs.processes`).
+
+The flight ends when the mission completes, on a crash, or when the vehicle has landed and disarmed
+short of the end of its mission (a battery failsafe's landing at home, a LAND): at once, with where,
+when and why it landed (:class:`gcs.monitor.LandingWatch`), not after the timeout.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from gcs.client import Vehicle, VehicleError
 from gcs.client.mission_transfer import TransferFailed
 from gcs.delay import DelayProxy, ticks_for
+from gcs.monitor import Landing, LandingWatch
 from gcs.planning.formats import for_autopilot
 from gcs.processes import ChildFailed, Children, cropwing_argv
 from gcs.runner.crash import CrashWatch
@@ -29,6 +34,9 @@ from mavwire.dialect import mav
 BUDGET_FACTOR, BUDGET_MARGIN_S = 3.0, 120.0
 #: wall seconds a child may take to say it is ready
 START_TIMEOUT_S, READY_TIMEOUT_S = 60.0, 90.0
+#: wall seconds a landed, disarmed vehicle is given to report its mission COMPLETE (a NAV_LAND's end:
+#: the vehicle sends MISSION_CURRENT before it disarms, so this is only a margin for a lost packet)
+MISSION_STATE_WAIT_S = 2.0
 
 
 def budget_s(planned_s: float) -> float:
@@ -105,17 +113,23 @@ def autopilot_argv(s: Settings, sim_port: int, gcs_port: int, out: Path) -> list
 @dataclass
 class FlightRun:
     """What one flight produced: the GCS link's messages in order, wall time (s), the GCS link's tlog,
-    why it failed (None when the mission completed), and whether it ended in a crash."""
+    why it failed (None when the mission completed), whether it ended in a crash, and where and when
+    it landed (None: it did not come to rest disarmed; set also when the mission ended landing)."""
 
     messages: list
     wall_s: float
     tlog: Path
     error: str | None = None
     crashed: bool = False
+    landing: Landing | None = None
 
 
 class Crashed(VehicleError):
     """The vehicle reported a crash: the flight is over."""
+
+
+class LandedShort(VehicleError):
+    """The vehicle landed and disarmed before its mission was complete: the flight is over."""
 
 
 def run_flight(
@@ -136,6 +150,8 @@ def run_flight(
     vehicle = Vehicle("udpin:127.0.0.1:0", tlog=str(tlog), record=record, signing_key=s.signing_secret)
     watch = CrashWatch()
     vehicle.add_listener(watch.see)
+    landings = LandingWatch()
+    vehicle.add_listener(landings.see)
     crashed = False
     try:
         with Children() as children:
@@ -148,6 +164,7 @@ def run_flight(
                 "autopilot", autopilot_argv(s, port, vehicle.local_port, out), out / "autopilot.log"
             )
             vehicle.wait_ready(timeout=READY_TIMEOUT_S)
+            landings.autopilot = vehicle.autopilot  # for the mode it lands in
             # under ArduPilot seq 0 is home (never flown): the mission follows from seq 1
             uploaded = for_autopilot(items, vehicle.home_lla, vehicle.autopilot)
             vehicle.upload_mission(uploaded)
@@ -159,6 +176,7 @@ def run_flight(
             _follow(
                 vehicle,
                 watch,
+                landings,
                 children,
                 len(uploaded),
                 s.timeout_s - (time.monotonic() - start),
@@ -172,12 +190,14 @@ def run_flight(
         vehicle.close()
         if proxy is not None:
             proxy.close()
-    return FlightRun(record, time.monotonic() - start, tlog, error, crashed)
+    landing = None if crashed else landings.landing
+    return FlightRun(record, time.monotonic() - start, tlog, error, crashed, landing)
 
 
 def _follow(
     vehicle: Vehicle,
     watch: CrashWatch,
+    landings: LandingWatch,
     children: Children,
     total: int,
     timeout_s: float,
@@ -186,8 +206,10 @@ def _follow(
     label: str,
 ) -> None:
     """Progress bar until MISSION_CURRENT reports COMPLETE; checks the children stay alive and the
-    flight within its wall-clock timeout and sim-time budget (s); a crash ends it at once."""
+    flight within its wall-clock timeout and sim-time budget (s); a crash ends it at once, and so does
+    a landing short of the mission's end (given :data:`MISSION_STATE_WAIT_S` to say COMPLETE)."""
     end = time.monotonic() + timeout_s
+    landed_seen_at = None
     columns = [
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -201,6 +223,13 @@ def _follow(
         while not vehicle.progress.finished:
             if watch.crash is not None:
                 raise Crashed(watch.crash.describe())
+            if landings.landing is not None:
+                landed_seen_at = landed_seen_at or time.monotonic()
+                if time.monotonic() - landed_seen_at > MISSION_STATE_WAIT_S:
+                    raise LandedShort(
+                        f"{landings.landing.describe()}, mission not complete: "
+                        f"item {max(vehicle.progress.current, 0)} of {max(total - 1, 1)}"
+                    )
             if time.monotonic() > end:
                 raise VehicleError(
                     f"mission not complete within the timeout (at item {vehicle.progress.current})"

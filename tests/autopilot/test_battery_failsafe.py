@@ -356,3 +356,220 @@ def test_ground_side_reads_the_battery_from_battery_status_else_sys_status():
     assert battery_figures(None, sys_status) == {"battery_v": 15.23, "battery_remaining_pct": 93}
     unknown = mav.MAVLink_sys_status_message(0, 0, 0, 200, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0)
     assert battery_figures(None, unknown) == {} and battery_figures(None) == {}
+
+
+# -- the RTL landing's core: what enters RTL, and the loiter down's bound ----------------------------
+class _Nav:
+    """What RtlMode reads of the navigator: its parameters, rally points and the target flown."""
+
+    def __init__(self, params) -> None:
+        self.params, self.rally_points, self.target = params, (), None
+
+
+def _enter(rtl, nav, position=(300.0, 200.0), alt_m=100.0, course_rad=1.0):
+    from autopilot.navigator.base import Here
+
+    step = rtl.enter(nav, Here(position, alt_m, course_rad, (0.0, 0.0)))
+    nav.target = step.target
+    return step
+
+
+def _circle(rtl, nav, course_offset_rad: float, turns: float, alt_m: float = 30.0, wide_m: float = 0.0):
+    """Fly the loiter circle at ``alt_m`` (16 m/s, 0.05 s steps), ``wide_m`` outside it (blown off it),
+    with the course ``course_offset_rad`` off its tangent, from the bearing opposite the final's start,
+    for at most ``turns`` turns or until the final begins: (texts, turns flown when the final began or
+    None, where it began)."""
+    from autopilot.navigator.commands.base import StepInput
+
+    loiter = rtl.pattern.loiter
+    (cn, ce), r = loiter.center, loiter.radius
+    sense = -1.0 if loiter.ccw else 1.0  # bearing from north (east positive) grows clockwise
+    sn, se = rtl.pattern.final_start
+    theta = math.atan2(se - ce, sn - cn) + math.pi
+    dtheta = 16.0 * 0.05 / (r + wide_m)
+    texts = []
+    for i in range(int(turns * 2 * math.pi / dtheta)):
+        position = (cn + (r + wide_m) * math.cos(theta), ce + (r + wide_m) * math.sin(theta))
+        course = theta + sense * math.pi / 2 + course_offset_rad
+        answer = rtl.step(nav, StepInput(position, alt_m, course, i * 0.05, 10.0, r, 16.0, nav.params))
+        if answer.target is not None:
+            nav.target = answer.target
+        texts += [t.text for t in answer.reports]
+        if rtl.landing is not None:
+            return texts, i * dtheta / (2 * math.pi), position
+        theta += sense * dtheta
+    return texts, None, None
+
+
+@pytest.mark.parametrize(
+    ("offset_deg", "wide_m", "first_turn", "last_turn", "warned"),
+    [
+        (0.0, 0.0, 0.0, 1.0, False),
+        (0.0, 35.0, 2.0, 3.0, True),
+        (30.0, 35.0, 2.0, 3.0, True),
+        (90.0, 35.0, 4.0, 5.0, True),
+    ],
+)
+def test_rtl_loiter_down_that_never_lines_up_leaves_on_a_pass_of_the_final_start(
+    offset_deg, wide_m, first_turn, last_turn, warned
+):
+    """On the tangent at once on the circle with the final's course; blown 35 m wide of the circle (a
+    strong wind) it is never near the final's start: after 2 turns at the approach height the final
+    begins at the next pass of the start's bearing with the course within 45 deg of the final's, and
+    90 deg off after 4 turns whatever the course."""
+    from autopilot.navigator.rtl import START_TOLERANCE, RtlMode
+
+    rtl, nav = RtlMode(), _Nav(Params())
+    rtl.battery_low = True
+    _enter(rtl, nav)
+    texts, turns, where = _circle(rtl, nav, math.radians(offset_deg), turns=8.0, wide_m=wide_m)
+    assert turns is not None, texts  # it left the circle: a bound, not forever
+    assert first_turn < turns < last_turn, (turns, texts)
+    assert texts[-1].startswith("RTL: final approach, course"), texts
+    overdue = [t for t in texts if t.startswith("RTL: not lined up after 2 turns")]
+    assert len(overdue) == (1 if warned else 0), texts
+    # out where the final begins: near it on the tangent, on its bearing from the centre when overdue
+    sn, se = rtl.pattern.final_start
+    near = wide_m + 2.0 if warned else START_TOLERANCE * rtl.pattern.loiter.radius
+    assert math.hypot(where[0] - sn, where[1] - se) < near, where
+    assert rtl.landing_begun and rtl.landing.start == where
+
+
+def test_rtl_loiter_down_turns_count_only_at_the_approach_height():
+    """Circling 10 m above the approach height (still loitering down) never starts the bound."""
+    from autopilot.navigator.rtl import RtlMode
+
+    rtl, nav = RtlMode(), _Nav(Params())
+    rtl.battery_low = True
+    _enter(rtl, nav)
+    texts, turns, _ = _circle(rtl, nav, 0.0, turns=5.0, alt_m=40.0, wide_m=35.0)
+    assert turns is None and not any("not lined up" in t for t in texts), texts
+
+
+def test_every_rtl_lands_at_home_once_the_battery_is_low_whatever_enters_it():
+    """A battery failsafe's RTL, then a fence breach's GUIDED recovery and back to RTL (or an operator's
+    RTL): it still lands at home; without the battery level (and RTL_AUTOLAND 0) an RTL circles home."""
+    from autopilot.guidance import Orbit
+    from autopilot.navigator.rtl import RtlMode
+
+    params = Params()
+    rtl, nav = RtlMode(), _Nav(params)
+    step = _enter(rtl, nav)
+    assert not rtl.autoland and step.target.path == Orbit((0.0, 0.0), params["WP_LOITER_RAD"])
+    rtl.battery_low = True  # what autopilot.commander.battery_failsafe sets at LOW
+    _enter(rtl, nav)
+    assert rtl.autoland
+    nav.target = object()  # another mode flown in between (the fence's GUIDED return)
+    step = _enter(rtl, nav, position=(-400.0, 100.0), course_rad=2.0)
+    assert rtl.autoland and step.target.path == rtl.pattern.loiter and not rtl.landing_begun
+    # RTL_AUTOLAND 1 lands every RTL without a failsafe
+    params.set("RTL_AUTOLAND", 1)
+    other = RtlMode()
+    _enter(other, _Nav(params))
+    assert other.autoland
+
+
+def test_rtl_entered_again_while_landing_goes_on_with_that_landing():
+    """The GCS-loss failsafe switches to RTL even in RTL: a landing begun (the loiter down, the
+    final) goes on from where it is, it does not climb back to a new pattern at RTL_ALT."""
+    from autopilot.navigator.rtl import RtlMode
+
+    rtl, nav = RtlMode(), _Nav(Params())
+    rtl.battery_low = True
+    _enter(rtl, nav)
+    _, turns, _ = _circle(rtl, nav, 0.0, turns=2.0)
+    assert turns is not None and rtl.landing is not None
+    landing, pattern, flown = rtl.landing, rtl.pattern, nav.target
+    step = _enter(rtl, nav, position=(-200.0, 0.0), alt_m=20.0, course_rad=0.0)  # RTL again
+    assert step.target is flown and rtl.landing is landing and rtl.pattern is pattern
+    # from another mode, RTL plans afresh (and still lands: the battery is low)
+    nav.target = object()
+    _enter(rtl, nav, position=(-200.0, 0.0), alt_m=20.0, course_rad=0.0)
+    assert rtl.landing is None and rtl.autoland and rtl.pattern is not pattern
+
+
+def test_an_in_process_flight_ends_when_the_battery_landing_has_disarmed(tmp_path):
+    """`compare` and `campaign` fly in process (gcs/runner/in_process.py): a battery landing at home
+    ends the flight there, not after the sim-time budget (3 x the planned time + 120 s)."""
+    import time as clock
+
+    from gcs import mission_source
+    from gcs.runner.hil import budget_s
+    from gcs.runner.in_process import fly_in_process
+    from gcs.runner.landing import landed
+    from gcs.runner.settings import parser, settings_from
+
+    options = ["--out", str(tmp_path / "o"), "--battery-mah=300", "--controller", "pid"]
+    options += ["--set", "BATT_CAPACITY=300", "--set", "BATT_LOW_MAH=270", "--set", "BATT_CRT_MAH=0"]
+    s = settings_from(parser("cropwing compare", "").parse_args(options), clock.localtime())
+    source = mission_source.load(None, None, None, (0.0, 0.0, 0.0))
+    sil = fly_in_process(s, source.items, budget_s(source.estimated_time_s))
+    assert not sil.complete and sil.crash is None and len(sil.touchdowns) == 1
+    assert landed(sil.messages)
+    assert any(m.get_type() == "STATUSTEXT" and m.text == "landed: disarmed" for m in sil.messages)
+    touchdown_s, end_s = sil.touchdowns[0].time_s, sil.t_usec[-1] * 1e-6
+    assert touchdown_s < end_s < touchdown_s + 15.0 < budget_s(source.estimated_time_s)
+
+
+def test_ground_side_landing_watch_says_where_when_and_why_a_vehicle_came_to_rest():
+    """gcs.monitor.LandingWatch: on the ground and disarmed after having flown; the cause is the last
+    said before the landing began (a fence breach during the loiter down does not replace the
+    battery's); on the ground and disarmed before any flight is no landing."""
+    from gcs.monitor import LandingWatch
+
+    enc = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+
+    def msg(m):
+        return enc.parse_char(m.pack(enc))
+
+    def state(landed):
+        return msg(mav.MAVLink_extended_sys_state_message(0, landed))
+
+    def heartbeat(armed):
+        flags = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mav.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+        return msg(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_FIXED_WING, 3, flags, RTL_MODE, 4, 3))
+
+    def text(words):
+        return msg(mav.MAVLink_statustext_message(mav.MAV_SEVERITY_WARNING, words.encode()))
+
+    def position(t_s, north_m):
+        lat = int((HOME[0] + math.degrees(north_m / 6_371_000.0)) * 1e7)
+        return msg(
+            mav.MAVLink_global_position_int_message(
+                int(t_s * 1000), lat, int(HOME[1] * 1e7), 0, 0, 0, 0, 0, 0
+            )
+        )
+
+    home = msg(
+        mav.MAVLink_home_position_message(
+            int(HOME[0] * 1e7), int(HOME[1] * 1e7), 0, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0
+        )
+    )
+    watch = LandingWatch()
+    for m in (home, state(mav.MAV_LANDED_STATE_ON_GROUND), heartbeat(False)):
+        watch.see(m)
+    assert watch.landing is None  # at rest before the flight
+    flight = [
+        heartbeat(True),
+        state(mav.MAV_LANDED_STATE_IN_AIR),
+        text("fence breached: polygon at N10 E0 alt 50 m"),
+        text("Battery 1 is low 15.70V used 31 mAh"),
+        state(mav.MAV_LANDED_STATE_LANDING),
+        text("fence breached: minimum altitude at N-300 E0 alt 28 m"),
+        position(311.6, 40.0),
+        state(mav.MAV_LANDED_STATE_ON_GROUND),
+    ]
+    for m in flight:
+        watch.see(m)
+    assert watch.landing is None  # still armed
+    watch.see(heartbeat(False))
+    landing = watch.landing
+    assert landing is not None and landing.cause == "after the battery failsafe"
+    assert landing.time_s == pytest.approx(311.6) and landing.home_distance_m == pytest.approx(40.0, abs=0.5)
+    assert landing.describe() == "landed at home after the battery failsafe at t=312 s"
+    far = LandingWatch()
+    for m in (home, heartbeat(True), state(mav.MAV_LANDED_STATE_IN_AIR), position(500.0, 2500.0)):
+        far.see(m)
+    for m in (state(mav.MAV_LANDED_STATE_LANDING), state(mav.MAV_LANDED_STATE_ON_GROUND), heartbeat(False)):
+        far.see(m)
+    assert far.landing.describe() == "landed 2500 m from home in RTL at t=500 s"

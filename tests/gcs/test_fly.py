@@ -3,6 +3,7 @@ orphan processes whichever way it ends."""
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -217,3 +218,37 @@ def test_a_flight_that_cannot_be_flown_ends_in_the_crash_message_exit_1_and_no_t
     sim_log = (tmp_path / "sim.log").read_text()
     assert sum("CRASH at t=" in ln and "ground contact" in ln for ln in sim_log.splitlines()) == 1
     assert "Traceback" not in sim_log + (tmp_path / "autopilot.log").read_text()
+
+
+def test_a_battery_landing_at_home_ends_fly_at_once_with_where_when_and_why_and_exit_1(tmp_path):
+    """Low at 30 mAh used of a 300 mAh pack: the failsafe's RTL lands at home and disarms. `fly` ends
+    then (not at its --timeout: the disarmed plant is held, so the sim-time budget never runs out
+    either), says where, when and why in one line, exits 1 (the mission is not complete) and its
+    --json summary says so: landed, not crashed, not complete."""
+    timeout_s = 600.0  # generous: the flight is over long before it
+    run = run_cli(
+        *("fly", "--battery-mah=300", "--set", "BATT_CAPACITY=300", "--set", "BATT_LOW_MAH=270"),
+        *("--set", "BATT_CRT_MAH=0", "--out", str(tmp_path), "--json", "--timeout", f"{timeout_s:g}"),
+        timeout=timeout_s + 120,
+    )
+    assert run.returncode == 1, run.stderr[-3000:]
+    assert "Traceback" not in run.stderr and "timeout" not in run.stderr and "sim time" not in run.stderr
+    said = [ln for ln in run.stderr.splitlines() if "landed " in ln]
+    assert len(said) == 1, run.stderr[-3000:]
+    match = re.search(
+        r"landed at home after the battery failsafe at t=(\d+) s, mission not complete: item (\d+) of (\d+)",
+        said[0],
+    )
+    assert match, said[0]
+    at_s, item, total = (int(g) for g in match.groups())
+    assert 0 < item < total
+    result = json.loads(run.stdout)
+    assert result["mission_complete"] is False and result["crashed"] is None and result["landed"] is True
+    landing = result["landing"]
+    assert landing["cause"] == "after the battery failsafe" and landing["home_distance_m"] < 100.0
+    assert abs(landing["time_s"] - at_s) <= 0.5
+    # ended on the landing: the onboard log stops within seconds of it, and well before the timeout
+    assert result["flight_time_s"] < landing["time_s"] + 10.0
+    assert result["wall_time_s"] < timeout_s
+    sim_log = (tmp_path / "sim.log").read_text()
+    assert sim_log.count("touchdown at t=") == 1 and "CRASH" not in sim_log
