@@ -6,7 +6,9 @@ parameter spread, with a new seeded altitude/airspeed/roll reference every 10 s;
 QP data is recorded (2000 per axis by default). Each back end then solves that same sequence; the
 time per QP covers writing the data, the solve and reading the first move (Python overhead
 included), minimum over --repeats passes to filter preemption. Also: the full control tick (both
-axes, target calculation, mixing) against a PID tick, and the offline design time.
+axes, target calculation, mixing) against a PID tick, and the offline design time. The last lines
+per weight set say whether issue #11's targets are met: the robust QP (DAQP) >= 5x faster than OSQP
+(median, both axes) and the full TRMPC tick's median <= 150 us.
 
     python benchmarks/trmpc_solve.py [--states 2000] [--repeats 3] [--json]
 """
@@ -18,7 +20,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 
@@ -32,6 +34,9 @@ from sim.plant import Plant, PlantConfig
 
 #: the back end every other one is compared with, and the one their times are divided by
 REFERENCE, BASELINE = "daqp", "osqp"
+#: issue #11's acceptance: the robust QP at least this many times faster than BASELINE (median), and
+#: the full TRMPC tick's median at most TICK_TARGET_US on the benchmark machine
+SPEEDUP_TARGET, TICK_TARGET_US = 5.0, 150.0
 
 
 def _state(t) -> VehicleState:
@@ -51,7 +56,9 @@ def record(weights: str, n_qp: int, seed: int = 11):
         solve = mpc.backend.solve
 
         def spy(data, _solve=solve, _axis=axis):
-            seq[_axis].append(data)
+            # without the condensed form the flight's tick computes with the data: every back end
+            # then pays for its own (the time of "writing the data")
+            seq[_axis].append(replace(data, condensed=None))
             return _solve(data)
 
         mpc.backend.solve = spy
@@ -168,6 +175,15 @@ def main(argv: list[str]) -> int:
             f"  full tick: TRMPC median {t['trmpc']['median_us']:.1f} us "
             f"p99 {t['trmpc']['p99_us']:.1f} us; PID median {t['pid']['median_us']:.1f} us; "
             f"ratio {t['ratio_trmpc_to_pid']:.1f}"
+        )
+        speedups = [1.0 / r["qp"][axis][REFERENCE][f"ratio_to_{BASELINE}_median"] for axis in ("lon", "lat")]
+        qp_ok = min(speedups) >= SPEEDUP_TARGET
+        tick_ok = t["trmpc"]["median_us"] <= TICK_TARGET_US
+        verdict = {True: "met", False: "NOT met"}
+        print(
+            f"  targets: {REFERENCE} {speedups[0]:.1f}x / {speedups[1]:.1f}x faster than {BASELINE} "
+            f"(lon / lat, >= {SPEEDUP_TARGET:.0f}x: {verdict[qp_ok]}); TRMPC tick median "
+            f"{t['trmpc']['median_us']:.1f} us (<= {TICK_TARGET_US:.0f} us: {verdict[tick_ok]})"
         )
         print(f"  offline design (models + both axes): {r['design_seconds']:.2f} s")
     return 0

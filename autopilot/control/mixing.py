@@ -31,5 +31,8 @@ def unmix(right_rad: float, left_rad: float) -> tuple[float, float]:
 
 
 def clip_surface(delta_rad: float) -> float:
-    """Clip one surface deflection to +-SURFACE_LIMIT_RAD."""
-    return min(max(delta_rad, -SURFACE_LIMIT_RAD), SURFACE_LIMIT_RAD)
+    """Clip one surface deflection to +-SURFACE_LIMIT_RAD (conditional expressions: min/max calls
+    cost more than the comparison, twice per board tick)."""
+    if delta_rad > SURFACE_LIMIT_RAD:
+        return SURFACE_LIMIT_RAD
+    return -SURFACE_LIMIT_RAD if delta_rad < -SURFACE_LIMIT_RAD else delta_rad

@@ -30,6 +30,11 @@ model's steady state under d, so the MPC's deviation model (x - x_s)+ = A (x - x
 exact for the constant part of the error and the output converges to r without offset. A
 controller that propagates a nominal state adds d to it (z+ = A z + B v + d, :attr:`Targets.d_lon`,
 :attr:`Targets.d_lat`) so the tube measures only what is not constant.
+
+Every target handed to the QP is admissible for its terminal set: the longitudinal one is shrunk
+into 0.9 Z x 0.9 V (``_solve_lon``, inside the design's Theta_lon), the lateral one clamped into the
+design's Theta_lat (``_solve_lat``: a roll beyond Theta_lat's bound, 33.5 deg on the shipped mh850
+design, or an estimate that pushes the steady turn out of 0.99 Z x 0.99 V, is cut back).
 """
 
 from __future__ import annotations
@@ -61,6 +66,11 @@ PERIOD_TOLERANCE = 0.25
 H_CLIP_FRACTION = 0.7
 #: index of h~ in the longitudinal state
 H_INDEX = 4
+#: index of phi in the lateral state
+PHI_INDEX = 3
+#: resolution (rad) of the roll a lateral target is clamped to when the estimate d makes a row of
+#: Theta_lat other than the roll bound bind (``Tracking._solve_lat``)
+ROLL_CLAMP_TOL_RAD = 1e-4
 
 
 def _target_matrix(axis: AxisDesign, c: np.ndarray) -> np.ndarray:
@@ -134,6 +144,41 @@ class Tracking:
         self.h_clip = H_CLIP_FRACTION * float(min(lon.z_max[H_INDEX], -lon.z_min[H_INDEX]))
         self.est_lon = DisturbanceEstimator(lon, gain)
         self.est_lat = DisturbanceEstimator(lat, LATERAL_GAIN_RATIO * gain)
+        # the 0.9 Z x 0.9 V box of the longitudinal targets as Python floats (``_fits``)
+        self._fit_x = (0.9 * lon.z_max).tolist()
+        self._fit_u = list(zip((0.9 * lon.v_min).tolist(), (0.9 * lon.v_max).tolist(), strict=True))
+        self._theta_lat = _roll_bounds(lat)
+        # One tick's arithmetic as two products on stacked vectors (numpy's per-call overhead, not
+        # the arithmetic, is the cost at n = 4..5): the prediction errors of both axes from
+        # [x_lon; x_lat; x_prev_lon; x_prev_lat; u_lon; u_lat], and both axes' unclamped targets
+        # (``_solve_lon``'s first candidate, ``lateral_target``) with Theta_lat's margins.
+        n_lon, n_lat = lon.ad.shape[0], lat.ad.shape[0]
+        n_x = n_lon + n_lat
+        blocks = np.zeros((n_x, 2 * n_x + lon.bd.shape[1] + lat.bd.shape[1]))
+        blocks[:, :n_x] = np.eye(n_x)
+        blocks[:n_lon, n_x : n_x + n_lon] = -lon.ad
+        blocks[n_lon:n_x, n_x + n_lon : 2 * n_x] = -lat.ad
+        blocks[:n_lon, 2 * n_x : 2 * n_x + lon.bd.shape[1]] = -lon.bd
+        blocks[n_lon:n_x, 2 * n_x + lon.bd.shape[1] :] = -lat.bd
+        self._prediction = blocks
+        # Rows [x_s; u_s] (lon), [x_s; u_s] (lat) and, with Theta_lat, its margins target_rhs -
+        # target_rows [x_s; u_s] (lat), of v = [d_lon; d_lat; dv; sin phi; phi - sin phi; 1]; the
+        # lateral target's phi entry is sin phi + (phi - sin phi) = phi.
+        n_t, n_l = self.inv_lon.shape[0], self.inv_lat.shape[0]
+        lat_rows = np.zeros((n_l, n_x + 4))
+        lat_rows[:, n_lon:n_x] = -self.inv_lat[:, :n_lat]
+        lat_rows[:, n_x + 1] = self.inv_lat[:, n_lat]
+        lat_rows[PHI_INDEX, n_x + 2] = 1.0
+        blocks = [np.zeros((n_t, n_x + 4)), lat_rows]
+        blocks[0][:, :n_lon] = -self.inv_lon[:, :n_lon]
+        blocks[0][:, n_x] = self.inv_lon[:, n_lon]
+        if self._theta_lat is not None:
+            margins = -self._theta_lat[0] @ lat_rows
+            margins[:, n_x + 3] += self._theta_lat[1]
+            blocks.append(margins)
+        self._targets_of = np.ascontiguousarray(np.vstack(blocks))
+        self._n_targets = (n_t, n_t + n_l)
+        self._estimator_key: tuple | None = None
         self.reset()
 
     def reset(self) -> None:
@@ -141,6 +186,8 @@ class Tracking:
         self.est_lat.reset()
         #: the previous tick's (x_lon, x_lat, altitude m), None before the first tick
         self._prev: tuple[np.ndarray, np.ndarray, float] | None = None
+        #: the same x_lon, x_lat as one list of floats
+        self._prev_values: list[float] = []
 
     @property
     def gain(self) -> float:
@@ -197,43 +244,92 @@ class Tracking:
         since the previous tick, after every clip -- the u_{k-1} of the prediction error; without it
         the estimate does not move (d stays what it was).
         """
-        lim = self.art.limits
-        x_lon, x_lat, anchor = self.measure(s, altitude_ref)
-        on_period = abs(dt - self.art.lon.ts_s) <= PERIOD_TOLERANCE * self.art.lon.ts_s
+        t, lon = self.art.trim, self.art.lon
+        # measure(), on one list of floats and one array for both axes
+        h_dev = min(max(s.altitude_m - altitude_ref, -self.h_clip), self.h_clip)
+        values = [
+            s.u_mps - t.u_mps,
+            s.alpha_rad - t.alpha_rad,
+            s.pitch_rad - t.theta_rad,
+            s.q_radps,
+            h_dev,
+            s.v_mps,
+            s.p_radps,
+            s.r_radps,
+            s.roll_rad,
+        ]
+        anchor = s.altitude_m - h_dev
+        x_all = np.array(values)
+        x_lon, x_lat = x_all[:5], x_all[5:]
+        on_period = abs(dt - lon.ts_s) <= PERIOD_TOLERANCE * lon.ts_s
         if self._prev is not None and applied is not None and on_period:
-            prev_lon, prev_lat, prev_alt = self._prev
-            u_lon, u_lat = self.applied_deviation(applied)
-            # the previous h~ in this tick's anchor, so the prediction error sees no anchor jump
-            prev_lon = prev_lon.copy()
-            prev_lon[H_INDEX] = prev_alt - anchor
-            self.est_lon.update(prev_lon, u_lon, x_lon)
-            self.est_lat.update(prev_lat, u_lat, x_lat)
+            # [x; x_prev; u_prev] with the previous h~ in this tick's anchor (no anchor jump in the
+            # prediction error) and the applied input as deviations (applied_deviation)
+            stacked = values + self._prev_values
+            stacked[len(values) + H_INDEX] = self._prev[2] - anchor
+            stacked += (applied[0] - t.throttle, applied[1] - t.elevator_rad, applied[2] - t.aileron_rad)
+            self._update_estimates((self._prediction @ np.array(stacked)).tolist())
         self._prev = (x_lon, x_lat, s.altitude_m)
-        dv = airspeed_ref - self.art.trim.airspeed_mps
-        phi = min(max(roll_ref, -lim.roll_limit_rad), lim.roll_limit_rad)
-        xs_lon, us_lon = self._solve_lon(dv, self.est_lon.d)
-        # The steady turn's sideslip, rates and aileron scale with sin(phi) (gravity's side component).
-        sol = self.inv_lat @ np.concatenate([-self.est_lat.d, [math.sin(phi)]])
-        sol[3] = phi
-        return Targets(
-            x_lon,
-            x_lat,
-            xs_lon,
-            us_lon,
-            sol[:4],
-            sol[4:],
-            anchor,
-            self.est_lon.d.copy(),
-            self.est_lat.d.copy(),
-        )
+        self._prev_values = values
+        roll_limit = self.art.limits.roll_limit_rad
+        phi = min(max(roll_ref, -roll_limit), roll_limit)
+        if self._theta_lat is not None:  # Theta_lat's roll bound (``_solve_lat``)
+            phi = min(max(phi, self._theta_lat[2]), self._theta_lat[3])
+        dv = airspeed_ref - t.airspeed_mps
+        d_lon, d_lat = self.est_lon.d, self.est_lat.d
+        sin_phi = math.sin(phi)
+        both = self._targets_of @ np.concatenate((d_lon, d_lat, (dv, sin_phi, phi - sin_phi, 1.0)))
+        n_t, n_tl = self._n_targets
+        xs_lon, us_lon = both[:5], both[5:n_t]
+        if not self._fits_values(both[:n_t].tolist()):
+            xs_lon, us_lon = self._solve_lon(dv, d_lon)
+        if self._theta_lat is not None and both[n_tl:].min() < 0.0:
+            xs_lat, us_lat = self._solve_lat(phi, d_lat)
+        else:
+            xs_lat, us_lat = both[n_t : n_t + PHI_INDEX + 1], both[n_t + PHI_INDEX + 1 : n_tl]
+        # est_*.d is replaced at every update, never written in place: the Targets may share it
+        return Targets(x_lon, x_lat, xs_lon, us_lon, xs_lat, us_lat, anchor, d_lon, d_lat)
+
+    def _update_estimates(self, errors: list[float]) -> None:
+        """DisturbanceEstimator.update of both axes at once, from their stacked prediction errors
+        [e_lon; e_lat]: the same clip, gain and clip, on Python floats (9 of them: cheaper than the
+        eight numpy calls of the vector form; conditional expressions, not min/max calls)."""
+        lon, lat = self.est_lon, self.est_lat
+        key = (lon.gain, lat.gain, lon.limit, lat.limit)
+        cached = self._estimator_key
+        if cached is None or not (
+            key[0] == cached[0] and key[1] == cached[1] and key[2] is cached[2] and key[3] is cached[3]
+        ):
+            limits = lon.limit.tolist() + lat.limit.tolist()
+            gains = [lon.gain] * len(lon.limit) + [lat.gain] * len(lat.limit)
+            self._estimator_key, self._estimator_values = key, list(zip(limits, gains, strict=True))
+        new = []
+        for e, d, (lim, g) in zip(
+            errors, lon.d.tolist() + lat.d.tolist(), self._estimator_values, strict=True
+        ):
+            innovation = e - d
+            innovation = lim if innovation > lim else (-lim if innovation < -lim else innovation)
+            d = d + g * innovation
+            new.append(lim if d > lim else (-lim if d < -lim else d))
+        d_all = np.array(new)
+        n_lon = len(lon.d)
+        lon.d, lat.d = d_all[:n_lon], d_all[n_lon:]
+        lon.updates += 1
+        lat.updates += 1
 
     def _fits(self, xs: np.ndarray, us: np.ndarray) -> bool:
-        lon = self.art.lon
-        return bool(
-            np.all(np.abs(xs) <= 0.9 * lon.z_max)
-            and np.all(us <= 0.9 * lon.v_max)
-            and np.all(us >= 0.9 * lon.v_min)
-        )
+        return self._fits_values(xs.tolist() + us.tolist())
+
+    def _fits_values(self, target: list[float]) -> bool:
+        """The longitudinal target [x_s; u_s] inside 0.9 Z x 0.9 V (Python floats: 7 comparisons)."""
+        n = len(self._fit_x)
+        for a, b in zip(target[:n], self._fit_x, strict=True):
+            if not -b <= a <= b:
+                return False
+        for a, (lo, hi) in zip(target[n:], self._fit_u, strict=True):
+            if not lo <= a <= hi:
+                return False
+        return True
 
     def _solve_lon(self, dv: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Longitudinal target for an airspeed offset dv (m/s) under the disturbance d: the reference
@@ -249,3 +345,63 @@ class Tracking:
                     return sol[:5], sol[5:]
                 scale *= 0.8
         return np.zeros(5), np.zeros(2)
+
+    def lateral_target(self, phi: float, d: np.ndarray) -> np.ndarray:
+        """[x_s; u_s] of the steady turn at roll phi (rad) under the disturbance d, unclamped: the
+        sideslip, rates and aileron scale with sin(phi) (gravity's side component); phi itself is
+        the target's roll."""
+        sol = self.inv_lat @ np.concatenate([-d, [math.sin(phi)]])
+        sol[PHI_INDEX] = phi
+        return sol
+
+    def _solve_lat(self, phi: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lateral target for roll phi (rad) under d, clamped into the design's Theta_lat
+        (``target_rows``, ``target_rhs``; design/terminal.py), the targets its terminal set holds:
+        phi first clipped to Theta's roll bound; if d makes another row bind, the largest roll
+        toward phi that fits (bisection to ROLL_CLAMP_TOL_RAD: every row is affine in (sin phi,
+        phi), nearly linear in phi on |phi| < 0.6 rad); if d alone does not fit, d shrinks as in
+        ``_solve_lon``. The zero target is in Theta, so the clamp always ends inside it. Without
+        Theta (an old artifact) only the roll reference limit applies."""
+        n = PHI_INDEX + 1
+        if self._theta_lat is None:
+            sol = self.lateral_target(phi, d)
+            return sol[:n], sol[n:]
+        rows, rhs, phi_lo, phi_hi = self._theta_lat
+        phi = min(max(phi, phi_lo), phi_hi)
+
+        def inside(t: np.ndarray) -> bool:
+            return bool(np.all(rows @ t <= rhs))
+
+        sol = self.lateral_target(phi, d)
+        if not inside(sol):
+            for d_scale in (1.0, 0.5, 0.25, 0.0):
+                d_used = d_scale * d
+                if inside(self.lateral_target(0.0, d_used)):
+                    break
+            sol = self.lateral_target(phi, d_used)
+            if not inside(sol):
+                lo, hi = 0.0, phi  # lo: a roll that fits; hi: one that does not
+                sol = self.lateral_target(lo, d_used)
+                while abs(hi - lo) > ROLL_CLAMP_TOL_RAD:
+                    mid = 0.5 * (lo + hi)
+                    trial = self.lateral_target(mid, d_used)
+                    if inside(trial):
+                        lo, sol = mid, trial
+                    else:
+                        hi = mid
+        return sol[:n], sol[n:]
+
+
+def _roll_bounds(lat: AxisDesign) -> tuple[np.ndarray, np.ndarray, float, float] | None:
+    """(rows, rhs, phi_lo, phi_hi) of the design's Theta_lat, phi_lo..phi_hi the roll interval its
+    rows on phi alone allow (rad); None for a design without Theta."""
+    rows, rhs = getattr(lat, "target_rows", None), getattr(lat, "target_rhs", None)
+    if rows is None or rhs is None:
+        return None
+    rows, rhs = np.asarray(rows, float), np.asarray(rhs, float)
+    others = np.delete(rows, PHI_INDEX, axis=1)
+    on_phi = np.all(others == 0.0, axis=1) & (rows[:, PHI_INDEX] != 0.0)
+    coef, bound = rows[on_phi, PHI_INDEX], rhs[on_phi]
+    phi_hi = float(np.min(bound[coef > 0] / coef[coef > 0], initial=math.inf))
+    phi_lo = float(np.max(bound[coef < 0] / coef[coef < 0], initial=-math.inf))
+    return rows, rhs, phi_lo, phi_hi

@@ -130,7 +130,57 @@ class AxisMpc:
         self._tube = self.tube.tolist()
         self._x_max = axis.x_max.tolist()
         self._u_min, self._u_max = axis.u_min.tolist(), axis.u_max.tolist()
+        self._build_tick_map()
         self.reset()
+
+    def _build_tick_map(self) -> None:
+        """One tick as two affine maps, built once from the reference formulas (``_data``,
+        ``MpcProblem.condensed``, ``_apply``) at zero and the unit vectors (they are affine, so this
+        is exact to rounding): of w = [x; xs; us] (physical deviations), the QpData fields, the
+        condensed (f, lower, upper) and the w-part of (u, z+); of the solution y, the rest of
+        (u, z+). A tick then costs two matrix-vector products instead of some thirty numpy calls on
+        vectors of 1..5 entries, whose per-call overhead was most of the tick."""
+        n, m = self.prob.n, self.prob.m
+        width = 2 * n + m
+
+        def stacked_w(w: np.ndarray) -> np.ndarray:
+            x, xs, us = w[:n], w[n : 2 * n], w[2 * n :]
+            data = self._data(x, xs, us)
+            u, z_next = self._apply(x, xs, us, data, np.zeros(self.prob.n_vars))
+            fields = (data.dz0, data.xs, data.us, data.hf_rhs)
+            return np.concatenate([*fields, *self.prob.condensed(data), u, z_next])
+
+        q0 = stacked_w(np.zeros(width))
+        q_of_w = np.column_stack([stacked_w(e) - q0 for e in np.eye(width)])
+        sizes = [n, n, m, self.prob.n_terminal, self.prob.n_vars]
+        sizes += [self.prob.n_vars + self.prob.n_general] * 2 + [m + n]
+        ends = np.cumsum(sizes).tolist()
+        self._q_slices = [slice(a, b) for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+        self._q0, self._q_of_w = q0, np.ascontiguousarray(q_of_w)
+        zero = np.zeros(n)
+        data0 = self._data(zero, zero, np.zeros(m))
+        u0, z0 = self._apply(zero, zero, np.zeros(m), data0, np.zeros(self.prob.n_vars))
+        base = np.concatenate([u0, z0])
+        self._post_of_y = np.column_stack(
+            [
+                np.concatenate(self._apply(zero, zero, np.zeros(m), data0, e)) - base
+                for e in np.eye(self.prob.n_vars)
+            ]
+        )
+
+    def _apply(
+        self, x: np.ndarray, xs: np.ndarray, us: np.ndarray, data: QpData, y: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(u, z+) of the solution y (the reference formula of the tick map): u = v0 + K (x - z0*)
+        with a free initial state (u = v0 with z0 = x otherwise), z+ = A z0 + B v0 without d."""
+        ax = self.axis
+        v0 = us + y[: self.prob.m] * self.du
+        if self.variant.own_nominal:
+            z0 = xs + self.prob.initial_state(data, y) * self.dx
+            u = v0 + ax.k_tube @ (x - z0)
+        else:
+            z0, u = x, v0
+        return u, ax.ad @ z0 + ax.bd @ v0
 
     def reset(self) -> None:
         #: the nominal state predicted for the next tick (physical deviation), None if none is claimed
@@ -190,43 +240,62 @@ class AxisMpc:
     ) -> tuple[np.ndarray, bool, float]:
         """(u, solved, solve_s): the input deviation for measured deviation x and target (xs, us);
         d: the constant disturbance estimate (tracking.py), added to the nominal prediction."""
-        ax, fig = self.axis, self.figures
+        fig = self.figures
         fig.ticks += 1
         # element-wise checks on Python floats: numpy's per-call overhead dominates at n = 4..5
-        xl = x.tolist()
-        fig.x_violations += any(abs(a) > b for a, b in zip(xl, self._x_max, strict=True))
+        w = np.concatenate((x, xs, us))
+        wl = w.tolist()
+        xl = wl[: len(self._x_max)]
+        for a, b in zip(xl, self._x_max, strict=True):
+            if a > b or a < -b:
+                fig.x_violations += 1
+                break
         if self.z_pred is not None:
-            zl = self.z_pred.tolist()
-            ratio = max(abs(a - b) / f for a, b, f in zip(xl, zl, self._tube, strict=True))
+            err = [a - b for a, b in zip(xl, self.z_pred.tolist(), strict=True)]
+            ratio = max([abs(e) / f for e, f in zip(err, self._tube, strict=True)])
             fig.tube_ticks += 1
             fig.contained += ratio <= 1.0 + 1e-9
             fig.worst_tube_ratio = max(fig.worst_tube_ratio, ratio)
-            fig.last_error = tuple(a - b for a, b in zip(xl, zl, strict=True))
+            fig.last_error = tuple(err)
         else:
             fig.last_error = ()
-        if not all(map(math.isfinite, xl + xs.tolist() + us.tolist())):
+        if not all(map(math.isfinite, wl)):
             return self._fallback(x, 0.0)
-        data = self._data(x, xs, us)
+        s_dz0, s_xs, s_us, s_hf, s_f, s_lo, s_hi, s_post = self._q_slices
+        q = self._q_of_w @ w
+        q += self._q0
+        cond = (self.prob, q[s_f], q[s_lo], q[s_hi])
+        data = QpData(q[s_dz0], q[s_xs], q[s_us], self.z_lo, self.z_hi, self.v_lo, self.v_hi, q[s_hf], cond)
         res = self.backend.solve(data)
         if res.dv0 is None:
             return self._fallback(x, res.solve_s)
         fig.soft_ticks += self.prob.near_slack(res.dv) > SLACK_TOL
-        v0 = us + res.dv0 * self.du
-        if self.variant.own_nominal:
-            z0 = xs + self.prob.initial_state(data, res.dv) * self.dx
-            u = v0 + ax.k_tube @ (x - z0)
-        else:
-            z0, u = x, v0
-        self.z_pred = ax.ad @ z0 + ax.bd @ v0 + (0.0 if d is None else d)
+        post = self._post_of_y @ res.dv  # [u; z+ without d] (``_apply``), a fresh array
+        post += q[s_post]
+        m = self.prob.m
+        z_next = post[m:]
+        if d is not None:
+            z_next += d
+        self.z_pred = z_next
         self._plan = (data, res.dv, xs, us)
         self._plan_z = self._plan_v = None
         self._plan_stage, self._plan_h_shift = 1, 0.0
-        ul = u.tolist()
-        fig.u_violations += any(
-            a > hi + U_ROUNDING or a < lo - U_ROUNDING
-            for a, lo, hi in zip(ul, self._u_min, self._u_max, strict=True)
-        )
-        return np.clip(u, ax.u_min, ax.u_max), True, res.solve_s
+        return self._clip_counted(post[:m]), True, res.solve_s
+
+    def _clip_counted(self, u: np.ndarray) -> np.ndarray:
+        """u clipped to U, a demand beyond U (by more than U_ROUNDING) counted as a U violation
+        (Python floats: m = 1..2)."""
+        out, beyond = [], False
+        for a, lo, hi in zip(u.tolist(), self._u_min, self._u_max, strict=True):
+            if a > hi:
+                beyond = beyond or a > hi + U_ROUNDING
+                a = hi
+            elif a < lo:
+                beyond = beyond or a < lo - U_ROUNDING
+                a = lo
+            out.append(a)
+        self.figures.u_violations += beyond
+        return np.array(out)
 
     def _fallback(self, x: np.ndarray, solve_s: float) -> tuple[np.ndarray, bool, float]:
         """A failed solve: the shifted previous plan v_j with the tube law K (x - z_j), clipped to U;
@@ -257,15 +326,12 @@ class AxisMpc:
         u = v + ax.k_tube @ feedback if np.all(np.isfinite(feedback)) else v
         self.z_pred = z_next
         self._plan_stage = j + 1
-        ul = u.tolist()
-        fig.u_violations += any(
-            a > hi + U_ROUNDING or a < lo - U_ROUNDING
-            for a, lo, hi in zip(ul, self._u_min, self._u_max, strict=True)
-        )
-        return np.clip(u, ax.u_min, ax.u_max), False, solve_s
+        return self._clip_counted(u), False, solve_s
 
     def shift_h(self, delta_m: float, h_index: int = H_INDEX) -> None:
         """Move the nominal h~ when its anchor moves by delta_m (m), so x - z keeps its meaning."""
+        if delta_m == 0.0:  # the anchor held (the common tick): nothing moves
+            return
         if self.z_pred is not None:
             self.z_pred = self.z_pred.copy()
             self.z_pred[h_index] -= delta_m

@@ -26,7 +26,8 @@ from autopilot.control.design import sets
 #: the longitudinal targets are shrunk into this fraction of Z and V by the tracking (``_solve_lon``)
 LON_TARGET_FRACTION = 0.9
 #: the lateral targets the terminal set is made for: steady turns inside this fraction of Z and V
-#: (the tracking does not shrink them; one outside is not admissible, no terminal set can hold it)
+#: (one outside is not admissible, no terminal set can hold it: the tracking clamps its lateral
+#: target into Theta_lat, ``Tracking._solve_lat``)
 LAT_TARGET_FRACTION = 0.99
 #: index of h~ in the longitudinal state (its target is always 0: h~ is measured from the reference)
 H_INDEX = 4
@@ -45,6 +46,24 @@ def _steady_rows(ad: np.ndarray, bd: np.ndarray, bound: np.ndarray) -> tuple[np.
     return np.vstack([steady, -steady]), np.concatenate([bound, bound])
 
 
+def _target_polytope(
+    ad: np.ndarray,
+    bd: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    steady_bound: np.ndarray,
+    pinned: tuple[int, ...] = (),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows, rhs on theta = [x_s; u_s] of {lo <= theta <= hi, |(A - I) x_s + B u_s| <= steady_bound,
+    theta_j = 0 for j in pinned}: the box, then the steady-state rows, then +-e_j <= 0 per pinned j."""
+    box_r, box_h = _box_rows(lo, hi)
+    st_r, st_h = _steady_rows(ad, bd, steady_bound)
+    pin = np.zeros((2 * len(pinned), box_r.shape[1]))
+    for k, j in enumerate(pinned):
+        pin[2 * k, j], pin[2 * k + 1, j] = 1.0, -1.0
+    return np.vstack([box_r, st_r, pin]), np.concatenate([box_h, st_h, np.zeros(len(pin))])
+
+
 def lon_targets(
     ad: np.ndarray,
     bd: np.ndarray,
@@ -60,11 +79,8 @@ def lon_targets(
     estimate c d (|d| <= d_limit per tick, c <= 1) shrunk into 0.9 Z x 0.9 V, with h_s = 0 (h~ is
     measured from the reference)."""
     f = LON_TARGET_FRACTION
-    box_r, box_h = _box_rows(np.concatenate([-f * z_max, f * v_min]), np.concatenate([f * z_max, f * v_max]))
-    st_r, st_h = _steady_rows(ad, bd, d_limit)
-    h_row = np.zeros((2, box_r.shape[1]))
-    h_row[0, H_INDEX], h_row[1, H_INDEX] = 1.0, -1.0
-    return np.vstack([box_r, st_r, h_row]), np.concatenate([box_h, st_h, np.zeros(2)])
+    lo, hi = np.concatenate([-f * z_max, f * v_min]), np.concatenate([f * z_max, f * v_max])
+    return _target_polytope(ad, bd, lo, hi, d_limit, pinned=(H_INDEX,))
 
 
 def lat_targets(
@@ -82,18 +98,19 @@ def lat_targets(
     The tracking solves (A - I) x~ + B u_s = -d, phi~ = sin(phi), then sets the target's phi entry to
     phi: (A - I) x_s + B u_s = -d + (A - I) e_phi (phi - sin phi), and |phi - sin phi| <=
     phi_max - sin(phi_max). So Theta_lat = {x_s in 0.99 Z, |phi_s| <= phi_max, u_s in 0.99 V,
-    |(A - I) x_s + B u_s| <= d_limit + |(A - I) e_phi| (phi_max - sin phi_max)}. The tracking does not
-    shrink lateral targets: a turn (or an estimate) beyond 0.99 Z x 0.99 V is not admissible, no
-    terminal set can hold it (the 35 deg roll reference limit is beyond X's 0.6 rad).
+    |(A - I) x_s + B u_s| <= d_limit + |(A - I) e_phi| (phi_max - sin phi_max)}. A turn (or an
+    estimate) beyond it is not admissible, no terminal set can hold it (the 35 deg roll reference
+    limit is beyond X's 0.6 rad): the tracking clamps the lateral target into Theta_lat
+    (``Tracking._solve_lat``).
     """
     f = LAT_TARGET_FRACTION
     phi_max = min(roll_limit, f * z_max[PHI_INDEX])
     hi = np.concatenate([f * z_max, f * v_max])
     hi[PHI_INDEX] = phi_max
-    box_r, box_h = _box_rows(np.concatenate([-hi[: len(z_max)], f * v_min]), hi)
+    lo = np.concatenate([-hi[: len(z_max)], f * v_min])
     slack = np.abs((ad - np.eye(ad.shape[0]))[:, PHI_INDEX]) * (phi_max - np.sin(phi_max))
-    st_r, st_h = _steady_rows(ad, bd, d_limit + slack)
-    return np.vstack([box_r, st_r]), np.concatenate([box_h, st_h]), float(phi_max)
+    rows, rhs = _target_polytope(ad, bd, lo, hi, d_limit + slack)
+    return rows, rhs, float(phi_max)
 
 
 def terminal_set(

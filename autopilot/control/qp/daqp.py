@@ -37,5 +37,6 @@ class DaqpBackend:
         if flag <= 0:
             self.model = None  # a failed working set is not a good warm start
             return QpResult(None, solve_s)
+        # Model.solve returns a fresh array: dv0 may be a view of it
         x = np.asarray(x)
-        return QpResult(x[: self.prob.m].copy(), solve_s, x)
+        return QpResult(x[: self.prob.m], solve_s, x)

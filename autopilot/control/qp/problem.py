@@ -57,7 +57,7 @@ PENALTY_FACTOR = 1e3
 QUADRATIC_SLACK = 1e-3
 
 
-@dataclass
+@dataclass(slots=True)
 class QpResult:
     """First move dv0 (scaled) or None on failure; solver-reported solve time (s); the full condensed
     variable vector y = [dv; dz0 if free; s] if solved (see MpcProblem.split)."""
@@ -67,12 +67,15 @@ class QpResult:
     dv: np.ndarray | None = None
 
 
-@dataclass
+@dataclass(slots=True)
 class QpData:
     """The data of one solve (scaled): dz0 = x - x_s, the measured deviation (the initial state, or
     the centre of the tube around the free initial state); target (xs, us); z_lo, z_hi (N, n) stage
     state bounds for i = 1..N (stage 0 of a free initial state uses those of stage 1); v_lo, v_hi (N, m)
-    stage input bounds; hf_rhs the shifted terminal rhs."""
+    stage input bounds; hf_rhs the shifted terminal rhs. condensed: (problem, f, lower, upper), what
+    ``problem.condensed`` gives for this data, when its maker evaluated it already (the TRMPC computes
+    it in the same product as the fields, trmpc.AxisMpc); another problem (OSQP's hard one, another
+    back end's) computes its own. None: computed on demand."""
 
     dz0: np.ndarray
     xs: np.ndarray
@@ -82,6 +85,7 @@ class QpData:
     v_lo: np.ndarray
     v_hi: np.ndarray
     hf_rhs: np.ndarray
+    condensed: tuple[MpcProblem, np.ndarray, np.ndarray, np.ndarray] | None = None
 
 
 class QpBackend(Protocol):
@@ -273,16 +277,26 @@ class MpcProblem:
         Returns (f, lower, upper); bounds are [simple (n_vars); general (upper state rows, lower state
         rows, terminal rows, tube rows)], a side without a bound at -BIG / +BIG (``has_lo``, ``has_hi``).
         For the same stage-bound arrays (z_lo, z_hi, v_lo, v_hi: the same objects, as a controller
-        passes them every tick) the bounds are affine in p = [dz0; xs; us; hf_rhs]; their constant and
-        matrix are built once from :meth:`_condensed_direct` at p = 0 and the unit vectors, so a tick
-        costs two matrix-vector products.
+        passes them every tick) f and the bounds are affine in p = [dz0; xs; us] plus hf_rhs on the
+        terminal rows' upper side; the constant and matrix are built once from
+        :meth:`_condensed_direct` at p = 0 and the unit vectors, so a tick costs one matrix-vector
+        product (f, lower and upper stacked) and one slice addition. The three arrays returned are
+        views of one fresh buffer. Data that carries its condensed form for this problem
+        (``QpData.condensed``) returns that.
         """
-        key = (d.z_lo, d.z_hi, d.v_lo, d.v_hi)
-        if self._bounds_key is None or any(a is not b for a, b in zip(key, self._bounds_key, strict=True)):
+        carried = d.condensed
+        if carried is not None and carried[0] is self:
+            return carried[1], carried[2], carried[3]
+        key = self._bounds_key
+        if key is None or not (
+            d.z_lo is key[0] and d.z_hi is key[1] and d.v_lo is key[2] and d.v_hi is key[3]
+        ):
             self._affine_bounds(d)
-        p = np.concatenate([d.dz0, d.xs, d.us, d.hf_rhs])
-        f = self.f_const + self.f_of_x @ d.dz0
-        return f, self._lo0 + self._g_lo @ p, self._hi0 + self._g_hi @ p
+        out = self._stack0 + self._g_stack @ np.concatenate((d.dz0, d.xs, d.us))
+        out[self._hf_slice] += d.hf_rhs
+        nv = self.n_vars
+        rows = nv + self.n_general
+        return out[:nv], out[nv : nv + rows], out[nv + rows :]
 
     def _affine_bounds(self, d: QpData) -> None:
         n, m, nt = self.n, self.m, self.n_terminal
@@ -293,13 +307,21 @@ class MpcProblem:
             return QpData(parts[0], parts[1], parts[2], d.z_lo, d.z_hi, d.v_lo, d.v_hi, parts[3])
 
         width = sum(sizes)
-        _, lo0, hi0 = self._condensed_direct(at(np.zeros(width)))
-        g_lo = np.zeros((len(lo0), width))
-        g_hi = np.zeros((len(hi0), width))
+        f0, lo0, hi0 = self._condensed_direct(at(np.zeros(width)))
+        stack0 = np.concatenate([f0, lo0, hi0])
+        g = np.zeros((len(stack0), width))
         for k in range(width):
-            _, lo_k, hi_k = self._condensed_direct(at(np.eye(width)[k]))
-            g_lo[:, k], g_hi[:, k] = lo_k - lo0, hi_k - hi0
-        self._lo0, self._hi0, self._g_lo, self._g_hi = lo0, hi0, g_lo, g_hi
+            g[:, k] = np.concatenate(self._condensed_direct(at(np.eye(width)[k]))) - stack0
+        # hf_rhs enters only the terminal rows' upper bounds, each with coefficient one: added as a
+        # slice instead of 2 (n_vars + n_general) x n_terminal multiplications by zero
+        start = len(f0) + len(lo0) + self.n_vars + 2 * self.n_state_rows
+        hf_slice = slice(start, start + nt)
+        expected = np.zeros((len(stack0), nt))
+        expected[hf_slice] = np.eye(nt)
+        if not np.array_equal(g[:, 2 * n + m :], expected):
+            raise AssertionError("the terminal rhs enters the condensed bounds other than as designed")
+        self._stack0, self._g_stack = stack0, np.ascontiguousarray(g[:, : 2 * n + m])
+        self._hf_slice = hf_slice
         # the arrays themselves, kept alive: an identity check cannot then meet a reused id
         self._bounds_key = (d.z_lo, d.z_hi, d.v_lo, d.v_hi)
 
