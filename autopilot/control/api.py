@@ -104,8 +104,9 @@ class AxisFigures:
     ``chisci``, whose z0 = x makes the one-step error the quantity its stage-wise tightening bounds);
     worst_tube_ratio: the largest max_j |x_j - z_j| / f_j seen. x_violations: ticks with the measured
     deviation outside X (|x_j| > x_max_j for some j). u_violations: ticks whose demanded input (before
-    the actuator clip) was outside U. soft_ticks: ticks whose plan needed slack on its first step (the
-    hard QP, state and terminal constraints as hard, was infeasible; qp/problem.SLACK_TOL).
+    the actuator clip) was outside U. soft_ticks: ticks whose plan needed slack (the hard QP, state and
+    terminal constraints as hard, was infeasible; qp/problem.SLACK_TOL): the TRMPC flies its LQR law
+    on those.
     fallbacks: ticks whose QP solve failed and the shifted previous plan flew. resets: ticks at which
     a nominal state was reset to the measurement (no variant resets since ``mayne`` chooses z0 in
     the QP; kept so stored figures keep their layout).

@@ -1,6 +1,6 @@
 """What every controller shares: the board-tick clock from ``state.time_s``, the course PI that makes
-the roll reference, elevon mixing and a count of surface demands beyond the surface travel
-(mixing.SURFACE_LIMIT_RAD).
+the roll reference (its gains scaled with the ground speed, heading.ground_speed_scale), elevon
+mixing and a count of surface demands beyond the surface travel (mixing.SURFACE_LIMIT_RAD).
 
 A concrete controller implements ``_inner``: airspeed, altitude and roll references in, throttle,
 elevator and aileron (absolute, rad) out. ``step_attitude`` exposes that inner loop so roll steps can
@@ -13,7 +13,7 @@ import math
 
 from autopilot.control.api import ActuatorCommand, ControllerStatus, Setpoint, VehicleState
 from autopilot.control.artifact import Artifact
-from autopilot.control.heading import CoursePI
+from autopilot.control.heading import CoursePI, ground_speed_scale
 from autopilot.control.mixing import SURFACE_LIMIT_RAD, mix, mix_unclipped
 
 #: board period assumed on the first tick, before two timestamps exist (s)
@@ -76,8 +76,14 @@ class BaseController:
             self.bad_inputs += 1
             return self._last_cmd
         dt = self._dt(state.time_s)
+        ground_speed = math.hypot(state.velocity_ned_mps[0], state.velocity_ned_mps[1])
         roll_ref = self.course_pi.step(
-            setpoint.course_rad, state.course_rad, dt, setpoint.roll_feedforward_rad, setpoint.roll_limit_rad
+            setpoint.course_rad,
+            state.course_rad,
+            dt,
+            setpoint.roll_feedforward_rad,
+            setpoint.roll_limit_rad,
+            ground_speed_scale(ground_speed, self.artifact.trim.airspeed_mps),
         )
         return self._command(state, setpoint.airspeed_mps, setpoint.altitude_m, roll_ref, dt)
 

@@ -15,13 +15,15 @@ Variants (:class:`TubeVariant`; the registered ones are in registry.py):
 
 Every variant's state and terminal constraints are soft with an exact penalty (qp/problem.py): the
 QP is feasible from any measured state and, whenever the hard QP is feasible, returns its solution
-with zero slack. Inputs stay hard (U is physical). A tick whose plan needs slack on its first step
-(the hard QP was infeasible) is counted (``soft_ticks``). A QP that still fails (a solver failure)
-is counted (``status.qp_fallbacks``) and flies the shifted previous plan with the tube law,
-u = v_j + K (x - z_j), clipped to U, and after the plan's last stage the terminal law on the
-plan's nominal: a fallback moves no further than the plan it continues. The altitude error the QP
-sees is clipped to the window from which the hard QP is feasible at trim (a rate limit on altitude
-steps: the anchor follows the aircraft).
+with zero slack. Inputs stay hard (U is physical). A tick whose plan needs slack at any stage (the
+hard QP was infeasible) is counted (``soft_ticks``) and flies the design's LQR law
+u_s + K_lqr (x - x_s), clipped to U, instead of the soft plan; every plan
+starts from the measured state projected onto Z (the figures compare x itself). A QP that still
+fails (a solver failure) is counted (``status.qp_fallbacks``) and flies the shifted previous plan
+with the tube law, u = v_j + K (x - z_j), clipped to U, and after the plan's last stage the
+terminal law on the plan's nominal: a fallback moves no further than the plan it continues. The
+altitude error the QP sees is clipped to the window from which the hard QP is feasible at trim (a
+rate limit on altitude steps: the anchor follows the aircraft).
 
 Every variant measures the same figures at every MPC tick (``status.axes``, api.AxisFigures): x - z
 against the error set it claims (z the nominal prediction made at the previous tick), X and U
@@ -123,6 +125,9 @@ class AxisMpc:
             z_hi, z_lo = np.tile(axis.z_max, (big_n, 1)), np.tile(axis.z_min, (big_n, 1))
             v_hi, v_lo = np.tile(axis.v_max, (big_n, 1)), np.tile(axis.v_min, (big_n, 1))
         self.z_lo, self.z_hi = z_lo / self.dx, z_hi / self.dx
+        #: the box the measured state is projected onto before planning (physical): Z = X - F
+        self._plan_lo, self._plan_hi = np.asarray(axis.z_min, float), np.asarray(axis.z_max, float)
+        self._u_lo, self._u_hi = np.asarray(axis.u_min, float), np.asarray(axis.u_max, float)
         self.v_lo, self.v_hi = v_lo / self.du, v_hi / self.du
         # The error set the variant claims for x - z at the next tick: chisci plans from z0 = x, so its
         # one-step error is w in F_1 = W; the others claim the mRPI F.
@@ -261,6 +266,12 @@ class AxisMpc:
             fig.last_error = ()
         if not all(map(math.isfinite, wl)):
             return self._fallback(x, 0.0)
+        # The plan starts from x projected onto Z (the figures above see x itself). Outside X the
+        # linear model is far from the plant, and the exact penalty, a thousand times the cost, makes
+        # the QP chase the violations it predicts instead of regulating: a gust's alpha of -0.35 rad
+        # (X: +-0.12) gave a nose-down elevator and full throttle in a 40 m dive (issue 10, 8 m/s
+        # moderate turbulence, where alpha leaves X on a third of the ticks).
+        w[: len(xl)] = np.minimum(np.maximum(x, self._plan_lo), self._plan_hi)
         s_dz0, s_xs, s_us, s_hf, s_f, s_lo, s_hi, s_post = self._q_slices
         q = self._q_of_w @ w
         q += self._q0
@@ -269,7 +280,9 @@ class AxisMpc:
         res = self.backend.solve(data)
         if res.dv0 is None:
             return self._fallback(x, res.solve_s)
-        fig.soft_ticks += self.prob.near_slack(res.dv) > SLACK_TOL
+        # any slack means the hard QP was infeasible (the exact penalty gives zero slack otherwise)
+        soft = self.prob.max_slack(res.dv) > SLACK_TOL
+        fig.soft_ticks += soft
         post = self._post_of_y @ res.dv  # [u; z+ without d] (``_apply``), a fresh array
         post += q[s_post]
         m = self.prob.m
@@ -280,7 +293,14 @@ class AxisMpc:
         self._plan = (data, res.dv, xs, us)
         self._plan_z = self._plan_v = None
         self._plan_stage, self._plan_h_shift = 1, 0.0
-        return self._clip_counted(post[:m]), True, res.solve_s
+        u = self._clip_counted(post[:m])
+        if soft:
+            # The hard QP was infeasible (a disturbance beyond W): the soft plan minimises the largest
+            # predicted violation first, which is no control law (at a 9 m/s sideslip it held the
+            # aileron to limit the sideslip's growth and let a 60 deg bank become a spiral, issue 10).
+            # The design's LQR law flies such ticks, on the measured state, clipped to U.
+            u = np.minimum(np.maximum(us + self.axis.k_lqr @ (x - xs), self._u_lo), self._u_hi)
+        return u, True, res.solve_s
 
     def _clip_counted(self, u: np.ndarray) -> np.ndarray:
         """u clipped to U, a demand beyond U (by more than U_ROUNDING) counted as a U violation

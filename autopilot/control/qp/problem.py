@@ -237,13 +237,6 @@ class MpcProblem:
         nd, nz0 = self.n_dv, self.n_z0
         return y[:nd], (y[nd : nd + nz0] if nz0 else None), y[nd + nz0 :]
 
-    def near_slack(self, y: np.ndarray) -> float:
-        """Largest slack of stage 1 (and 0) rows in y: how far the plan's first step leaves Z (scaled)."""
-        if not self.n_slack:
-            return 0.0
-        first = self.n_dv + self.n_z0
-        return max(y[first : first + self.n].tolist())
-
     def max_slack(self, y: np.ndarray) -> float:
         """Largest slack in y (scaled); 0 for the hard problem."""
         s = self.split(y)[2]

@@ -44,3 +44,17 @@ def test_the_guidance_law_bank_limit_clips_below_the_roll_limit():
     assert pi.step(-0.5, 0.0, 0.05, -math.radians(20), limit) == pytest.approx(-limit)
     # a looser law limit leaves the controller's own
     assert pi.step(0.5, 0.0, 0.05, 0.0, math.radians(60)) == pytest.approx(math.radians(35))
+
+
+def test_gains_follow_the_ground_speed_below_the_design_airspeed():
+    from autopilot.control.heading import GROUND_SPEED_SCALE_MIN, ground_speed_scale
+
+    # B&M: kp, ki proportional to V_g; the design's V_g is its still-air airspeed
+    assert ground_speed_scale(5.4, 13.5) == pytest.approx(0.4)
+    assert ground_speed_scale(21.5, 13.5) == 1.0  # a tail wind keeps the designed gains
+    assert ground_speed_scale(0.0, 13.5) == GROUND_SPEED_SCALE_MIN
+    full, scaled = (CoursePI(kp=2.0, ki=1.0, roll_limit_rad=math.radians(35)) for _ in range(2))
+    for _ in range(10):
+        a = full.step(0.05, 0.0, 0.05)
+        b = scaled.step(0.05, 0.0, 0.05, gain_scale=0.4)
+    assert b == pytest.approx(0.4 * a)

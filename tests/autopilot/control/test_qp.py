@@ -76,13 +76,13 @@ def test_backends_agree_on_first_move(weights, axis):
     assert active >= 1, "no sample had an active input constraint"
 
 
-def test_a_state_far_outside_x_is_solved_with_slack_and_counted():
+def test_a_state_far_outside_x_is_counted_and_planned_from_its_projection_onto_z():
     from autopilot.control.api import Setpoint, VehicleState
     from autopilot.control.factory import make_controller
 
     c = make_controller("trmpc")
     trim = c.artifact.trim
-    # alpha far outside its box and a huge roll rate: the hard QP has no solution, the soft one has
+    # alpha far outside its box and a huge roll rate
     s = VehicleState(
         0.0,
         0,
@@ -107,6 +107,9 @@ def test_a_state_far_outside_x_is_solved_with_slack_and_counted():
     assert c.status.qp_solves == 2 and c.status.qp_fallbacks == 0
     lon, lat = c.status.axes["lon"], c.status.axes["lat"]
     assert lon.x_violations == lat.x_violations == 1
-    assert lon.soft_ticks == lat.soft_ticks == 1
+    # the plan starts from x projected onto Z: the longitudinal hard QP is feasible from there; the
+    # lateral one is not (no plan within Z brings the roll rate's effect back), so it needs slack,
+    # is counted, and flies the LQR law
+    assert lon.soft_ticks == 0 and lat.soft_ticks == 1
     assert abs(cmd.elevon_right_rad) <= np.radians(25) and abs(cmd.elevon_left_rad) <= np.radians(25)
     assert 0.0 <= cmd.throttle <= 1.0

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.control.artifact import load
-from autopilot.control.qp.problem import QpData
+from autopilot.control.qp.problem import SLACK_TOL, QpData
 from autopilot.control.registry import BACKENDS, VARIANTS
 from autopilot.control.trmpc import AxisMpc
 
@@ -56,5 +56,7 @@ def test_a_tick_is_the_reference_formulas(variant, axis):
                 _close(got, want)
         y = mpc._plan[1]
         u_ref, z_ref = ref._apply(x, xs, us, expected, y)
+        if mpc.prob.max_slack(y) > SLACK_TOL:  # the hard QP infeasible: the LQR law flies the tick
+            u_ref = us + ax.k_lqr @ (x - xs)
         np.testing.assert_allclose(u, np.clip(u_ref, ax.u_min, ax.u_max), rtol=0, atol=1e-12)
         np.testing.assert_allclose(mpc.z_pred, z_ref + d, rtol=0, atol=1e-12)
