@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from gcs.processes import Child, ChildFailed
+from mavwire.dialect import mav
 
 
 def free_port(kind=socket.SOCK_DGRAM) -> int:
@@ -142,3 +143,35 @@ def read_truth(path):
 
     lines = [ln for ln in open(path).read().splitlines() if not ln.startswith("#")]
     return np.genfromtxt(io.StringIO("\n".join(lines)), delimiter=",", names=True)
+
+
+def download_items(conn, mission_type: int, timeout: float = 60.0) -> list:
+    """The vehicle's items of ``mission_type`` with pymavlink: the lowest missing item asked for, every
+    item that comes kept (the vehicle sends copies and the next item unasked)."""
+    conn.mav.mission_request_list_send(1, 1, mission_type)
+    count = wait_msg(conn, "MISSION_COUNT", 10, lambda m: m.mission_type == mission_type)
+    assert count is not None, "no MISSION_COUNT"
+    items: dict[int, object] = {}
+    deadline = time.monotonic() + timeout
+    while len(items) < count.count and time.monotonic() < deadline:
+        conn.mav.mission_request_int_send(1, 1, min(set(range(count.count)) - set(items)), mission_type)
+        answered = time.monotonic() + 0.5
+        while time.monotonic() < answered:
+            m = conn.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=0.1)
+            if m is not None and m.mission_type == mission_type:
+                items[m.seq] = m
+    conn.mav.mission_ack_send(1, 1, mav.MAV_MISSION_ACCEPTED, mission_type)
+    assert len(items) == count.count, f"downloaded {len(items)} of {count.count}"
+    return [items[s] for s in range(count.count)]
+
+
+def upload_items(conn, items, mission_type: int) -> int:
+    """Upload MissionItem-like ``items`` with pymavlink; the MISSION_ACK result."""
+    conn.mav.mission_count_send(1, 1, len(items), mission_type)
+    kinds = ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"]
+    # of this type only: the vehicle says ACCEPTED again for an earlier upload a few times
+    while (m := wait_msg(conn, kinds, 10, lambda m: m.mission_type == mission_type)) is not None:
+        if m.get_type() == "MISSION_ACK":
+            return m.type
+        conn.mav.send(items[m.seq].to_message(1, 1, mission_type))
+    raise AssertionError("upload stalled")

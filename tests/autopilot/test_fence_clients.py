@@ -13,7 +13,7 @@ from pymavlink import mavutil
 
 from autopilot.geo import LocalFrame
 from mavwire.dialect import mav
-from tests.autopilot.ap_helpers import free_port, gcs_connection, wait_msg
+from tests.autopilot.ap_helpers import download_items, free_port, gcs_connection, upload_items, wait_msg
 from tests.autopilot.mavproxy_console import MavProxy
 
 HOME = (45.0, 8.0, 200.0)  # lat, lon deg, AMSL m: the sim's first fix
@@ -29,38 +29,6 @@ def _start(sim, autopilot, *extra, api=None, gcs_port=None):
     _, sim_port = sim("--home", ",".join(f"{v:.7f}" for v in HOME), "--seed", "1")
     _, port = autopilot(*extra, sim=f"tcp:127.0.0.1:{sim_port}", api=api or "none", gcs_port=gcs_port)
     return port
-
-
-def _download(conn, mission_type: int, timeout: float = 60.0) -> list:
-    """The vehicle's items of ``mission_type`` with pymavlink: the lowest missing item asked for, every
-    item that comes kept (the vehicle sends copies and the next item unasked)."""
-    conn.mav.mission_request_list_send(1, 1, mission_type)
-    count = wait_msg(conn, "MISSION_COUNT", 10, lambda m: m.mission_type == mission_type)
-    assert count is not None, "no MISSION_COUNT"
-    items: dict[int, object] = {}
-    deadline = time.monotonic() + timeout
-    while len(items) < count.count and time.monotonic() < deadline:
-        conn.mav.mission_request_int_send(1, 1, min(set(range(count.count)) - set(items)), mission_type)
-        answered = time.monotonic() + 0.5
-        while time.monotonic() < answered:
-            m = conn.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=0.1)
-            if m is not None and m.mission_type == mission_type:
-                items[m.seq] = m
-    conn.mav.mission_ack_send(1, 1, mav.MAV_MISSION_ACCEPTED, mission_type)
-    assert len(items) == count.count, f"downloaded {len(items)} of {count.count}"
-    return [items[s] for s in range(count.count)]
-
-
-def _upload(conn, items, mission_type: int) -> int:
-    """Upload MissionItem-like ``items`` with pymavlink; the MISSION_ACK result."""
-    conn.mav.mission_count_send(1, 1, len(items), mission_type)
-    kinds = ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"]
-    # of this type only: the vehicle says ACCEPTED again for an earlier upload a few times
-    while (m := wait_msg(conn, kinds, 10, lambda m: m.mission_type == mission_type)) is not None:
-        if m.get_type() == "MISSION_ACK":
-            return m.type
-        conn.mav.send(items[m.seq].to_message(1, 1, mission_type))
-    raise AssertionError("upload stalled")
 
 
 # -- MAVSDK ------------------------------------------------------------------------------------------
@@ -99,7 +67,7 @@ def test_mavsdk_geofence_upload_polygon_and_circle_downloadable_with_pymavlink(s
     polygon = [_geodetic(n, e) for n, e in ((-400, -400), (400, -400), (400, 400), (-400, 400))]
     circle = (*_geodetic(100.0, 100.0), 50.0)
     asyncio.run(asyncio.wait_for(_mavsdk_geofence(f"udpin://0.0.0.0:{api_port}", polygon, circle), 60))
-    items = _download(conn, FENCE)
+    items = download_items(conn, FENCE)
     vertices = [m for m in items if m.command == mav.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION]
     assert [(round(m.x * 1e-7, 6), round(m.y * 1e-7, 6)) for m in vertices] == [
         (round(lat, 6), round(lon, 6)) for lat, lon in polygon
@@ -113,7 +81,7 @@ def test_mavsdk_geofence_upload_polygon_and_circle_downloadable_with_pymavlink(s
     assert status.onboard_control_sensors_present & mav.MAV_SYS_STATUS_GEOFENCE
     assert not status.onboard_control_sensors_enabled & mav.MAV_SYS_STATUS_GEOFENCE
     # the mission list is another list
-    assert _download(conn, 0) == []
+    assert download_items(conn, 0) == []
 
 
 # -- MAVProxy ----------------------------------------------------------------------------------------
@@ -150,7 +118,7 @@ def test_mavproxy_fence_load_and_rally_load(sim, autopilot, tmp_path):
         fence = []
         while time.monotonic() < deadline and len(fence) != 5:
             time.sleep(1)
-            fence = _download(watch, FENCE)
+            fence = download_items(watch, FENCE)
         assert [m.command for m in fence] == [5000] + [5001] * 4
         assert [(round(m.x * 1e-7, 6), round(m.y * 1e-7, 6)) for m in fence[1:]] == [
             (round(lat, 6), round(lon, 6)) for lat, lon in points[1:-1]
@@ -161,7 +129,7 @@ def test_mavproxy_fence_load_and_rally_load(sim, autopilot, tmp_path):
         rally = []
         while time.monotonic() < deadline and len(rally) != 2:
             time.sleep(1)
-            rally = _download(watch, RALLY)
+            rally = download_items(watch, RALLY)
         assert [(m.command, m.z) for m in rally] == [(5100, 80.0), (5100, 90.0)]
         # the fence is present; MAVProxy reads SYS_STATUS and enables it with FENCE_ENABLE
         mavproxy.say("fence enable")
@@ -209,9 +177,9 @@ def test_guided_target_outside_the_fence_ends_in_rtl_to_the_rally_point(sim, aut
 
     square = [(-500, -500), (500, -500), (500, 500), (-500, 500)]
     fence = [at(i, 5001, n, e, p1=4) for i, (n, e) in enumerate(square)]
-    assert _upload(conn, fence, FENCE) == mav.MAV_MISSION_ACCEPTED
+    assert upload_items(conn, fence, FENCE) == mav.MAV_MISSION_ACCEPTED
     rally = [at(0, 5100, -250.0, 0.0, z=90.0, frame=mav.MAV_FRAME_GLOBAL_RELATIVE_ALT)]
-    assert _upload(conn, rally, RALLY) == mav.MAV_MISSION_ACCEPTED
+    assert upload_items(conn, rally, RALLY) == mav.MAV_MISSION_ACCEPTED
     conn.mav.param_set_send(1, 1, b"FENCE_ENABLE", 1, mav.MAV_PARAM_TYPE_INT8)
     assert wait_msg(conn, "PARAM_VALUE", 5, lambda p: p.param_id == "FENCE_ENABLE" and p.param_value == 1)
     conn.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
@@ -344,7 +312,7 @@ def test_mavsdk_uploads_the_geofence_of_a_cropwing_plan(sim, autopilot, tmp_path
         asyncio.wait_for(_mavsdk_import_plan_geofence(url, tmp_path / "olcenengo.plan"), 60)
     )
     assert imported, "MAVSDK found no geoFence in the .plan"
-    stored = _download(conn, FENCE)
+    stored = download_items(conn, FENCE)
     # the .plan's polygon is the .fence file's (both written by `cropwing plan --fence`)
     written = [i for i in read_fence((tmp_path / "olcenengo.fence").read_text()) if i.command == 5001]
     assert [(m.command, m.param1) for m in stored] == [(5001, len(written))] * len(written)

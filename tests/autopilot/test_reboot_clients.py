@@ -12,7 +12,13 @@ import math
 from autopilot.geo import LocalFrame
 from mavwire.dialect import mav
 from mavwire.mission import MissionItem
-from tests.autopilot.ap_helpers import collect, free_port, gcs_connection, wait_msg
+from tests.autopilot.ap_helpers import (
+    download_items,
+    free_port,
+    gcs_connection,
+    upload_items,
+    wait_msg,
+)
 
 HOME = (45.0, 8.0, 200.0)  # lat, lon deg, AMSL m: the sim's first fix
 REBOOT = mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN
@@ -32,33 +38,6 @@ def _item(
 ):
     lat, lon, _ = LocalFrame(*HOME).to_geodetic(north, east, 0.0)
     return MissionItem(seq, frame, command, 0, 1, 0, 0, 0, math.nan, int(lat * 1e7), int(lon * 1e7), z)
-
-
-def _upload(conn, items, mission_type: int) -> int:
-    conn.mav.mission_count_send(1, 1, len(items), mission_type)
-    kinds = ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"]
-    while (m := wait_msg(conn, kinds, 10, lambda m: m.mission_type == mission_type)) is not None:
-        if m.get_type() == "MISSION_ACK":
-            return m.type
-        conn.mav.send(items[m.seq].to_message(1, 1, mission_type))
-    raise AssertionError("upload stalled")
-
-
-def _download(conn, mission_type: int) -> list:
-    conn.mav.mission_request_list_send(1, 1, mission_type)
-    count = wait_msg(conn, "MISSION_COUNT", 10, lambda m: m.mission_type == mission_type)
-    assert count is not None, "no MISSION_COUNT"
-    items: dict[int, object] = {}
-    for _ in range(40):
-        missing = sorted(set(range(count.count)) - set(items))
-        if not missing:
-            break
-        conn.mav.mission_request_int_send(1, 1, missing[0], mission_type)
-        for m in collect(conn, "MISSION_ITEM_INT", 0.3):
-            if m.mission_type == mission_type:
-                items[m.seq] = m
-    conn.mav.mission_ack_send(1, 1, mav.MAV_MISSION_ACCEPTED, mission_type)
-    return [items[s] for s in sorted(items)]
 
 
 def _command(conn, command: int, *params: float) -> int:
@@ -102,9 +81,9 @@ def test_reboot_keeps_parameters_mission_and_rally_and_flies_the_same_plant_on(s
     wps = [_item(0, 16, 0, 0, 0, mav.MAV_FRAME_GLOBAL)] + [
         _item(i, 16, n, e, 100.0) for i, (n, e) in enumerate([(400, 0), (400, 400), (0, 400)], 1)
     ]
-    assert _upload(conn, wps, mav.MAV_MISSION_TYPE_MISSION) == mav.MAV_MISSION_ACCEPTED
+    assert upload_items(conn, wps, mav.MAV_MISSION_TYPE_MISSION) == mav.MAV_MISSION_ACCEPTED
     rally = [_item(0, mav.MAV_CMD_NAV_RALLY_POINT, -300, 0, 90.0)]
-    assert _upload(conn, rally, mav.MAV_MISSION_TYPE_RALLY) == mav.MAV_MISSION_ACCEPTED
+    assert upload_items(conn, rally, mav.MAV_MISSION_TYPE_RALLY) == mav.MAV_MISSION_ACCEPTED
 
     # param1 0 (do nothing) and 2 (shutdown) are no reboot: UNSUPPORTED, as ArduPilot answers
     assert _command(conn, REBOOT, 0) == mav.MAV_RESULT_UNSUPPORTED
@@ -117,9 +96,9 @@ def test_reboot_keeps_parameters_mission_and_rally_and_flies_the_same_plant_on(s
     assert "Rebooting" in texts
     assert wait_msg(conn, "HEARTBEAT", 5) is not None
     assert _param(conn, "RTL_ALT") == 123.0
-    got = _download(conn, mav.MAV_MISSION_TYPE_MISSION)
+    got = download_items(conn, mav.MAV_MISSION_TYPE_MISSION)
     assert [(m.seq, m.x, m.y) for m in got[1:]] == [(w.seq, w.x, w.y) for w in wps[1:]]
-    got = _download(conn, mav.MAV_MISSION_TYPE_RALLY)
+    got = download_items(conn, mav.MAV_MISSION_TYPE_RALLY)
     assert [(m.x, m.y, m.z) for m in got] == [(r.x, r.y, r.z) for r in rally]
 
     # the same plant connection flies on: armed, plant time advances
