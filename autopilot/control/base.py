@@ -10,6 +10,7 @@ be flown without the course loop.
 from __future__ import annotations
 
 import math
+import operator
 
 from autopilot.control.api import ActuatorCommand, ControllerStatus, Setpoint, VehicleState
 from autopilot.control.artifact import Artifact
@@ -20,17 +21,30 @@ from autopilot.control.mixing import SURFACE_LIMIT_RAD, mix, mix_unclipped
 DEFAULT_DT_S = 0.05
 
 
+#: one C-level getter per record type: the record's slots as a tuple (``_finite`` runs every tick)
+_SLOT_GETTERS: dict[type, operator.attrgetter] = {}
+
+
+def _values(rec) -> tuple:
+    if isinstance(rec, tuple):
+        return rec
+    get = _SLOT_GETTERS.get(type(rec))
+    if get is None:
+        get = _SLOT_GETTERS[type(rec)] = operator.attrgetter(*type(rec).__slots__)
+    return get(rec)
+
+
 def _finite(*records) -> bool:
-    """True if every float in the given dataclasses / tuples is finite."""
+    """True if every float in the given dataclasses / tuples is finite (None: an optional reference
+    not given). One sum: a NaN or an infinity anywhere makes it non-finite (a magnitude near 1e308,
+    which no vehicle state has, would too)."""
+    total = 0.0
     for rec in records:
-        values = rec if isinstance(rec, tuple) else tuple(getattr(rec, f) for f in rec.__slots__)
-        for v in values:
-            if isinstance(v, tuple):
-                if not all(math.isfinite(x) for x in v):
-                    return False
-            elif v is not None and not math.isfinite(v):  # None: an optional reference not given
-                return False
-    return True
+        for v in _values(rec):
+            if v is None:
+                continue
+            total += sum(v) if isinstance(v, tuple) else v
+    return math.isfinite(total)
 
 
 class BaseController:

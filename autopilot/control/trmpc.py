@@ -126,7 +126,8 @@ class AxisMpc:
             v_hi, v_lo = np.tile(axis.v_max, (big_n, 1)), np.tile(axis.v_min, (big_n, 1))
         self.z_lo, self.z_hi = z_lo / self.dx, z_hi / self.dx
         #: the box the measured state is projected onto before planning (physical): Z = X - F
-        self._plan_lo, self._plan_hi = np.asarray(axis.z_min, float), np.asarray(axis.z_max, float)
+        z_lo_m, z_hi_m = np.asarray(axis.z_min, float).tolist(), np.asarray(axis.z_max, float).tolist()
+        self._plan_box = list(zip(z_lo_m, z_hi_m, strict=True))
         self._u_lo, self._u_hi = np.asarray(axis.u_min, float), np.asarray(axis.u_max, float)
         self.v_lo, self.v_hi = v_lo / self.du, v_hi / self.du
         # The error set the variant claims for x - z at the next tick: chisci plans from z0 = x, so its
@@ -271,7 +272,9 @@ class AxisMpc:
         # the QP chase the violations it predicts instead of regulating: a gust's alpha of -0.35 rad
         # (X: +-0.12) gave a nose-down elevator and full throttle in a 40 m dive (issue 10, 8 m/s
         # moderate turbulence, where alpha leaves X on a third of the ticks).
-        w[: len(xl)] = np.minimum(np.maximum(x, self._plan_lo), self._plan_hi)
+        projected = [min(max(a, lo), hi) for a, (lo, hi) in zip(xl, self._plan_box, strict=True)]
+        if projected != xl:
+            w[: len(xl)] = projected
         s_dz0, s_xs, s_us, s_hf, s_f, s_lo, s_hi, s_post = self._q_slices
         q = self._q_of_w @ w
         q += self._q0

@@ -239,8 +239,8 @@ class MpcProblem:
 
     def max_slack(self, y: np.ndarray) -> float:
         """Largest slack in y (scaled); 0 for the hard problem."""
-        s = self.split(y)[2]
-        return float(np.max(s)) if s.size else 0.0
+        first = self.n_dv + self.n_z0
+        return max(y[first:].tolist(), default=0.0)
 
     def initial_state(self, d: QpData, y: np.ndarray) -> np.ndarray:
         """dz_0 of the solution: the decision (free initial state) or the given one."""
