@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 #: (state of charge 0..1, open-circuit volts per cell) of a LiPo cell at rest
@@ -100,14 +100,7 @@ class BatterySpec:
         """The same pack with another capacity (mAh): ``cropwing sim --battery-mah``."""
         if not (math.isfinite(capacity_mah) and capacity_mah > 0):
             raise ValueError(f"battery capacity must be a positive number of mAh, got {capacity_mah!r}")
-        return BatterySpec(
-            self.cells,
-            float(capacity_mah),
-            self.resistance_ohm,
-            self.cutoff_v_per_cell,
-            self.propulsive_efficiency,
-            self.avionics_w,
-        )
+        return replace(self, capacity_mah=float(capacity_mah))
 
     @property
     def full_v(self) -> float:
