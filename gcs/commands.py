@@ -3,7 +3,7 @@
 Every command takes ``--connect URL`` (default ``udpin:0.0.0.0:14550``, where a vehicle pushes its GCS
 link; MAVSDK-style ``udpin://`` URLs work too) and ``--timeout S``; ``--json`` prints one JSON object.
 Exit status: 0 done, 2 bad input (bad URL, file, mode, value), 1 the vehicle refused or did not answer.
-Other vehicle commands (`cropwing fence`, `takeoff`, `land`) build on :func:`common_options`,
+Other vehicle commands (`cropwing fence`, `takeoff`, `land`, `reboot`) build on :func:`vehicle_parser`,
 :func:`emit` and :func:`run_command`.
 """
 
@@ -40,6 +40,11 @@ def common_options(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="sign the link with this MAVLink 2 key (the autopilot's --signing-key file)",
     )
     return p
+
+
+def vehicle_parser(prog: str, description: str) -> argparse.ArgumentParser:
+    """A parser for the vehicle command ``prog`` with :func:`common_options` already added."""
+    return common_options(argparse.ArgumentParser(prog=prog, description=description))
 
 
 def signing_key(path: str | None) -> bytes | None:
@@ -106,12 +111,10 @@ def _mission_items(path: str | None, scenario: str | None) -> list:
 
 # ----------------------------------------------------------------------------------------- upload
 def upload_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(
-            prog="cropwing upload",
-            description="Upload a mission to a vehicle "
-            "(a .plan/.waypoints, or a field planned now; default the paper's survey).",
-        )
+    p = vehicle_parser(
+        prog="cropwing upload",
+        description="Upload a mission to a vehicle "
+        "(a .plan/.waypoints, or a field planned now; default the paper's survey).",
     )
     p.add_argument("mission", nargs="?", metavar="PLAN|FIELD", help=".plan, .waypoints or a field file")
     p.add_argument("--scenario", metavar="FILE", help="scenario TOML when planning a field")
@@ -220,9 +223,7 @@ def _upload_mavsdk(args, items: list) -> int:
 
 # --------------------------------------------------------------------------------------- download
 def download_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(prog="cropwing download", description="Download the vehicle's mission.")
-    )
+    p = vehicle_parser(prog="cropwing download", description="Download the vehicle's mission.")
     p.add_argument("out", metavar="OUT", help="file to write: .plan or .waypoints")
     args = p.parse_args(argv)
     suffix = Path(args.out).suffix.lower()
@@ -260,9 +261,7 @@ def _cruise_speed(items: list) -> float:
 
 # -------------------------------------------------------------------------------------- arm, mode
 def arm_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(prog="cropwing arm", description="Arm (or --disarm) a vehicle.")
-    )
+    p = vehicle_parser(prog="cropwing arm", description="Arm (or --disarm) a vehicle.")
     p.add_argument("--disarm", action="store_true", help="disarm instead")
     p.add_argument(
         "--force",
@@ -281,12 +280,10 @@ def arm_main(argv: list[str]) -> int:
 
 
 def mode_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(
-            prog="cropwing mode",
-            description="Set a vehicle's flight mode "
-            "(ArduPlane names: AUTO, RTL, LOITER, GUIDED, MANUAL, FBWA, TAKEOFF...).",
-        )
+    p = vehicle_parser(
+        prog="cropwing mode",
+        description="Set a vehicle's flight mode "
+        "(ArduPlane names: AUTO, RTL, LOITER, GUIDED, MANUAL, FBWA, TAKEOFF...).",
     )
     p.add_argument("name", metavar="MODE")
     args = p.parse_args(argv)
@@ -303,11 +300,9 @@ def mode_main(argv: list[str]) -> int:
 
 
 def photo_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(
-            prog="cropwing photo",
-            description="Take one photo with the vehicle's camera (IMAGE_START_CAPTURE).",
-        )
+    p = vehicle_parser(
+        prog="cropwing photo",
+        description="Take one photo with the vehicle's camera (IMAGE_START_CAPTURE).",
     )
     args = p.parse_args(argv)
 
@@ -320,12 +315,10 @@ def photo_main(argv: list[str]) -> int:
 
 
 def pause_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(
-            prog="cropwing pause",
-            description="Hold the mission, circling where the aircraft is (DO_PAUSE_CONTINUE); "
-            "--continue resumes it.",
-        )
+    p = vehicle_parser(
+        prog="cropwing pause",
+        description="Hold the mission, circling where the aircraft is (DO_PAUSE_CONTINUE); "
+        "--continue resumes it.",
     )
     p.add_argument("--continue", dest="resume", action="store_true", help="resume the paused mission")
     args = p.parse_args(argv)

@@ -8,12 +8,11 @@ acks first, then restarts with its parameters, mission, fence and rally points, 
 
 from __future__ import annotations
 
-import argparse
 import queue
 import time
 
 from gcs.client import VehicleError
-from gcs.commands import common_options, emit, run_command
+from gcs.commands import emit, run_command, vehicle_parser
 from mavwire.dialect import mav
 
 REBOOT_FORCE_MAGIC = 20190226  # param6: reboot even while armed (ArduPilot's handle_preflight_reboot)
@@ -29,12 +28,10 @@ def _came_back(texts: queue.Queue, deadline: float) -> bool:
 
 
 def main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(
-            prog="cropwing reboot",
-            description="Reboot the autopilot (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN) and wait until it is "
-            "back; refused while armed unless --force.",
-        )
+    p = vehicle_parser(
+        prog="cropwing reboot",
+        description="Reboot the autopilot (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN) and wait until it is "
+        "back; refused while armed unless --force.",
     )
     p.add_argument("--force", action="store_true", help="reboot even while armed (param6 20190226)")
     args = p.parse_args(argv)

@@ -7,21 +7,18 @@ landing sequence from its nearest DO_LAND_START, or lands straight ahead.
 
 from __future__ import annotations
 
-import argparse
 import math
 
-from gcs.commands import common_options, emit, run_command
+from gcs.commands import emit, run_command, vehicle_parser
 from gcs.inputs import BadInput
 from mavwire.dialect import mav
 
 
 def takeoff_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(
-            prog="cropwing takeoff",
-            description="Take off (MAV_CMD_NAV_TAKEOFF): TAKEOFF mode up to --alt m above home; "
-            "on the ground and armed, the launch.",
-        )
+    p = vehicle_parser(
+        prog="cropwing takeoff",
+        description="Take off (MAV_CMD_NAV_TAKEOFF): TAKEOFF mode up to --alt m above home; "
+        "on the ground and armed, the launch.",
     )
     p.add_argument(
         "--alt", type=float, help="altitude above home to climb to (m; default the vehicle's TKOFF_ALT)"
@@ -41,12 +38,10 @@ def takeoff_main(argv: list[str]) -> int:
 
 
 def land_main(argv: list[str]) -> int:
-    p = common_options(
-        argparse.ArgumentParser(
-            prog="cropwing land",
-            description="Land (MAV_CMD_NAV_LAND): the mission's landing sequence from its nearest "
-            "DO_LAND_START, else straight ahead.",
-        )
+    p = vehicle_parser(
+        prog="cropwing land",
+        description="Land (MAV_CMD_NAV_LAND): the mission's landing sequence from its nearest "
+        "DO_LAND_START, else straight ahead.",
     )
     args = p.parse_args(argv)
 

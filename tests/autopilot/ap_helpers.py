@@ -18,6 +18,11 @@ def free_port(kind=socket.SOCK_DGRAM) -> int:
         return s.getsockname()[1]
 
 
+def home_option(home) -> tuple[str, str]:
+    """``cropwing sim``'s ``--home LAT,LON,ALT`` for ``home`` (deg, deg, m AMSL)."""
+    return "--home", ",".join(f"{v:.7f}" for v in home)
+
+
 class Proc:
     """A `cropwing` child (a :class:`gcs.processes.Child`) that has printed a line matching ``ready``
     (``match``); its stderr also goes to a log file in ``log_dir``."""

@@ -17,7 +17,7 @@ from autopilot.battery import BatteryMonitor, Level, PowerReading, reading_from_
 from autopilot.geo import LocalFrame
 from autopilot.params import Params
 from mavwire.dialect import mav
-from tests.autopilot.ap_helpers import free_port, gcs_connection, wait_msg
+from tests.autopilot.ap_helpers import free_port, gcs_connection, home_option, wait_msg
 
 HOME = (45.0, 8.0, 200.0)  # lat, lon deg, AMSL m: the sim's home
 RTL_MODE = 11
@@ -111,9 +111,7 @@ def _long_mission(home: LocalFrame):
 
 
 def test_low_battery_on_a_long_mission_ends_in_rtl_and_a_landing_at_home(sim, autopilot):
-    sim_proc, sim_port = sim(
-        "--home", ",".join(f"{v:.7f}" for v in HOME), "--seed", "1", "--battery-mah", "300"
-    )
+    sim_proc, sim_port = sim(*home_option(HOME), "--seed", "1", "--battery-mah", "300")
     _, port = autopilot(
         *("--set", "FS_GCS_ENABL=0", "--set", "BATT_CAPACITY=300", "--set", "BATT_LOW_MAH=200"),
         *("--set", "BATT_CRT_MAH=0", "--set", "RTL_ALT=40"),

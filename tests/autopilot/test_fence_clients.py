@@ -13,7 +13,14 @@ from pymavlink import mavutil
 
 from autopilot.geo import LocalFrame
 from mavwire.dialect import mav
-from tests.autopilot.ap_helpers import download_items, free_port, gcs_connection, upload_items, wait_msg
+from tests.autopilot.ap_helpers import (
+    download_items,
+    free_port,
+    gcs_connection,
+    home_option,
+    upload_items,
+    wait_msg,
+)
 from tests.autopilot.mavproxy_console import MavProxy
 
 HOME = (45.0, 8.0, 200.0)  # lat, lon deg, AMSL m: the sim's first fix
@@ -26,9 +33,20 @@ def _geodetic(north: float, east: float) -> tuple[float, float]:
 
 
 def _start(sim, autopilot, *extra, api=None, gcs_port=None):
-    _, sim_port = sim("--home", ",".join(f"{v:.7f}" for v in HOME), "--seed", "1")
+    _, sim_port = sim(*home_option(HOME), "--seed", "1")
     _, port = autopilot(*extra, sim=f"tcp:127.0.0.1:{sim_port}", api=api or "none", gcs_port=gcs_port)
     return port
+
+
+def _rally_wpl(path, points):
+    """``path`` written as MAVProxy's `rally save` writes rally points (QGC WPL 110, NAV_RALLY_POINT,
+    altitude relative to home): ``points`` are ((lat, lon) deg, alt m)."""
+    rows = (
+        f"{i}\t0\t3\t5100\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t{alt}\t1\n"
+        for i, ((lat, lon), alt) in enumerate(points)
+    )
+    path.write_text("QGC WPL 110\n" + "".join(rows))
+    return path
 
 
 # -- MAVSDK ------------------------------------------------------------------------------------------
@@ -99,16 +117,8 @@ def test_mavproxy_fence_load_and_rally_load(sim, autopilot, tmp_path):
     points = [_geodetic(0, 0)] + [_geodetic(n, e) for n, e in corners] + [_geodetic(*corners[0])]
     fence_file = tmp_path / "field.fence"
     fence_file.write_text("".join(f"{lat:.7f} {lon:.7f}\n" for lat, lon in points))
-    # a rally file as MAVProxy's `rally save` writes it (QGC WPL 110, NAV_RALLY_POINT, relative alt)
     rally_points = [(_geodetic(200, 0), 80.0), (_geodetic(-200, 100), 90.0)]
-    rally_file = tmp_path / "field.rally"
-    rally_file.write_text(
-        "QGC WPL 110\n"
-        + "".join(
-            f"{i}\t0\t3\t5100\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t{alt}\t1\n"
-            for i, ((lat, lon), alt) in enumerate(rally_points)
-        )
-    )
+    rally_file = _rally_wpl(tmp_path / "field.rally", rally_points)
     mavproxy = MavProxy(gcs_port, tmp_path)
     try:
         time.sleep(4)
@@ -329,14 +339,7 @@ def test_mavproxy_legacy_rally_file_refused_with_the_reason_and_rally_list_and_s
     gcs_port = free_port()
     _start(sim, autopilot, gcs_port=gcs_port)
     stored = [(_geodetic(200, 0), 80.0), (_geodetic(-200, 100), 90.0)]
-    wpl = tmp_path / "field.rally"
-    wpl.write_text(
-        "QGC WPL 110\n"
-        + "".join(
-            f"{i}\t0\t3\t5100\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t{alt}\t1\n"
-            for i, ((lat, lon), alt) in enumerate(stored)
-        )
-    )
+    wpl = _rally_wpl(tmp_path / "field.rally", stored)
     legacy = tmp_path / "old.rally"
     legacy.write_text("".join(f"RALLY {lat:.7f} {lon:.7f} 70 40 0 0\n" for (lat, lon), _ in stored))
     saved = tmp_path / "saved.rally"

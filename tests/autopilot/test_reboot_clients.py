@@ -16,6 +16,7 @@ from tests.autopilot.ap_helpers import (
     download_items,
     free_port,
     gcs_connection,
+    home_option,
     upload_items,
     wait_msg,
 )
@@ -28,7 +29,7 @@ RTL = 11  # ArduPlane custom_mode
 
 
 def _start(sim, autopilot, api: str = "none") -> int:
-    _, sim_port = sim("--home", ",".join(f"{v:.7f}" for v in HOME), "--seed", "1")
+    _, sim_port = sim(*home_option(HOME), "--seed", "1")
     _, port = autopilot("--set", "FS_GCS_ENABL=0", sim=f"tcp:127.0.0.1:{sim_port}", api=api)
     return port
 
@@ -186,7 +187,7 @@ def test_mavproxy_reboot_and_reboot_force(sim, autopilot, tmp_path):
     watch = mavutil.mavlink_connection(
         f"udpin:127.0.0.1:{watch_port}", source_system=254, dialect="ardupilotmega"
     )
-    _, sim_port = sim("--home", ",".join(f"{v:.7f}" for v in HOME), "--seed", "1")
+    _, sim_port = sim(*home_option(HOME), "--seed", "1")
     autopilot(
         "--set",
         "FS_GCS_ENABL=0",

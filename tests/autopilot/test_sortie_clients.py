@@ -14,7 +14,7 @@ from gcs.planning.formats import for_autopilot, plan_document
 from gcs.tlog import read_tlog
 from mavwire.dialect import mav
 from mavwire.mission import MissionItem
-from tests.autopilot.ap_helpers import CROPWING, free_port, gcs_connection, wait_msg
+from tests.autopilot.ap_helpers import CROPWING, free_port, gcs_connection, home_option, wait_msg
 
 FIRST_ITEMS = 6  # DO_CHANGE_SPEED and the survey's first waypoints: enough to leave home behind
 
@@ -81,7 +81,7 @@ async def _mavsdk_import_upload_start(url: str, plan_path) -> tuple[list, float]
 
 def test_mavsdk_qgc_import_never_flies_the_home_item_and_take_photo_shoots(sim, autopilot, tmp_path):
     plan, plan_path = _short_plan(tmp_path)
-    _, sim_port = sim("--home", ",".join(f"{v:.7f}" for v in plan.home), "--seed", "1")
+    _, sim_port = sim(*home_option(plan.home), "--seed", "1")
     api_port, tlog = free_port(), tmp_path / "gcs.tlog"
     autopilot("--tlog", str(tlog), sim=f"tcp:127.0.0.1:{sim_port}", api=f"udpout:127.0.0.1:{api_port}")
     url = f"udpin://0.0.0.0:{api_port}"
@@ -131,7 +131,7 @@ def _upload(conn, items) -> None:
 
 def test_pymavlink_sortie_commands_on_a_flying_vehicle(sim, autopilot):
     plan = plan_survey(default_scenario())
-    _, sim_port = sim("--home", ",".join(f"{v:.7f}" for v in plan.home), "--seed", "1")
+    _, sim_port = sim(*home_option(plan.home), "--seed", "1")
     cli_port = free_port()  # a second ground station: the `cropwing` commands
     # this pymavlink GCS sends no heartbeat: without FS_GCS_ENABL=0 a `cropwing` command's exit would
     # end the last GCS heartbeat and the GCS-loss failsafe would leave AUTO
