@@ -403,6 +403,22 @@ class Plant:
         return self.battery.reading() if self.battery is not None else None
 
     @property
+    def thrust_n(self) -> float:
+        """Propeller thrust (N, body x) at the last forces evaluation; negative when windmilling."""
+        return float(self._aux[6])
+
+    @property
+    def power_demand_w(self) -> float:
+        """Electrical power (W) the pack delivers in the present state: the propeller's thrust at the
+        airspeed and density of the last forces evaluation, plus the avionics; no thrust with the
+        throttle closed or after a crash. 0 without a pack."""
+        if self.battery is None:
+            return 0.0
+        aux = self._aux  # airspeed, ..., thrust, rho
+        thrust = 0.0 if self._surf[2] <= 0.0 or self._crashed else float(aux[6])
+        return self.battery.demand_w(thrust, float(aux[0]), float(aux[7]), self._disk_area)
+
+    @property
     def steps(self) -> int:
         """Physics steps taken so far (time = steps x 0.01 s)."""
         return self._steps
@@ -466,15 +482,11 @@ class Plant:
 
     # ---- internals ----------------------------------------------------------------------------
     def _discharge(self, n: int) -> None:
-        """The pack delivers ``n`` steps of the power the state now asks for (thrust from the last
-        forces evaluation: aux = airspeed, ..., thrust, rho)."""
+        """The pack delivers ``n`` steps of the power the state now asks for."""
         if self.battery is None:
             return
-        battery = self.battery
-        aux = self._aux
-        thrust = 0.0 if self._surf[2] <= 0.0 or self._crashed else float(aux[6])
-        battery.step(battery.demand_w(thrust, float(aux[0]), float(aux[7]), self._disk_area), n * DT)
-        if battery.flat:
+        self.battery.step(self.power_demand_w, n * DT)
+        if self.battery.flat:
             self._cmd[2] = 0.0
 
     def _record_crash(self, t: Truth, cause: str) -> None:

@@ -20,9 +20,7 @@ from sim.plant import Plant, PlantConfig
 def _cruise_power_w(name: str = "mh850", airspeed: float = 13.5) -> float:
     """Electrical power (W) of level trim at ``airspeed`` (100 m over the default home, still air):
     the trim's thrust and density through the airframe's pack model."""
-    plant = Plant(load_airframe(name), PlantConfig(airspeed=airspeed))
-    aux = plant._aux  # the trim state's forces: airspeed, ..., thrust, rho
-    return plant.battery.demand_w(float(aux[6]), float(aux[0]), float(aux[7]), plant.airframe.disk_area_m2)
+    return Plant(load_airframe(name), PlantConfig(airspeed=airspeed)).power_demand_w
 
 
 def test_open_circuit_voltage_rises_with_charge_and_spans_a_lipo_cell():
@@ -141,7 +139,7 @@ def test_a_flat_pack_gives_the_throttle_no_thrust():
         assert steps < 2000
     assert 4.5 < steps * 0.05 < 9.0  # 20 mAh = 72 A s at 8..16 A of full throttle
     truth = plant.step(tr.elevon_right, tr.elevon_left, 1.0, 0.05, armed=True)
-    assert truth.throttle == 0.0 and plant._aux[6] < 0.0  # windmilling: drag, not thrust
+    assert truth.throttle == 0.0 and plant.thrust_n < 0.0  # windmilling: drag, not thrust
     before = plant.battery_reading.consumed_mah
     plant.step(tr.elevon_right, tr.elevon_left, 1.0, 1.0, armed=True)
     used = plant.battery_reading.consumed_mah - before
