@@ -71,8 +71,9 @@ class FenceStep:
 @dataclass(frozen=True, slots=True)
 class Situation:
     """The aircraft at a fence check: FENCE_ENABLE set, armed, ``recovering`` (flying the mode a breach
-    chose), ``final_landing`` (flare or roll-out), where (north, east, altitude above home) m, and the
-    mode flown before the breach's response (None: no recovery)."""
+    chose), ``final_landing`` (flare or roll-out), where (north, east, altitude above home) m, the
+    mode flown before the breach's response (None: no recovery), and ``battery_homing`` (the RTL of a
+    low battery, landing at home: autopilot/navigator/rtl.py)."""
 
     enabled: bool
     armed: bool
@@ -83,6 +84,7 @@ class Situation:
     alt_m: float
     mode_before: Mode | None = None
     recovery_mode: Mode | None = None
+    battery_homing: bool = False
 
 
 def respond(
@@ -105,6 +107,8 @@ def respond(
         return FenceStep(texts)
     where = f"N{at.north_m:.0f} E{at.east_m:.0f} alt {at.alt_m:.0f} m"
     texts += ((f"fence breached: {describe(new_bits)} at {where}", mav.MAV_SEVERITY_CRITICAL),)
+    if at.battery_homing:
+        return FenceStep(texts)  # told, not flown: a low pack cannot afford a detour from the landing
     if action == FenceAction.RTL_AND_LAND:
         return FenceStep(texts, Response.RTL)
     if action in GUIDED_ACTIONS and guided_target is not None:
@@ -211,10 +215,20 @@ class FenceGuard:
         point = return_point(self.placed(frame)) or (0.0, 0.0)
         return (*point, return_altitude(params))
 
-    def step(self, params, frame, state, armed: bool, mode: Mode, final_landing: bool) -> FenceStep:
+    def step(
+        self,
+        params,
+        frame,
+        state,
+        armed: bool,
+        mode: Mode,
+        final_landing: bool,
+        battery_homing: bool = False,
+    ) -> FenceStep:
         """One guidance step's fence check of the aircraft at ``state`` (an estimate's state: north,
         east, altitude above home, time) flying ``mode``: the breach record updated, the response
-        (:func:`respond`). A mode other than the one a breach chose ends that recovery."""
+        (:func:`respond`; ``final_landing`` and ``battery_homing`` as in :class:`Situation`). A mode
+        other than the one a breach chose ends that recovery."""
         if mode != self._recovery_mode:
             self._recovery_mode = self._mode_before = None
         here = (state.north_m, state.east_m)
@@ -228,6 +242,7 @@ class FenceGuard:
             state.altitude_m,
             self._mode_before,
             self._recovery_mode,
+            battery_homing,
         )
         target = self.guided_target(params, frame, here) if new else None
         return respond(new, cleared, int(params["FENCE_ACTION"]), at, target)

@@ -608,7 +608,9 @@ class Vehicle:
         if self.estimate is not None:  # a breach's response switches mode before this step is flown
             mode, s = self.commander.mode, self.estimate.state
             final = self.phase in FINAL_LANDING_PHASES
-            self.apply_fence(self.fence.step(self.params, self.frame, s, self.commander.armed, mode, final))
+            homing = mode == Mode.RTL and self.navigator.modes[Mode.RTL].battery_low
+            armed = self.commander.armed
+            self.apply_fence(self.fence.step(self.params, self.frame, s, armed, mode, final, homing))
         step = self.navigator.step(self.commander.mode, self.estimate)
         self._nav_step(step)
         if step.target is not None:

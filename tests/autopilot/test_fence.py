@@ -434,6 +434,9 @@ def test_respond_gives_arduplanes_response_to_each_fence_action(action):
     ):
         quiet = respond(new, False, action, at, target)
         assert quiet.response is Response.NONE and quiet.texts == ()
+    # on a low battery's RTL to a landing at home: the breach is told, its response not flown
+    homing = respond(4, False, action, _situation(battery_homing=True), target)
+    assert homing.response is Response.NONE and homing.texts == step.texts
 
 
 def test_respond_clears_and_gives_the_mode_back_when_the_fence_is_disabled_in_a_guided_recovery():
@@ -499,6 +502,20 @@ def test_each_fence_action_flown_on_the_core(action):
     _fly_north(flight, 5.0)
     assert vehicle.commander.mode == expected
     assert not any("fence breached" in t for t in texts(flight))
+
+
+def test_a_guided_breach_on_a_low_battery_rtl_is_told_and_the_landing_at_home_kept():
+    flight = Flight()
+    assert upload(flight, square(300.0), FENCE) == mav.MAV_MISSION_ACCEPTED
+    set_param(flight, "FENCE_ENABLE", 1)
+    set_param(flight, "FENCE_ACTION", 6)
+    flight.arm()
+    flight.vehicle.navigator.modes[Mode.RTL].battery_low = True  # as the battery failsafe sets it
+    flight.vehicle.switch(Mode.RTL)
+    flight.sent.clear()
+    _fly_north(flight, 25.0)  # 337 m: out
+    assert any(t.startswith("fence breached: boundary") for t in texts(flight))
+    assert flight.vehicle.commander.mode == Mode.RTL
 
 
 def test_guided_fence_return_to_the_rally_point_and_back_to_the_mode_before_when_disabled():
