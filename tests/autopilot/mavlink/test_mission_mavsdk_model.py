@@ -4,11 +4,22 @@ seeded lossy radio of :mod:`gcs.radio` (pure: simulated time, no sockets).
 MAVSDK's MissionRaw (``UploadWorkItem`` in src/mavsdk/core/mavlink_mission_transfer_client.cpp, the
 code in MAVSDK-Python 4.x) keeps one position, ``next``, and one count of re-sends, ``retries`` (5 at
 most): a MISSION_REQUEST_INT for ``next`` resets the count and sends that item; one below ``next``
-fails the upload if the count is used up, else sends that item and counts one; one above is ignored;
-each of its timeouts without a request counts one; MISSION_ACK ACCEPTED is a success only if the last
-item it sent was the last one. The model here is that logic line by line, so that the vehicle's
-request schedule can be checked against it over thousands of simulated packets in a second; the real
-client through the real proxy is ``tests/gcs/test_mavsdk_radio.py`` and ``benchmarks/radio_transfer.py``.
+(by any distance) fails the upload if the count is used up, else sends that item, moves ``next`` to
+the one after it and counts one; one above is ignored (its timer is not refreshed); each of its
+timeouts without a request counts one (its transfer timeout: 0.5 s by default, 3 s as
+benchmarks/radio_transfer.py sets it for a radio); MISSION_ACK ACCEPTED is a success only if the
+last item it sent was the last one. A sent item counts one too, so after a reset four re-sends are
+answered and the fifth request below fails the upload. A radio's copy of a request is one more
+request: below ``next`` by the time it arrives, so it counts one. The model here is that logic line
+by line, so that the vehicle's request schedule can be checked against it over thousands of
+simulated packets in a second; test_mavsdk_upload_client.py checks the model against the real
+client on scripted requests, and the real client through the real proxy is
+``tests/gcs/test_mavsdk_radio.py`` and ``benchmarks/radio_transfer.py``.
+
+At 50 % loss each way no schedule found completes most long uploads (mavsdk_upload_bounds.py): the
+vehicle cannot tell which of its requests MAVSDK answered (it sees a quarter of the answers), and
+even a vehicle told MAVSDK's exact state half a second or one second late fails about one upload
+in eight or in four.
 """
 
 from __future__ import annotations
