@@ -97,6 +97,7 @@ SPECS: tuple[ParamSpec, ...] = (
     _f("GUID_NPFG_RAMP", 0.5, 0.1, 5.0, "npfg: time over which a turn's bank is ramped in or out (s)"),
     _f("GUID_BANK_MAX", 31.0, 5.0, 60.0, "npfg: largest roll a path may ask, the plan's bank + 1 (deg)"),
     _f("GUID_BANK_HARD", 35.0, 5.0, 60.0, "npfg: largest roll for a path that needs more than that (deg)"),
+    _f("GUID_GSPD_MIN", 5.0, 0.0, 15.0, "ground speed the airspeed is raised to keep, 0: off (m/s)"),
     _f("CAM_TRIGG_DIST", 0.0, 0.0, 1000.0, "camera trigger distance until a mission item sets one (m)"),
     _i("FS_GCS_ENABL", 1, 0, 1, "1: GCS heartbeat-loss failsafe on"),
     _f("FS_GCS_TIMEOUT", 5.0, 1.0, 120.0, "GCS heartbeat-loss timeout (s, wall clock)"),

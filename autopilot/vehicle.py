@@ -27,6 +27,7 @@ from autopilot.estimator import Estimate, Estimator
 from autopilot.fence_guard import FenceGuard, FenceStep, Response
 from autopilot.geo import LocalFrame
 from autopilot.guidance import LAWS
+from autopilot.guidance.ground_speed import airspeed_for_ground_speed
 from autopilot.mavlink import requests as rq
 from autopilot.mavlink import telemetry as tm
 from autopilot.mavlink.camera import shot_messages
@@ -625,6 +626,14 @@ class Vehicle:
         g = self.guidance.follow(
             target.path, (s.north_m, s.east_m), speed, s.course_rad, (wind[0], wind[1]), airspeed
         )
+        if phase_of(target) is None:  # a take-off or landing flies its own airspeed
+            airspeed = airspeed_for_ground_speed(
+                airspeed,
+                g.course_rad,
+                (wind[0], wind[1]),
+                self.params["GUID_GSPD_MIN"],
+                self.params["AIRSPEED_MAX"],
+            )
         wanted = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad, g.roll_limit_rad)
         if phase_of(target) is not None:  # a take-off or landing: below the floor, near the stall
             roll_max = math.radians(self.params["ENV_ROLL_MAX"])

@@ -19,6 +19,14 @@ margin) on the path where it needs no more; a path that does (an arc planned for
 blows), and a recovery from well off the path, may have up to GUID_BANK_HARD; beyond that a turn is
 flown wider and the bearing field brings the aircraft back without overshooting the path.
 
+Slow over the ground (a head wind near the airspeed) a bank turns the course V_a / V_g times faster
+than in still air, and a gust of the ground speed's size swings the measured course through tens of
+degrees: a loop that may bank to its limit there rolls back and forth at it (measured: +-35..52 deg
+at 1 Hz for 25 s, 20 m of height lost, 8 m/s from the east in moderate turbulence). So the course
+loop's head-room above the feed-forward is scaled to the still-air course rate, tan(room) = tan(limit)
+V_g / V_a, with V_g the ground speed the estimated wind gives along the course reference (not the
+gusty measured one), never below LOW_SPEED_BANK_MIN_RAD; the path's own bank is not cut.
+
 Bearing feasibility: F = sin^2((pi / 2) sat((V_a - w_perp) / 1.5 m/s)), with w_perp replaced by |w|
 when the wind opposes the bearing; where F < 1 the course reference blends toward the ground course
 of the air heading that minimises the drift (along sqrt(W^2 - V_a^2) b - w), so a wind at or above
@@ -47,6 +55,8 @@ MIN_BOUND_SPEED_MPS = 3.0
 HARD_BANK_MARGIN_RAD = math.radians(2.0)
 #: smallest cos(crab) used in the feed-forward (a crab of 72 deg: the wind is near the airspeed)
 MIN_COS_CRAB = 0.3
+#: the least bank limit (rad) the ground-speed scaling of the limit leaves
+LOW_SPEED_BANK_MIN_RAD = math.radians(10.0)
 #: how many waypoints behind the current leg the law keeps in its polyline (see Npfg)
 BEHIND_POINTS = 3
 
@@ -183,7 +193,20 @@ def steer(
     # and so may a recovery from well off the path (a quarter of the track-error bound away)
     off = min(abs(pp.error) / (0.25 * bound), 1.0) * (gains.bank_hard_rad - gains.bank_max_rad)
     limit = min(gains.bank_max_rad + max(2.0 * shortfall, off, 0.0), gains.bank_hard_rad)
-    return wrap_pi(course), min(max(roll, -limit), limit), limit
+    roll = min(max(roll, -limit), limit)
+    # the course loop's head-room above what the path itself needs is what slowness scales down
+    headroom = low_speed_bank_limit(limit, ground_along(airspeed_mps, wind, course)[0], airspeed_mps)
+    return wrap_pi(course), roll, min(limit, abs(roll) + headroom)
+
+
+def low_speed_bank_limit(limit_rad: float, ground_speed_mps: float, airspeed_mps: float) -> float:
+    """The bank limit (rad) at ``ground_speed_mps`` below the airspeed (m/s) that turns the course no
+    faster than ``limit_rad`` does in still air: atan(tan(limit) V_g / V_a), at least
+    LOW_SPEED_BANK_MIN_RAD (and never more than ``limit_rad``)."""
+    if ground_speed_mps >= airspeed_mps or not airspeed_mps > 0.0:
+        return limit_rad
+    scaled = math.atan(math.tan(limit_rad) * max(ground_speed_mps, 0.0) / airspeed_mps)
+    return min(limit_rad, max(scaled, LOW_SPEED_BANK_MIN_RAD))
 
 
 def orbit_point(orbit: Orbit, p: tuple[float, float]) -> PathPoint:
