@@ -65,4 +65,5 @@ def test_signed_flight_survives_fuzz_and_unsigned_commands_unchanged(tmp_path):
 def test_unsigned_flight_ignores_valid_commands_for_other_systems(tmp_path):
     fly, sent, status, summary, stderr = _fuzzed_flight(tmp_path, UNSIGNED_KINDS, 2000, 0.0, signed=False)
     _assert_untouched(fly, status, summary, stderr)
-    assert sent["gcs"] > 1000, sent
+    # as above, the count depends on the machine's speed (900 of 2000 seen on a loaded CI run)
+    assert sent["gcs"] > 500, sent
