@@ -626,21 +626,17 @@ class Vehicle:
         g = self.guidance.follow(
             target.path, (s.north_m, s.east_m), speed, s.course_rad, (wind[0], wind[1]), airspeed
         )
-        if phase_of(target) is None:  # a take-off or landing flies its own airspeed
+        p, phased = self.params, phase_of(target) is not None
+        if not phased:  # the ground-speed floor; a take-off or landing flies its own airspeed
             airspeed = airspeed_for_ground_speed(
-                airspeed,
-                g.course_rad,
-                (wind[0], wind[1]),
-                self.params["GUID_GSPD_MIN"],
-                self.params["AIRSPEED_MAX"],
+                airspeed, g.course_rad, (wind[0], wind[1]), p["GUID_GSPD_MIN"], p["AIRSPEED_MAX"]
             )
         wanted = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad, g.roll_limit_rad)
-        if phase_of(target) is not None:  # a take-off or landing: below the floor, near the stall
-            roll_max = math.radians(self.params["ENV_ROLL_MAX"])
-            self._setpoint, texts = phase_setpoint(target, wanted, roll_max), []
+        if phased:  # a take-off or landing: below the floor, near the stall
+            self._setpoint, texts = phase_setpoint(target, wanted, math.radians(p["ENV_ROLL_MAX"])), []
             self.envelope.reset()
         else:
-            self._setpoint, texts = self.envelope.protect(s, wanted, Limits.from_params(self.params))
+            self._setpoint, texts = self.envelope.protect(s, wanted, Limits.from_params(p))
         for text in texts:
             self.statustext(text, WARNING)
         self.nav = tm.NavStatus(

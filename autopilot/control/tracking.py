@@ -184,9 +184,8 @@ class Tracking:
     def reset(self) -> None:
         self.est_lon.reset()
         self.est_lat.reset()
-        #: the previous tick's (x_lon, x_lat, altitude m), None before the first tick
-        self._prev: tuple[np.ndarray, np.ndarray, float] | None = None
-        #: the same x_lon, x_lat as one list of floats
+        #: the previous tick's altitude (m), None before the first tick, and its [x_lon; x_lat]
+        self._prev_altitude: float | None = None
         self._prev_values: list[float] = []
 
     @property
@@ -212,13 +211,26 @@ class Tracking:
 
     def measure(self, s: VehicleState, altitude_ref: float) -> tuple[np.ndarray, np.ndarray, float]:
         """(x_lon, x_lat, h_anchor): deviations, with h~ = altitude - h_anchor clipped to +-h_clip."""
+        values, anchor = self._deviations(s, altitude_ref)
+        return np.array(values[:5]), np.array(values[5:]), anchor
+
+    def _deviations(self, s: VehicleState, altitude_ref: float) -> tuple[list[float], float]:
+        """([x_lon; x_lat] as Python floats, h_anchor) of :meth:`measure` (a list: the tick works on
+        floats, numpy's per-call overhead dominating at n = 4..5)."""
         t = self.art.trim
         h_dev = min(max(s.altitude_m - altitude_ref, -self.h_clip), self.h_clip)
-        x_lon = np.array(
-            [s.u_mps - t.u_mps, s.alpha_rad - t.alpha_rad, s.pitch_rad - t.theta_rad, s.q_radps, h_dev]
-        )
-        x_lat = np.array([s.v_mps, s.p_radps, s.r_radps, s.roll_rad])
-        return x_lon, x_lat, s.altitude_m - h_dev
+        values = [
+            s.u_mps - t.u_mps,
+            s.alpha_rad - t.alpha_rad,
+            s.pitch_rad - t.theta_rad,
+            s.q_radps,
+            h_dev,
+            s.v_mps,
+            s.p_radps,
+            s.r_radps,
+            s.roll_rad,
+        ]
+        return values, s.altitude_m - h_dev
 
     def applied_deviation(self, applied: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
         """(u_lon, u_lat) deviations of an absolute (throttle, elevator rad, aileron rad) command."""
@@ -245,32 +257,18 @@ class Tracking:
         the estimate does not move (d stays what it was).
         """
         t, lon = self.art.trim, self.art.lon
-        # measure(), on one list of floats and one array for both axes
-        h_dev = min(max(s.altitude_m - altitude_ref, -self.h_clip), self.h_clip)
-        values = [
-            s.u_mps - t.u_mps,
-            s.alpha_rad - t.alpha_rad,
-            s.pitch_rad - t.theta_rad,
-            s.q_radps,
-            h_dev,
-            s.v_mps,
-            s.p_radps,
-            s.r_radps,
-            s.roll_rad,
-        ]
-        anchor = s.altitude_m - h_dev
+        values, anchor = self._deviations(s, altitude_ref)
         x_all = np.array(values)
         x_lon, x_lat = x_all[:5], x_all[5:]
         on_period = abs(dt - lon.ts_s) <= PERIOD_TOLERANCE * lon.ts_s
-        if self._prev is not None and applied is not None and on_period:
+        if self._prev_altitude is not None and applied is not None and on_period:
             # [x; x_prev; u_prev] with the previous h~ in this tick's anchor (no anchor jump in the
             # prediction error) and the applied input as deviations (applied_deviation)
             stacked = values + self._prev_values
-            stacked[len(values) + H_INDEX] = self._prev[2] - anchor
+            stacked[len(values) + H_INDEX] = self._prev_altitude - anchor
             stacked += (applied[0] - t.throttle, applied[1] - t.elevator_rad, applied[2] - t.aileron_rad)
             self._update_estimates((self._prediction @ np.array(stacked)).tolist())
-        self._prev = (x_lon, x_lat, s.altitude_m)
-        self._prev_values = values
+        self._prev_altitude, self._prev_values = s.altitude_m, values
         roll_limit = self.art.limits.roll_limit_rad
         phi = min(max(roll_ref, -roll_limit), roll_limit)
         if self._theta_lat is not None:  # Theta_lat's roll bound (``_solve_lat``)

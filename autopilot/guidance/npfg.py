@@ -55,7 +55,7 @@ MIN_BOUND_SPEED_MPS = 3.0
 HARD_BANK_MARGIN_RAD = math.radians(2.0)
 #: smallest cos(crab) used in the feed-forward (a crab of 72 deg: the wind is near the airspeed)
 MIN_COS_CRAB = 0.3
-#: the least bank limit (rad) the ground-speed scaling of the limit leaves
+#: the least head-room (rad) above the path's own bank that slow flight leaves the course loop
 LOW_SPEED_BANK_MIN_RAD = math.radians(10.0)
 #: how many waypoints behind the current leg the law keeps in its polyline (see Npfg)
 BEHIND_POINTS = 3

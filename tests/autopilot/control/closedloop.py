@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 
@@ -14,6 +14,32 @@ from autopilot.control.mixing import unmix
 def to_state(t) -> VehicleState:
     """sim.plant.Truth -> the controller's VehicleState (same fields, same units)."""
     return VehicleState(**{f.name: getattr(t, f.name) for f in fields(VehicleState)})
+
+
+def trim_state(trim, **changes) -> VehicleState:
+    """The level trim state of a design's ``trim`` (artifact.Trim) at 100 m heading north, with
+    ``changes`` (VehicleState fields)."""
+    base = VehicleState(
+        time_s=0.0,
+        north_m=0.0,
+        east_m=0.0,
+        altitude_m=100.0,
+        velocity_ned_mps=(trim.airspeed_mps, 0.0, 0.0),
+        roll_rad=0.0,
+        pitch_rad=trim.theta_rad,
+        yaw_rad=0.0,
+        p_radps=0.0,
+        q_radps=0.0,
+        r_radps=0.0,
+        airspeed_mps=trim.airspeed_mps,
+        u_mps=trim.u_mps,
+        v_mps=0.0,
+        w_mps=trim.w_mps,
+        alpha_rad=trim.alpha_rad,
+        beta_rad=0.0,
+        course_rad=0.0,
+    )
+    return replace(base, **changes)
 
 
 def fly_attitude(

@@ -16,33 +16,12 @@ from autopilot.control.mixing import SURFACE_LIMIT_RAD, unmix
 from autopilot.control.pid import SaturatingPI
 from sim.airframe import load_airframe
 from sim.plant import Plant, PlantConfig
-from tests.autopilot.control.closedloop import fly_attitude
+from tests.autopilot.control.closedloop import fly_attitude, trim_state
 
 
 def _level(ctrl, **changes) -> VehicleState:
     """The trim state of ``ctrl``'s design at 100 m, with ``changes``."""
-    t = ctrl.artifact.trim
-    base = VehicleState(
-        time_s=0.0,
-        north_m=0.0,
-        east_m=0.0,
-        altitude_m=100.0,
-        velocity_ned_mps=(t.airspeed_mps, 0.0, 0.0),
-        roll_rad=0.0,
-        pitch_rad=t.theta_rad,
-        yaw_rad=0.0,
-        p_radps=0.0,
-        q_radps=0.0,
-        r_radps=0.0,
-        airspeed_mps=t.airspeed_mps,
-        u_mps=t.u_mps,
-        v_mps=0.0,
-        w_mps=t.w_mps,
-        alpha_rad=t.alpha_rad,
-        beta_rad=0.0,
-        course_rad=0.0,
-    )
-    return replace(base, **changes)
+    return trim_state(ctrl.artifact.trim, **changes)
 
 
 def test_a_saturated_pi_does_not_integrate_and_leaves_saturation_at_once():

@@ -11,6 +11,7 @@ import pytest
 from autopilot.control.api import VehicleState
 from autopilot.control.artifact import load
 from autopilot.control.tracking import PHI_INDEX, ROLL_CLAMP_TOL_RAD, DisturbanceEstimator, Tracking
+from tests.autopilot.control.closedloop import trim_state
 
 ART = load()
 LAT = ART.lat
@@ -30,27 +31,7 @@ def _roll_bound() -> float:
 
 
 def _level_state(roll_rad: float = 0.0) -> VehicleState:
-    t = ART.trim
-    return VehicleState(
-        time_s=0.0,
-        north_m=0.0,
-        east_m=0.0,
-        altitude_m=100.0,
-        velocity_ned_mps=(t.airspeed_mps, 0.0, 0.0),
-        roll_rad=roll_rad,
-        pitch_rad=t.theta_rad,
-        yaw_rad=0.0,
-        p_radps=0.0,
-        q_radps=0.0,
-        r_radps=0.0,
-        airspeed_mps=t.airspeed_mps,
-        u_mps=t.u_mps,
-        v_mps=0.0,
-        w_mps=0.0,
-        alpha_rad=t.alpha_rad,
-        beta_rad=0.0,
-        course_rad=0.0,
-    )
+    return trim_state(ART.trim, roll_rad=roll_rad)
 
 
 def _lat_target(tracking: Tracking, roll_ref: float) -> np.ndarray:
