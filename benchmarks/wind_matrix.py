@@ -104,7 +104,8 @@ def turn_figures(flight, an) -> dict:
 def fly_case(case: dict) -> dict:
     """One flight of the matrix: ``case`` has controller, speed, from_deg, turbulence, seed, params and
     target (a field or mission file; None = the paper's field)."""
-    source = mission_source.load(case.get("target"), None, None, case.get("plan_wind"))
+    plan_turbulence = None if case["turbulence"] == "none" else case["turbulence"]
+    source = mission_source.load(case.get("target"), None, None, case.get("plan_wind"), plan_turbulence)
     s = Settings(
         target=None,
         scenario=None,

@@ -21,8 +21,7 @@ from gcs.planning.field_files import read_fields, select
 from gcs.planning.formats import is_waypoints_file, read_mission, write_files
 from gcs.planning.outputs import output_files
 from gcs.planning.planner import plan_survey
-from gcs.planning.scenario import Scenario, default_scenario, load_scenario
-from gcs.planning.wind import WindForecast
+from gcs.planning.scenario import default_scenario, load_scenario, with_forecast
 from gcs.report.coverage import FieldOfView
 from gcs.report.metrics import Survey
 
@@ -59,31 +58,19 @@ def _fov(scenario, altitude_m: float) -> tuple[FieldOfView, float]:
     return FieldOfView.from_footprint(side, front, altitude_m), side
 
 
-def with_forecast(scenario: Scenario, wind_ned: tuple[float, float, float] | None) -> Scenario:
-    """``scenario`` planned for the wind ``wind_ned`` (m/s NED; the vertical part moves no ground
-    track), keeping the margins of the scenario's own forecast; None keeps the scenario's forecast."""
-    if wind_ned is None:
-        return scenario
-    margins = {}
-    if scenario.wind is not None:
-        margins = {
-            "speed_margin_mps": scenario.wind.speed_margin_mps,
-            "direction_margin_deg": scenario.wind.direction_margin_deg,
-        }
-    return replace(scenario, wind=WindForecast(float(wind_ned[0]), float(wind_ned[1]), **margins))
-
-
 def load(
     target: str | None,
     scenario_path: str | None,
     field_name: str | None = None,
     wind_ned: tuple[float, float, float] | None = None,
+    turbulence: str | None = None,
 ) -> MissionSource:
     """Plan ``target`` (a field file; None = the scenario's field) or read it (a mission file).
 
     field_name: which field of a file holding several (its name or an attribute value).
     wind_ned: the wind forecast (m/s NED) a field is planned for (None: the scenario's [wind]; a
-    calm one: the still-air plan); a mission file ignores it.
+    calm one: the still-air plan); turbulence: the forecast's turbulence level (None: the scenario's);
+    a mission file ignores both.
     Raises PlanningError (a ValueError) with a one-line reason on bad input.
     """
     scenario = load_scenario(scenario_path) if scenario_path else default_scenario()
@@ -102,7 +89,7 @@ def load(
         )
     if target is not None and not Path(target).is_file():
         raise PlanningError(f"field file {target!r} does not exist")
-    scenario = with_forecast(scenario, wind_ned)
+    scenario = with_forecast(scenario, wind_ned, turbulence)
     if target is None:
         plan = plan_survey(replace(scenario, field_name=field_name or scenario.field_name))
     else:

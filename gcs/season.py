@@ -126,9 +126,9 @@ def _prepare(flights: list[SeasonFlight], out: Path) -> list[tuple]:
         args = parser(PROG, "").parse_args([*sf.argv, f"--out={out}"])
         s = settings_from(args, now, "season")
         # each forecast gets its own plan: the field is planned for the wind the flight is flown in
-        key = (s.target, s.scenario, s.plan_forecast())
+        key = (s.target, s.scenario, s.plan_forecast(), s.plan_turbulence())
         if key not in sources:
-            source = mission_source.load(s.target, s.scenario, None, s.plan_forecast())
+            source = mission_source.load(s.target, s.scenario, None, s.plan_forecast(), s.plan_turbulence())
             sources[key] = (source, _survey_with_camera(source, s))
         # like every flight command: the flight starts at the home of the mission flown
         prepared.append((sf, with_home(s, sources[key][0].home), *sources[key]))

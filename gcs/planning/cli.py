@@ -18,7 +18,7 @@ from gcs.planning.field_files import file_stems, read_fields, select
 from gcs.planning.formats import write_files
 from gcs.planning.outputs import output_files
 from gcs.planning.planner import SurveyPlan, plan_survey
-from gcs.planning.scenario import default_scenario, load_scenario
+from gcs.planning.scenario import default_scenario, load_scenario, with_forecast
 from gcs.planning.sorties import Sortie, split
 
 DEFAULT_OUT = Path("out") / "plan"
@@ -77,6 +77,13 @@ def _parser() -> argparse.ArgumentParser:
         metavar="M/S,DEG",
         help="forecast error the plan survives: speed and direction either side "
         f"(default {wind_mod.SPEED_MARGIN_MPS:g},{wind_mod.DIRECTION_MARGIN_DEG:g})",
+    )
+    p.add_argument(
+        "--turbulence",
+        choices=tuple(wind_mod.GUST_TRIGGER_DIVISOR),
+        help="turbulence forecast, as `cropwing fly --turbulence`: moderate halves the trigger distance "
+        "and severe takes a third (gusts tilt the body-fixed camera at the shots); default the "
+        "scenario's [wind] turbulence, or none",
     )
     p.add_argument(
         "--home", metavar="LAT,LON,ALT", help="home (deg, deg, m AMSL); default: field's SW corner"
@@ -356,7 +363,7 @@ def main(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
     try:
         base = load_scenario(args.scenario) if args.scenario else default_scenario()
-        scenario = dataclasses.replace(base, **_overrides(args))
+        scenario = with_forecast(dataclasses.replace(base, **_overrides(args)), None, args.turbulence)
         craft = _aircraft(args)
         count = _sortie_count(args.sorties)
         planned = [

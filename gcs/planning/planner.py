@@ -128,25 +128,30 @@ class _Design:
     wind: wind_mod.WindForecast | None
 
     def lanes_for(self, bearing_deg: float) -> wind_mod.LaneGeometry:
+        """The lanes of ``bearing_deg``, their trigger shortened for the forecast's turbulence (a
+        calm forecast's too: gusts need no mean wind)."""
         s, cov = self.scenario, self.cov
         if self.wind is None:
-            return wind_mod.LaneGeometry(
+            geometry = wind_mod.LaneGeometry(
                 cov.lane_spacing_m,
                 cov.footprint_side_m,
                 cov.trigger_distance_m,
                 0.0,
                 s.airspeed_mps + s.max_wind_mps,
             )
-        return wind_mod.lane_geometry(
-            self.wind,
-            bearing_deg,
-            s.airspeed_mps,
-            cov.altitude_m,
-            (cov.footprint_side_m, cov.footprint_front_m),
-            (s.side_overlap_pct / 100.0, s.front_overlap_pct / 100.0),
-            cov.trigger_distance_m,
-            s.min_trigger_interval_s,
-        )
+        else:
+            geometry = wind_mod.lane_geometry(
+                self.wind,
+                bearing_deg,
+                s.airspeed_mps,
+                cov.altitude_m,
+                (cov.footprint_side_m, cov.footprint_front_m),
+                (s.side_overlap_pct / 100.0, s.front_overlap_pct / 100.0),
+                cov.trigger_distance_m,
+                s.min_trigger_interval_s,
+            )
+        turbulence = s.wind.turbulence if s.wind is not None else "none"
+        return wind_mod.gust_trigger_m(geometry, turbulence, s.min_trigger_interval_s)
 
 
 def _design(scenario: Scenario, cov: Coverage) -> _Design:
@@ -386,13 +391,13 @@ def plan_survey(
         state = tuple(route.exits[route.nodes[-1]])
     best = routes[0] if len(routes) == 1 else _joined(routes)
     geometries = [design.lanes_for(r.bearing_deg) for r in routes]
-    if design.wind is not None:
-        # one trigger distance for the whole mission: the shortest any part needs (more photos only help)
-        cov = replace(
-            cov,
-            lane_spacing_m=min(geo.spacing_m for geo in geometries),
-            trigger_distance_m=min(geo.trigger_m for geo in geometries),
-        )
+    # one trigger distance for the whole mission: the shortest any part needs (more photos only help);
+    # in still air and no turbulence these are the coverage's own
+    cov = replace(
+        cov,
+        lane_spacing_m=min(geo.spacing_m for geo in geometries),
+        trigger_distance_m=min(geo.trigger_m for geo in geometries),
+    )
     swath = min(geo.swath_m for geo in geometries)
     flown, path, mission, lengths = _assemble(
         best, fld, start_state, radius, scenario.band_m, altitude, cov, scenario, home

@@ -18,7 +18,8 @@ A scenario file has three tables (see ``missions/olcenengo.toml`` for the paper'
     [wind]    the forecast the plan is made for (gcs.planning.wind): speed_mps and from_deg (where it
               blows from, degrees clockwise from north), or north_mps and east_mps (where the air
               moves, NED); speed_margin_mps (default 2) and direction_margin_deg (default 30) for
-              its error. Without it, [flight] max_wind_mps alone sizes the turns (no direction).
+              its error; turbulence ("none", "light", "moderate", "severe": shortens the trigger
+              distance). Without it, [flight] max_wind_mps alone sizes the turns (no direction).
 
 Degrees and percent live only here, at the edge; :class:`Scenario` holds them as given and the
 planner converts.
@@ -28,7 +29,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from shapely.geometry import Polygon
@@ -233,7 +234,15 @@ def _no_fly(tables) -> tuple:
     return tuple(zones)
 
 
-_WIND_KEYS = ("speed_mps", "from_deg", "north_mps", "east_mps", "speed_margin_mps", "direction_margin_deg")
+_WIND_KEYS = (
+    "speed_mps",
+    "from_deg",
+    "north_mps",
+    "east_mps",
+    "speed_margin_mps",
+    "direction_margin_deg",
+    "turbulence",
+)
 
 
 def _wind(table) -> WindForecast | None:
@@ -245,8 +254,12 @@ def _wind(table) -> WindForecast | None:
     unknown = set(table) - set(_WIND_KEYS)
     if unknown:
         raise PlanningError(f"unknown wind setting {sorted(unknown)[0]!r} (known: {', '.join(_WIND_KEYS)})")
-    values = {k: _number(f"wind {k}", v) for k, v in table.items()}
+    turbulence = table.get("turbulence", "none")
+    if not isinstance(turbulence, str):
+        raise PlanningError(f"wind turbulence {turbulence!r} is not a level name")
+    values = {k: _number(f"wind {k}", v) for k, v in table.items() if k != "turbulence"}
     margins = {k: values[k] for k in ("speed_margin_mps", "direction_margin_deg") if k in values}
+    margins["turbulence"] = turbulence
     polar, vector = {"speed_mps", "from_deg"} & set(values), {"north_mps", "east_mps"} & set(values)
     if polar and vector:
         raise PlanningError("[wind] takes speed_mps and from_deg, or north_mps and east_mps, not both")
@@ -333,3 +346,19 @@ def missions_dir() -> Path:
 def default_scenario() -> Scenario:
     """The paper's scenario, ``missions/olcenengo.toml``."""
     return load_scenario(missions_dir() / "olcenengo.toml")
+
+
+def with_forecast(
+    scenario: Scenario, wind_ned: tuple[float, float, float] | None, turbulence: str | None = None
+) -> Scenario:
+    """``scenario`` planned for the wind ``wind_ned`` (m/s NED; the vertical part moves no ground
+    track) and the turbulence level ``turbulence``, keeping the rest of the scenario's own forecast
+    (its margins); None keeps the scenario's wind, or its turbulence."""
+    if wind_ned is None and turbulence is None:
+        return scenario
+    forecast = scenario.wind or WindForecast(0.0, 0.0)
+    if wind_ned is not None:
+        forecast = replace(forecast, north_mps=float(wind_ned[0]), east_mps=float(wind_ned[1]))
+    if turbulence is not None:
+        forecast = replace(forecast, turbulence=turbulence)
+    return replace(scenario, wind=forecast)

@@ -21,7 +21,14 @@ The recipe (derived in the wind-guidance spec, sections 3 and 4):
 - lane ends: each lane is photographed (w/2) tan(beta) + H tan(ROLL_MARGIN_DEG) further at both
   ends, since a crabbed footprint leaves the field's corners at the lane ends and the last shot of a
   lane falls up to a trigger distance before its end;
-- lead-in: long enough for the vector-field guidance to converge from a turn's overshoot.
+- lead-in: long enough for the vector-field guidance to converge from a turn's overshoot;
+- turbulence (the forecast's MIL-F-8785C level, as ``cropwing fly --turbulence``): the trigger
+  distance divided by GUST_TRIGGER_DIVISOR. Gusts pitch and roll the body-fixed camera at the
+  shots (moderate: pitch 7.2 +- 7.8 deg, roll p90 8.6 deg at 100 m, 8 m/s of wind), and on a
+  crabbed lane a pitch moves the footprint across the track too: the same flight's shots re-projected
+  level covered 100 % against 92.5 % as flown. More frames per point cost no flight time: halving the
+  distance took the TRMPC's and LQR's 8 m/s moderate flights from 95.5-99.3 % to 98.6-100 %
+  (seeds 1-3, 8 directions, benchmarks/wind_matrix.py). Lane spacing is left as it is.
 
 Bearings are compass bearings (degrees clockwise from north); a lane is flown both ways.
 """
@@ -29,7 +36,7 @@ Bearings are compass bearings (degrees clockwise from north); a lane is flown bo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.constants import g
@@ -54,18 +61,27 @@ CONVERGED_ERROR_M = 0.5
 MIN_HEADWAY_MPS = 2.0
 #: crab angles sampled between 0 and the largest (the swath is not monotonic in the crab for every sensor)
 CRAB_SAMPLES = 64
+#: by how much the trigger distance is divided in each forecast turbulence level (light measured
+#: fine undivided: 99.5-100 % at 5 m/s; severe not measured)
+GUST_TRIGGER_DIVISOR = {"none": 1, "light": 1, "moderate": 2, "severe": 3}
 
 
 @dataclass(frozen=True)
 class WindForecast:
-    """Steady wind (north, east; m/s, where the air moves to) and the forecast's error margins."""
+    """Steady wind (north, east; m/s, where the air moves to), the forecast's error margins and its
+    turbulence level (a key of GUST_TRIGGER_DIVISOR)."""
 
     north_mps: float
     east_mps: float
     speed_margin_mps: float = SPEED_MARGIN_MPS
     direction_margin_deg: float = DIRECTION_MARGIN_DEG
+    turbulence: str = "none"
 
     def __post_init__(self):
+        if self.turbulence not in GUST_TRIGGER_DIVISOR:
+            raise PlanningError(
+                f"wind turbulence {self.turbulence!r} is not one of {', '.join(GUST_TRIGGER_DIVISOR)}"
+            )
         for name in ("north_mps", "east_mps", "speed_margin_mps", "direction_margin_deg"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
@@ -123,6 +139,7 @@ class WindForecast:
             "from_deg": round(self.from_deg, 2) % 360.0,
             "speed_margin_mps": self.speed_margin_mps,
             "direction_margin_deg": self.direction_margin_deg,
+            "turbulence": self.turbulence,
         }
 
 
@@ -210,6 +227,16 @@ def crab_trigger_m(
     beta = np.radians(np.linspace(0.0, crab_max_deg, CRAB_SAMPLES)[1:])
     gain = side_m * np.cos(beta) + front_m * np.sin(beta) - side_m
     return float(min(trigger_m, np.min(gain / (frames * np.sin(2 * beta)))))
+
+
+def gust_trigger_m(geometry: LaneGeometry, turbulence: str, min_interval_s: float) -> LaneGeometry:
+    """``geometry`` with its trigger distance divided by GUST_TRIGGER_DIVISOR[turbulence], no
+    shorter than the camera's minimum interval at the lanes' fastest ground speed allows."""
+    divisor = GUST_TRIGGER_DIVISOR[turbulence]
+    if divisor == 1:
+        return geometry
+    shortest = min(geometry.trigger_m, min_interval_s * geometry.ground_speed_max_mps)
+    return replace(geometry, trigger_m=max(geometry.trigger_m / divisor, shortest))
 
 
 def lead_in_m() -> float:

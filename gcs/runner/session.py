@@ -25,7 +25,9 @@ def start(prog: str, checked_settings: Callable[[], Settings]) -> tuple[Settings
     cleanup, so no child outlives it."""
     try:
         s = checked_settings()
-        source = mission_source.load(s.target, s.scenario, s.field_name, s.plan_forecast())
+        source = mission_source.load(
+            s.target, s.scenario, s.field_name, s.plan_forecast(), s.plan_turbulence()
+        )
     except (BadInput, PlanningError) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return None

@@ -15,6 +15,7 @@ from pathlib import Path
 from autopilot.control.artifact import artifact_path
 from autopilot.control.registry import BACKENDS, CONTROLLERS, VARIANTS, WEIGHTS
 from gcs.inputs import BadInput, choice, number, parameter_settings
+from gcs.planning.wind import GUST_TRIGGER_DIVISOR
 from mavwire.links import BadLink, parse_link
 from mavwire.signing import read_key_file
 
@@ -22,7 +23,8 @@ from mavwire.signing import read_key_file
 HOME_DECIMALS = 9
 #: the sim's choices (`cropwing sim --help`)
 AIRFRAMES = ("mh850", "zagi", "aerosonde")
-TURBULENCE = ("none", "light", "moderate", "severe")
+#: the sim's turbulence levels, the ones a plan knows (gcs.planning.wind)
+TURBULENCE = tuple(GUST_TRIGGER_DIVISOR)
 DISTURBANCES = ("none", "paper")
 
 
@@ -69,6 +71,11 @@ class Settings:
     plan_wind: tuple[float, float, float] | None = None
     #: the sim's battery capacity (mAh, ``--battery-mah``) instead of the airframe's; None = the airframe's
     battery_mah: float | None = None
+
+    def plan_turbulence(self) -> str | None:
+        """The turbulence level to plan a field for: the one flown; None (no turbulence flown) = the
+        scenario's own ``[wind]`` turbulence."""
+        return None if self.turbulence == "none" else self.turbulence
 
     def plan_forecast(self) -> tuple[float, float, float] | None:
         """The wind (m/s NED) to plan a field for: ``--plan-wind``, else the wind flown when there is

@@ -209,6 +209,8 @@ def test_a_wind_no_plan_can_hold_is_refused(wind, message):
         ("speed_mps = 'strong'\nfrom_deg = 0\n", "is not a finite number"),
         ("speed_mps = 5\nfrom_deg = 0\ndirection_margin_deg = 200\n", "outside [0, 180]"),
         ("north_mps = 13\n", "headway"),
+        ("turbulence = 'wild'\n", "wind turbulence 'wild' is not one of none, light, moderate, severe"),
+        ("turbulence = 3\n", "wind turbulence 3 is not a level name"),
     ],
 )
 def test_bad_wind_tables_are_refused_in_one_line(tmp_path, table, message):
@@ -233,6 +235,49 @@ def test_a_wind_table_plans_like_the_same_forecast_given_on_the_command_line(tmp
     from_cli = read_mission(out / "olcenengo.plan").items
     assert [(m.command, m.x, m.y) for m in from_cli] == [(m.command, m.x, m.y) for m in from_file.items]
     assert json.loads(capsys.readouterr().out)["wind"]["forecast"]["from_deg"] == pytest.approx(270.0)
+
+
+def _trigger_distances(plan) -> list[float]:
+    return [m.param1 for m in plan.items if m.command == TRIGGER and m.param1 > 0]
+
+
+@pytest.mark.parametrize("wind", [None, WindForecast.blowing_from(8.0, 315.0)])
+def test_turbulence_shortens_the_trigger_and_nothing_else(wind):
+    """A moderate forecast halves the trigger distance of the still-air and the windy plan alike,
+    severe takes a third, light none; lanes and path stay as they are (more photos cost no time)."""
+    base = wind or WindForecast(0.0, 0.0)
+    plans = {
+        level: _plan(dataclasses.replace(base, turbulence=level))
+        for level in ("none", "light", "moderate", "severe")
+    }
+    calm = _trigger_distances(plans["none"])
+    assert calm and plans["light"].items == plans["none"].items
+    for level, divisor in (("moderate", 2), ("severe", 3)):
+        assert _trigger_distances(plans[level]) == pytest.approx([d / divisor for d in calm], abs=0.01)
+        lanes = [(m.command, m.x, m.y) for m in plans[level].items if m.command != TRIGGER]
+        assert lanes == [(m.command, m.x, m.y) for m in plans["none"].items if m.command != TRIGGER]
+        assert plans[level].summary["photos"] > (divisor - 0.5) * plans["none"].summary["photos"]
+
+
+def test_the_camera_minimum_interval_bounds_the_turbulence_trigger():
+    calm = _trigger_distances(_plan(None))[0]
+    # 13.5 m/s (still air, no max wind) x 1 s: no shorter than 13.5 m, never longer than before
+    slow = _plan(WindForecast(0.0, 0.0, turbulence="moderate"), min_trigger_interval_s=1.0)
+    assert _trigger_distances(slow)[0] == pytest.approx(max(calm / 2, min(calm, VA * 1.0)), abs=0.01)
+
+
+def test_fly_plans_for_the_turbulence_it_flies_in_and_plan_takes_it_on_the_command_line(tmp_path, capsys):
+    def turbulence(*argv):
+        args = parser("cropwing fly", "").parse_args([*argv, f"--out={tmp_path}"])
+        return settings_from(args, time.localtime()).plan_turbulence()
+
+    assert turbulence() is None and turbulence("--turbulence", "light") == "light"
+    flown = mission_source.load(None, None, None, None, "moderate").items
+    assert _trigger_distances(plan_survey(default_scenario()))[0] / 2 == pytest.approx(
+        [m.param1 for m in flown if m.command == TRIGGER and m.param1 > 0][0], abs=0.01
+    )
+    assert main(["--turbulence", "moderate", "--out", str(tmp_path / "o"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["trigger"]["distance_m"] == pytest.approx(10.0)
 
 
 def _default_scenario_path():
