@@ -180,6 +180,8 @@ class Vehicle:
         self.battery = BatteryMonitor()
         self.actuators: ActuatorCommand | None = None
         self.nav = tm.NavStatus()
+        #: the guidance's last course reference (rad), None before the first
+        self._course_ref: float | None = None
         self._setpoint: Setpoint | None = None
         self._ticks = 0
         self._qp_report = QpFallbackReport()
@@ -623,14 +625,19 @@ class Vehicle:
         airspeed = self.navigator.airspeed_mps
         speed = math.hypot(s.velocity_ned_mps[0], s.velocity_ned_mps[1])
         wind = self.estimate.wind_ned
+        p, phased = self.params, phase_of(target) is not None
+        if not phased:  # the ground-speed floor; a take-off or landing flies its own airspeed
+            # along the last course reference, so the guidance below plans with the airspeed flown
+            # (with the cruise airspeed in a head wind near it, its bearing feasibility turned the
+            # course downwind, which dropped the floor and let a gust blow the aircraft back)
+            along = s.course_rad if self._course_ref is None else self._course_ref
+            airspeed = airspeed_for_ground_speed(
+                airspeed, along, (wind[0], wind[1]), p["GUID_GSPD_MIN"], p["AIRSPEED_MAX"]
+            )
         g = self.guidance.follow(
             target.path, (s.north_m, s.east_m), speed, s.course_rad, (wind[0], wind[1]), airspeed
         )
-        p, phased = self.params, phase_of(target) is not None
-        if not phased:  # the ground-speed floor; a take-off or landing flies its own airspeed
-            airspeed = airspeed_for_ground_speed(
-                airspeed, g.course_rad, (wind[0], wind[1]), p["GUID_GSPD_MIN"], p["AIRSPEED_MAX"]
-            )
+        self._course_ref = g.course_rad
         wanted = Setpoint(airspeed, target.alt_m, g.course_rad, g.roll_ff_rad, g.roll_limit_rad)
         if phased:  # a take-off or landing: below the floor, near the stall
             self._setpoint, texts = phase_setpoint(target, wanted, math.radians(p["ENV_ROLL_MAX"])), []

@@ -6,7 +6,9 @@ the aircraft downwind through a full loop (measured: 50 m off a lane, 8 m/s from
 turbulence, the ground speed 0.2-3 m/s for 20 s against the 6.6 m/s the mean wind gives). As PX4's
 fixed-wing position control does with its minimum ground speed, the airspeed reference is raised
 until the ground speed the estimated wind gives along the course reference reaches GUID_GSPD_MIN,
-no higher than AIRSPEED_MAX.
+no higher than AIRSPEED_MAX. The vehicle takes the last tick's course reference and hands the raised
+airspeed to the guidance law, whose bearing feasibility must see the airspeed flown: with the cruise
+airspeed it turned the course downwind as the wind neared it, which dropped the floor.
 """
 
 from __future__ import annotations

@@ -81,8 +81,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--turbulence",
         choices=tuple(wind_mod.GUST_TRIGGER_DIVISOR),
-        help="turbulence forecast, as `cropwing fly --turbulence`: moderate halves the trigger distance "
-        "and severe takes a third (gusts tilt the body-fixed camera at the shots); default the "
+        help="turbulence forecast, as `cropwing fly --turbulence`: light and moderate halve the trigger "
+        "distance and severe takes a third (gusts tilt the body-fixed camera at the shots); default the "
         "scenario's [wind] turbulence, or none",
     )
     p.add_argument(

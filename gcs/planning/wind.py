@@ -61,9 +61,11 @@ CONVERGED_ERROR_M = 0.5
 MIN_HEADWAY_MPS = 2.0
 #: crab angles sampled between 0 and the largest (the swath is not monotonic in the crab for every sensor)
 CRAB_SAMPLES = 64
-#: by how much the trigger distance is divided in each forecast turbulence level (light measured
-#: fine undivided: 99.5-100 % at 5 m/s; severe not measured)
-GUST_TRIGGER_DIVISOR = {"none": 1, "light": 1, "moderate": 2, "severe": 3}
+#: by how much the trigger distance is divided in each forecast turbulence level: measured on the
+#: paper's field, light /2 took a still-air plan flown in light turbulence from 93.0-95.1 % to
+#: 98.7-98.9 %, moderate /2 the 8 m/s plans from 95.5-99.3 % to 98.5-100 % (/3 gains a still-air plan
+#: in moderate turbulence 2 points more, at 1.5 times the photos); severe is not measured
+GUST_TRIGGER_DIVISOR = {"none": 1, "light": 2, "moderate": 2, "severe": 3}
 
 
 @dataclass(frozen=True)

@@ -26,11 +26,13 @@ def _fly(
     params=None,
     plan_wind: tuple[float, float, float] | None = None,
     turns: bool = False,
+    seed: int = 1,
 ):
-    """Plan the paper's field for ``plan_wind`` (None: the wind flown) and fly it in ``wind``;
-    ``turns``: the summary also has the turn figures of benchmarks/wind_matrix.py and the bank the
-    plan assumed."""
-    source = mission_source.load(None, None, None, wind if plan_wind is None else plan_wind)
+    """Plan the paper's field for ``plan_wind`` (None: the wind flown) and the turbulence flown, and fly
+    it in ``wind``; ``turns``: the summary also has the turn figures of benchmarks/wind_matrix.py and
+    the bank the plan assumed."""
+    planned = wind if plan_wind is None else plan_wind
+    source = mission_source.load(None, None, None, planned, None if turbulence == "none" else turbulence)
     s = Settings(
         target=None,
         scenario=None,
@@ -43,7 +45,7 @@ def _fly(
         turbulence=turbulence,
         disturbance="paper",
         spread=0.1,
-        seed=1,
+        seed=seed,
         speed=None,
         out=Path("."),
         timeout_s=600.0,
@@ -81,6 +83,18 @@ def test_the_plan_for_the_wind_flown_covers_the_field_on_its_lanes(controller, w
 
 
 @pytest.mark.slow
+@pytest.mark.slow
+def test_a_head_wind_near_the_airspeed_in_moderate_turbulence_loses_no_height_nor_the_lanes():
+    """8 m/s from the east, moderate turbulence, seed 3 (benchmarks/wind_matrix.py): before the
+    ground-speed floor and the slow-flight bank head-room the LQR banked +-35..52 deg at 1 Hz at 1-5
+    m/s of ground speed into the wind and lost 20.2 m; before the turbulence plan it covered 98.7 %."""
+    sil, summary, lost, crash = _fly("lqr", (0.0, -8.0, 0.0), "moderate", seed=3)
+    assert sil.complete and crash is None
+    assert lost <= 15.0, lost
+    assert summary["coverage_pct"] >= 97.0
+    assert summary["cte_lane_rms_m"] <= 2.0
+
+
 def test_the_pid_baseline_flies_a_still_air_plan_through_a_5_mps_wind():
     # its roll loop once fed back the air-relative sideslip, which a gust moves directly: the
     # aircraft diverged and crashed here; the envelope's own recoveries are tests/autopilot/test_envelope.py

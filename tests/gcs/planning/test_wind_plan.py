@@ -243,16 +243,16 @@ def _trigger_distances(plan) -> list[float]:
 
 @pytest.mark.parametrize("wind", [None, WindForecast.blowing_from(8.0, 315.0)])
 def test_turbulence_shortens_the_trigger_and_nothing_else(wind):
-    """A moderate forecast halves the trigger distance of the still-air and the windy plan alike,
-    severe takes a third, light none; lanes and path stay as they are (more photos cost no time)."""
+    """A light or moderate forecast halves the trigger distance of the still-air and the windy plan
+    alike, severe takes a third; lanes and path stay as they are (more photos cost no time)."""
     base = wind or WindForecast(0.0, 0.0)
     plans = {
         level: _plan(dataclasses.replace(base, turbulence=level))
         for level in ("none", "light", "moderate", "severe")
     }
     calm = _trigger_distances(plans["none"])
-    assert calm and plans["light"].items == plans["none"].items
-    for level, divisor in (("moderate", 2), ("severe", 3)):
+    assert calm
+    for level, divisor in (("light", 2), ("moderate", 2), ("severe", 3)):
         assert _trigger_distances(plans[level]) == pytest.approx([d / divisor for d in calm], abs=0.01)
         lanes = [(m.command, m.x, m.y) for m in plans[level].items if m.command != TRIGGER]
         assert lanes == [(m.command, m.x, m.y) for m in plans["none"].items if m.command != TRIGGER]
@@ -271,7 +271,7 @@ def test_fly_plans_for_the_turbulence_it_flies_in_and_plan_takes_it_on_the_comma
         args = parser("cropwing fly", "").parse_args([*argv, f"--out={tmp_path}"])
         return settings_from(args, time.localtime()).plan_turbulence()
 
-    assert turbulence() is None and turbulence("--turbulence", "light") == "light"
+    assert turbulence() is None and turbulence("--turbulence", "moderate") == "moderate"
     flown = mission_source.load(None, None, None, None, "moderate").items
     assert _trigger_distances(plan_survey(default_scenario()))[0] / 2 == pytest.approx(
         [m.param1 for m in flown if m.command == TRIGGER and m.param1 > 0][0], abs=0.01
