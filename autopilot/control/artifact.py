@@ -64,9 +64,9 @@ class PidGains:
         TRMPC share, designed for a fast closed roll loop. The PID baseline flies its own,
         kp_course_pid / ki_course_pid, designed on its slower closed roll loop (pid_gains.py).
     roll: aileron_rad = aileron_per_roll * sin(phi_c) + kp_roll * roll_err - kd_roll * p
-        + kv_slip * (v - v_per_roll * sin(phi_c)) + kr_yaw * (r - r_per_roll * sin(phi_c)):
-        lateral stability augmentation through the ailerons' adverse yaw, about the linear model's
-        steady turn at phi_c.
+        + kv_slip * (v - v_lp): a Dutch-roll damper through the ailerons' adverse yaw on the
+        air-relative sideslip velocity v (m/s) washed out with time constant slip_washout_s
+        (v_lp' = (v - v_lp) / slip_washout_s).
     pitch: elevator_rad = trim + kp_pitch * pitch_err - kd_pitch * q.
     altitude: pitch_ref = trim + kp_alt * alt_err_m + ki_alt * integral (|deviation| <= pitch_dev_limit_rad).
     airspeed: throttle = trim + kp_speed * speed_err + ki_speed * integral.
@@ -85,9 +85,7 @@ class PidGains:
     kp_speed: float
     ki_speed: float
     kv_slip: float = 0.0
-    kr_yaw: float = 0.0
-    v_per_roll: float = 0.0
-    r_per_roll: float = 0.0
+    slip_washout_s: float = 1.0
     aileron_per_roll: float = 0.0
     pitch_dev_limit_rad: float = 0.35
 

@@ -10,11 +10,12 @@ axis steals the other's travel. Every integrator has conditional-integration ant
 freezes while its loop's output, or the actuator that loop drives, is saturated in the direction
 the error pushes (the altitude PI stops while the elevator is at its limit).
 
-The roll loop feeds back roll and roll rate only, as B&M's does for a rudderless wing. The design
-artifact also carries sideslip and yaw-rate augmentation (kv_slip, kr_yaw about v_per_roll,
-r_per_roll); it is not flown: the air-relative sideslip velocity v is what a side gust moves, and
-with kv_slip = -0.53 rad/(m/s) every gust of light turbulence drove the aileron into its limit and
-the roll loop diverged.
+The roll loop feeds back roll and roll rate, as B&M's does, and the air-relative sideslip velocity
+v through a washout (kv_slip, slip_washout_s): a rudderless flying wing's Dutch roll is left at a
+damping ratio of about 0.1 by the roll PD alone, and in moderate turbulence it rang at +-100 deg/s
+of yaw rate with the aileron saturated both ways. The washout lets a slow sideslip (a long gust)
+through without a steady aileron against it, and the gain is the least that damps the Dutch roll to
+the design's ratio (design/pid_gains.py), so gusts do not fill the aileron's travel.
 """
 
 from __future__ import annotations
@@ -75,6 +76,8 @@ class PidController(BaseController):
         self._elevator_sat = 0
         #: the setpoint's pitch_rad at this tick (None: the altitude PI gives the pitch reference)
         self._pitch_hold: float | None = None
+        #: the sideslip velocity's low-passed part (m/s) the damper's washout removes; None until set
+        self._slip_lp: float | None = None
         #: X and U violations at the MPC's rate, the figures the TRMPC reports (bounds.py)
         self.bounds = BoxCounter(artifact)
         self.status.axes = self.bounds.figures
@@ -87,8 +90,16 @@ class PidController(BaseController):
         self._alt.integral = 0.0
         self._speed.integral = 0.0
         self._elevator_sat = 0
+        self._slip_lp = None
         self.bounds.reset()
         self.status.axes = self.bounds.figures
+
+    def _washed_out_slip(self, v_mps: float, dt: float) -> float:
+        """v minus its first-order low-pass with time constant slip_washout_s (m/s)."""
+        if self._slip_lp is None:
+            self._slip_lp = v_mps
+        self._slip_lp += (v_mps - self._slip_lp) * min(dt / self.gains.slip_washout_s, 1.0)
+        return v_mps - self._slip_lp
 
     def _inner(
         self, state: VehicleState, airspeed_ref: float, altitude_ref: float, roll_ref: float, dt: float
@@ -99,6 +110,7 @@ class PidController(BaseController):
             g.aileron_per_roll * math.sin(roll_ref)
             + g.kp_roll * (roll_ref - state.roll_rad)
             - g.kd_roll * state.p_radps
+            + g.kv_slip * self._washed_out_slip(state.v_mps, dt)
         )
         aileron = min(max(aileron_demand, -lim.aileron_max_rad), lim.aileron_max_rad)
         # the elevator moves with the pitch reference by the sign of kp_pitch: a saturated elevator

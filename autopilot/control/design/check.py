@@ -65,8 +65,8 @@ SET_FIELDS = {
     "hf": ("hf", "hf_target", "hf_rhs", "hf_source"),
     "hf_chisci": ("hf_chisci", "hf_chisci_target", "hf_chisci_rhs"),
 }
-#: PidGains fields computed from the Nelder-Mead augmentation
-SEARCH_FIELDS = frozenset({"kv_slip", "kr_yaw", "kp_course_pid", "ki_course_pid"})
+#: PidGains fields computed by a root search (the sideslip damper) and from it
+SEARCH_FIELDS = frozenset({"kv_slip", "kp_course_pid", "ki_course_pid"})
 
 
 def rtol_for(path: str) -> float:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.constants import g as GRAVITY_MPS2
-from scipy.optimize import minimize
+from scipy.optimize import brentq
 
 from autopilot.control.artifact import PidGains
 
@@ -35,60 +35,96 @@ class LoopBandwidths:
     omega_speed: float = 2.0
     zeta: float = 0.707
     pid_course_separation: float = 7.0
+    #: the Dutch roll's damping ratio the PID's sideslip damper gives (sideslip_damper_gain)
+    slip_zeta: float = 0.25
+    #: the damper's washout time constant (s)
+    slip_washout_s: float = 1.0
 
 
-def lateral_augmentation(
-    a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, kd_roll: float, gain_penalty: float = 0.01
-) -> tuple[float, float]:
-    """Sideslip and yaw-rate gains (kv rad/(m/s), kr rad/(rad/s)) that stabilise the roll PD loop.
+def roll_loop(
+    a_lat: np.ndarray, b_lat: np.ndarray, kp_roll: float, kd_roll: float, kv_slip: float, washout_s: float
+) -> np.ndarray:
+    """The lateral model with the PID's roll loop closed, reference zero (5 x 5, states v, p, r, phi
+    and the washout's low-passed v, m/s).
 
-    With aileron = -kp phi - kd p + kv v + kr r on the continuous lateral model, choose (kv, kr) to
-    minimise the spectral abscissa plus gain_penalty (kv^2 + kr^2) (Nelder-Mead from zero). On a
-    rudderless flying wing the roll PD loop alone leaves the Dutch roll barely damped; on a
-    weathercock-neutral one it has an unstable real pole.
+    aileron = -kp_roll phi - kd_roll p + kv_slip (v - v_lp), v_lp' = (v - v_lp) / washout_s: the
+    washout passes the Dutch roll's sideslip and blocks a slow one (a long gust), so the damper does
+    not hold a steady aileron against it.
+    """
+    a = np.zeros((5, 5))
+    a[:4, :4] = a_lat
+    a[4, 0], a[4, 4] = 1.0 / washout_s, -1.0 / washout_s
+    gain = np.array([kv_slip, -kd_roll, 0.0, -kp_roll, -kv_slip])
+    a[:4] += np.outer(b_lat[:, 0], gain)
+    return a
+
+
+def least_damping(a: np.ndarray) -> float:
+    """The smallest damping ratio (-) over the eigenvalues of ``a`` (a real pole counts 1, or -1 when
+    unstable)."""
+    return float(min(-ev.real / abs(ev) if abs(ev) > 0.0 else 0.0 for ev in np.linalg.eigvals(a)))
+
+
+def sideslip_damper_gain(
+    a_lat: np.ndarray,
+    b_lat: np.ndarray,
+    kp_roll: float,
+    kd_roll: float,
+    washout_s: float,
+    zeta: float,
+    kv_max: float = 0.5,
+) -> float:
+    """The washed-out sideslip gain kv (rad aileron per m/s of v) of least magnitude that gives every
+    mode of :func:`roll_loop` a damping ratio of at least ``zeta``.
+
+    On a rudderless flying wing the roll PD loop alone leaves the Dutch roll at a damping ratio of
+    about 0.1: in moderate turbulence it rang at +-100 deg/s of yaw rate, saturating the aileron, and
+    lost 17 m of height (issue 10). The aileron's adverse yaw damps it through the sideslip. The least
+    gain keeps gusts from filling the aileron's travel (a gain of -0.53 rad/(m/s) did).
     """
 
-    def cost(k):
-        gain = np.array([[k[0], -kd_roll, k[1], -kp_roll]])
-        return float(np.max(np.linalg.eigvals(a_lat + b_lat @ gain).real)) + gain_penalty * float(k @ k)
+    def margin(kv: float) -> float:
+        return least_damping(roll_loop(a_lat, b_lat, kp_roll, kd_roll, kv, washout_s)) - zeta
 
-    res = minimize(
-        cost, np.zeros(2), method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 4000}
-    )
-    if cost(res.x) - gain_penalty * float(res.x @ res.x) >= 0.0:
-        raise ValueError("no sideslip/yaw-rate augmentation stabilises the roll loop")
-    return float(res.x[0]), float(res.x[1])
+    if margin(0.0) >= 0.0:
+        return 0.0
+    probe = 1e-3 * kv_max
+    sign = 1.0 if margin(probe) > margin(-probe) else -1.0
+    if margin(sign * kv_max) < 0.0:
+        raise ValueError(f"no sideslip gain up to {kv_max} rad/(m/s) damps the roll loop to zeta {zeta}")
+    return float(brentq(lambda k: margin(sign * k), 0.0, kv_max, xtol=1e-9) * sign)
 
 
 def course_pid_gains(
-    a_cl: np.ndarray, b_cl: np.ndarray, airspeed_mps: float, separation: float, zeta: float
+    a_cl: np.ndarray, b_cl: np.ndarray, airspeed_mps: float, omega_chi: float, zeta: float
 ) -> tuple[float, float]:
     """Course PI gains (kp rad/rad, ki 1/s) placed on the closed roll loop (B&M's rule, exactly).
 
-    a_cl (4x4), b_cl (4,): the continuous lateral model (v, p, r, phi) with the roll loop closed, input
-    the roll reference (rad). Closing phi_c = kp e + ki integral(e), e = chi_c - chi, with level-flight
-    small-angle kinematics psi' = r, chi = psi + v / V, puts a complex pole pair at natural frequency
-    omega_chi = omega_phi / separation (rad/s), omega_phi the slowest closed roll pole's magnitude,
-    and damping zeta. The closed loop's characteristic polynomial is affine in (kp, ki), so the pair is
+    a_cl (n x n), b_cl (n,): the continuous lateral model (v, p, r, phi, then the roll loop's own
+    states) with the roll loop closed, input the roll reference (rad). Closing
+    phi_c = kp e + ki integral(e), e = chi_c - chi, with level-flight small-angle kinematics psi' = r,
+    chi = psi + v / V, puts a complex pole pair at natural frequency omega_chi (rad/s) and damping
+    zeta. The closed loop's characteristic polynomial is affine in (kp, ki), so the pair is
     placed by one 2x2 linear solve. Unlike kp = 2 zeta omega_chi V / g, ki = omega_chi^2 V / g, this
     accounts for the roll loop's own lag (with those a slow roll loop makes the course loop ring).
     """
-    omega_chi = float(np.min(np.abs(np.linalg.eigvals(a_cl)))) / separation
-    m = np.zeros((6, 6))  # states v, p, r, phi, psi, integral(e)
-    m[:4, :4] = a_cl
-    m[4, 2] = 1.0
-    course = np.array([1.0 / airspeed_mps, 0.0, 0.0, 0.0, 1.0, 0.0])
-    m[5] = -course
+    n = a_cl.shape[0]
+    m = np.zeros((n + 2, n + 2))  # states v, p, r, phi, ..., psi, integral(e)
+    m[:n, :n] = a_cl
+    m[n, 2] = 1.0
+    course = np.zeros(n + 2)
+    course[0], course[n] = 1.0 / airspeed_mps, 1.0
+    m[n + 1] = -course
     b = np.concatenate([b_cl, np.zeros(2)])
     s = complex(-zeta * omega_chi, omega_chi * math.sqrt(1.0 - zeta**2))
-    # det(sI - m - b k^T) = det(sI - m) (1 - k^T (sI - m)^-1 b) with k = -kp course + ki e_5
-    g = np.linalg.solve(s * np.eye(6) - m, b)
-    row = np.array([-course @ g, g[5]])
+    # det(sI - m - b k^T) = det(sI - m) (1 - k^T (sI - m)^-1 b) with k = -kp course + ki e_(n+1)
+    g = np.linalg.solve(s * np.eye(n + 2) - m, b)
+    row = np.array([-course @ g, g[n + 1]])
     kp, ki = np.linalg.solve(np.array([row.real, row.imag]), np.array([1.0, 0.0]))
     if not (kp > 0.0 and ki > 0.0):
         raise ValueError(
             f"no positive course PI places omega {omega_chi:.3g} rad/s, zeta {zeta}: "
-            f"raise pid_course_separation ({separation})"
+            "raise pid_course_separation"
         )
     return float(kp), float(ki)
 
@@ -121,23 +157,29 @@ def pid_gains(
     ki_alt = w_h**2 / (k_dc * airspeed_mps)
     kp_speed = (2 * z * bw.omega_speed - a_v1) / a_v2
     ki_speed = bw.omega_speed**2 / a_v2
-    kv_slip, kr_yaw = lateral_augmentation(a_lat, b_lat, kp_roll, kd_roll)
+    kv_slip = sideslip_damper_gain(a_lat, b_lat, kp_roll, kd_roll, bw.slip_washout_s, bw.slip_zeta)
+    # the steady turn at phi (v, p, r, phi, aileron): its aileron is the roll loop's feed-forward
     ss = np.linalg.solve(
         np.block([[a_lat, b_lat], [np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])]]),
         np.array([0.0, 0.0, 0.0, 0.0, 1.0]),
     )
     # the roll loop as pid.py closes it, sin(phi_c) ~ phi_c: phi_c enters through kp_roll and the
-    # steady-turn feed-forward
-    gain = np.array([[kv_slip, -kd_roll, kr_yaw, -kp_roll]])
-    roll_input = (ss[4] + kp_roll - kv_slip * ss[0] - kr_yaw * ss[2]) * b_lat[:, 0]
+    # feed-forward; the washout leaves the damper out of the steady state
+    roll_input = np.concatenate([(ss[4] + kp_roll) * b_lat[:, 0], [0.0]])
+    # the course pair sits below the roll PD loop's slowest pole (the washout's own slow real pole
+    # is no lag of the roll response: it only fades the damper)
+    roll_pd = roll_loop(a_lat, b_lat, kp_roll, kd_roll, 0.0, bw.slip_washout_s)[:4, :4]
+    omega_chi = float(np.min(np.abs(np.linalg.eigvals(roll_pd)))) / bw.pid_course_separation
     kp_course_pid, ki_course_pid = course_pid_gains(
-        a_lat + b_lat @ gain, roll_input, airspeed_mps, bw.pid_course_separation, z
+        roll_loop(a_lat, b_lat, kp_roll, kd_roll, kv_slip, bw.slip_washout_s),
+        roll_input,
+        airspeed_mps,
+        omega_chi,
+        z,
     )
     return PidGains(
         kv_slip=kv_slip,
-        kr_yaw=kr_yaw,
-        v_per_roll=float(ss[0]),
-        r_per_roll=float(ss[2]),
+        slip_washout_s=bw.slip_washout_s,
         aileron_per_roll=float(ss[4]),
         kp_course=float(kp_course),
         ki_course=float(ki_course),

@@ -1,6 +1,6 @@
 """The PID baseline's saturation handling: conditional-integration anti-windup (no memory of a
 saturated stretch), the altitude PI held while the elevator is at its limit, commands inside the
-elevon travel for any state, a roll loop that side gusts do not drive, and level flight held in
+elevon travel for any state, a Dutch-roll damper that long gusts do not hold, and level flight held in
 moderate turbulence on the nonlinear plant."""
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from autopilot.control.api import VehicleState
 from autopilot.control.factory import make_controller
@@ -90,13 +91,50 @@ def test_commands_stay_inside_the_elevon_travel_for_any_state():
     assert ctrl.surface_clips == 0
 
 
-def test_a_side_gust_does_not_move_the_ailerons():
-    """The air-relative sideslip velocity is what turbulence moves; the roll loop does not feed it
-    back (with it, light turbulence drove the aileron into its limit and the roll loop diverged)."""
-    calm, gusty = make_controller("pid"), make_controller("pid")
-    s = _level(calm, roll_rad=0.1, p_radps=0.2)
-    gust = replace(s, v_mps=2.0, beta_rad=math.asin(2.0 / 13.5))
-    assert calm.step_attitude(s, 13.5, 100.0, 0.0) == gusty.step_attitude(gust, 13.5, 100.0, 0.0)
+def _aileron(ctrl, state) -> float:
+    cmd = ctrl.step_attitude(state, 13.5, 100.0, 0.0)
+    return unmix(cmd.elevon_right_rad, cmd.elevon_left_rad)[1]
+
+
+def test_a_held_sideslip_moves_the_ailerons_then_washes_out():
+    """The Dutch-roll damper answers a sideslip change at once (kv_slip per m/s) and fades it with
+    its washout, so a long gust does not hold the aileron against it."""
+    calm, slipped = make_controller("pid"), make_controller("pid")
+    kv, tau = calm.gains.kv_slip, calm.gains.slip_washout_s
+    assert kv != 0.0
+    dt = 0.02
+    for ctrl in (calm, slipped):
+        _aileron(ctrl, _level(ctrl))
+    steps = int(round(8 * tau / dt))
+    gaps = []
+    for k in range(1, steps + 1):
+        t = k * dt
+        gaps.append(
+            _aileron(slipped, _level(slipped, time_s=t, v_mps=1.0, beta_rad=math.asin(1.0 / 13.5)))
+            - _aileron(calm, _level(calm, time_s=t))
+        )
+    assert gaps[0] == pytest.approx(kv * (1.0 - dt / tau), rel=1e-6)
+    assert abs(gaps[-1]) < 1e-3 * abs(kv)
+
+
+@pytest.mark.parametrize("airframe", ["mh850", "aerosonde"])
+def test_the_sideslip_damper_damps_the_dutch_roll_the_roll_pd_leaves(airframe):
+    from autopilot.control.artifact import load
+    from autopilot.control.design.build import REFERENCE_ALTITUDE_M, design_airspeed
+    from autopilot.control.design.pid_gains import LoopBandwidths, least_damping, roll_loop
+    from sim.linearize import linearize
+
+    gains = load(airframe=airframe).pid
+    lat = linearize(
+        load_airframe(airframe), airspeed=design_airspeed(airframe), altitude=REFERENCE_ALTITUDE_M, ts=None
+    ).lat
+
+    def zeta(kv):
+        return least_damping(roll_loop(lat.A, lat.B, gains.kp_roll, gains.kd_roll, kv, gains.slip_washout_s))
+
+    target = LoopBandwidths().slip_zeta
+    assert zeta(0.0) < target
+    assert zeta(gains.kv_slip) == pytest.approx(target, abs=1e-6)
 
 
 def test_level_flight_in_moderate_turbulence_holds_roll_and_height():
