@@ -189,7 +189,8 @@ def build_vehicle(config: VehicleConfig, warn: Callable[[str], None] = lambda te
         artifact = load_artifact(config.artifact) if config.artifact else None
     except ValueError as exc:
         raise BuildError(f"--artifact: {exc}") from exc
-    params = build_params(config, artifact, warn)
+    params = build_params(config, artifact, warn)  # a design that does not load stops here
+    side_force = design_of(artifact, config.airframe).side_force
     store = MissionStore(config.mission_path)
     problem = store.load()
     if problem:
@@ -209,7 +210,7 @@ def build_vehicle(config: VehicleConfig, warn: Callable[[str], None] = lambda te
             store,
             config.identity,
             controller_factory(config.airframe, artifact),
-            TruthEstimator.from_params(config.seed, params),
+            TruthEstimator.from_params(config.seed, params, side_force),
             list(config.links),
             save_params,
             config.wall_unix_start_s,

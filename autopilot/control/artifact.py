@@ -157,6 +157,20 @@ class AxisDesign:
 
 
 @dataclass(frozen=True)
+class SideForce:
+    """The airframe's aerodynamic side force, for the sideslip the estimator reads off the lateral
+    accelerometer: a_y = (qbar / V) (per_v_m2pkg v + per_p_m3pkg p + per_r_m3pkg r), a_y the body-y
+    specific force (m/s^2), qbar the dynamic pressure (Pa), V the true airspeed and v the air-relative
+    body-y velocity (m/s), p and r the body rates (rad/s): per_v_m2pkg = S C_Y_beta / m,
+    per_p_m3pkg = S b C_Y_p / (2 m), per_r_m3pkg = S b C_Y_r / (2 m), with beta ~ v / V. The
+    aileron's own side force (C_Y_delta_a) is left out: the estimator does not see the surfaces."""
+
+    per_v_m2pkg: float
+    per_p_m3pkg: float
+    per_r_m3pkg: float
+
+
+@dataclass(frozen=True)
 class Artifact:
     """A complete design: trim, limits, PID gains, and (once designed) both MPC axes.
 
@@ -174,6 +188,8 @@ class Artifact:
     lat: AxisDesign | None = None
     summary: dict = field(default_factory=dict)
     q_lat_phi: float = 1.0
+    #: None in an artifact written before it was designed (the estimator falls back on its wind lag)
+    side_force: SideForce | None = None
 
 
 def mpc_axes(artifact: Artifact) -> tuple[AxisDesign, AxisDesign]:
@@ -240,6 +256,7 @@ def to_json(artifact: Artifact) -> str:
         "lon": None if artifact.lon is None else _axis_to_json(artifact.lon),
         "lat": None if artifact.lat is None else _axis_to_json(artifact.lat),
         "summary": artifact.summary,
+        "side_force": None if artifact.side_force is None else asdict(artifact.side_force),
     }
     if artifact.q_lat_phi != 1.0:
         data["q_lat_phi"] = artifact.q_lat_phi
@@ -265,6 +282,7 @@ def from_json(text: str, source: str = "<artifact>") -> Artifact:
             lat=None if data.get("lat") is None else _axis_from_json(data["lat"]),
             summary=dict(data.get("summary") or {}),
             q_lat_phi=float(data.get("q_lat_phi", 1.0)),
+            side_force=None if data.get("side_force") is None else SideForce(**data["side_force"]),
         )
     except ArtifactError:
         raise

@@ -14,6 +14,8 @@ import errno
 import socket
 from dataclasses import dataclass
 
+from scipy.constants import g as standard_gravity
+
 from autopilot.battery import PowerReading, reading_from_fields
 from autopilot.control.api import ActuatorCommand
 from autopilot.estimator import TruthSample
@@ -28,6 +30,9 @@ from mavwire.links import LinkUrl
 
 RECONNECT_S = 0.5
 PLANT_SIGNING_LINK_ID = 0  # the plant link is its own signing channel: the sim sees no other link
+
+#: HIL_STATE_QUATERNION's accelerations are in milli-g (standard gravity)
+MG_TO_MPS2 = standard_gravity * 1e-3
 
 MSG_HIL_SENSOR = mav.MAVLINK_MSG_ID_HIL_SENSOR
 MSG_HIL_GPS = mav.MAVLINK_MSG_ID_HIL_GPS
@@ -49,6 +54,8 @@ def truth_from_fields(f: tuple) -> TruthSample:
         alt_amsl_m=f[10] * 1e-3,
         vel_ned=(f[11] * 0.01, f[12] * 0.01, f[13] * 0.01),
         true_airspeed=f[15] * 0.01,
+        ind_airspeed=f[14] * 0.01,
+        accel_body=(f[16] * MG_TO_MPS2, f[17] * MG_TO_MPS2, f[18] * MG_TO_MPS2),
     )
 
 

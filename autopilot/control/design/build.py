@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from autopilot.control.artifact import Artifact, Limits, Trim
+from autopilot.control.artifact import Artifact, Limits, SideForce, Trim
 from autopilot.control.design import terminal
 from autopilot.control.design import weights as wts
 from autopilot.control.design.axis import design_axis
@@ -122,6 +122,16 @@ def vertex_models(airframe_name: str) -> dict[str, list[tuple[np.ndarray, np.nda
     af = load_airframe(airframe_name)
     _, vertices = _models(af, design_airspeed(af.name))
     return {name: [(getattr(v, name).Ad, getattr(v, name).Bd) for v in vertices] for name in ("lon", "lat")}
+
+
+def side_force(af) -> SideForce:
+    """The airframe's side-force coefficients per unit sideslip velocity and yaw rate (artifact.py)."""
+    lat = af.lateral
+    return SideForce(
+        per_v_m2pkg=af.wing_area_m2 * lat["c_y_beta"] / af.mass_kg,
+        per_p_m3pkg=af.wing_area_m2 * af.span_m * lat["c_y_p"] / (2.0 * af.mass_kg),
+        per_r_m3pkg=af.wing_area_m2 * af.span_m * lat["c_y_r"] / (2.0 * af.mass_kg),
+    )
 
 
 def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
@@ -233,4 +243,5 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
         lat=axes["lat"],
         summary=summary,
         q_lat_phi=q_lat_phi,
+        side_force=side_force(af),
     )
