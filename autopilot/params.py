@@ -190,6 +190,7 @@ PID_GAIN_PARAMS = {
     "PID_KI_CRS_PID": "ki_course_pid",
     "PID_KP_ROLL": "kp_roll",
     "PID_KD_ROLL": "kd_roll",
+    "PID_KV_SLIP": "kv_slip",
     "PID_KP_PITCH": "kp_pitch",
     "PID_KD_PITCH": "kd_pitch",
     "PID_KP_ALT": "kp_alt",

@@ -104,8 +104,6 @@ def turn_figures(flight, an) -> dict:
 def fly_case(case: dict) -> dict:
     """One flight of the matrix: ``case`` has controller, speed, from_deg, turbulence, seed, params and
     target (a field or mission file; None = the paper's field)."""
-    plan_turbulence = None if case["turbulence"] == "none" else case["turbulence"]
-    source = mission_source.load(case.get("target"), None, None, case.get("plan_wind"), plan_turbulence)
     s = Settings(
         target=None,
         scenario=None,
@@ -125,6 +123,7 @@ def fly_case(case: dict) -> dict:
         json=True,
     )
     s = replace(s, params=dict(case.get("params", {})))
+    source = mission_source.load(case.get("target"), None, None, case.get("plan_wind"), s.plan_turbulence())
     t0 = time.monotonic()
     sil = fly_in_process(s, source.items, budget_s(source.estimated_time_s))
     wall = time.monotonic() - t0
