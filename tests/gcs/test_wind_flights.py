@@ -83,7 +83,6 @@ def test_the_plan_for_the_wind_flown_covers_the_field_on_its_lanes(controller, w
 
 
 @pytest.mark.slow
-@pytest.mark.slow
 def test_a_head_wind_near_the_airspeed_in_moderate_turbulence_loses_no_height_nor_the_lanes():
     """8 m/s from the east, moderate turbulence, seed 3 (benchmarks/wind_matrix.py): before the
     ground-speed floor and the slow-flight bank head-room the LQR banked +-35..52 deg at 1 Hz at 1-5
@@ -95,9 +94,35 @@ def test_a_head_wind_near_the_airspeed_in_moderate_turbulence_loses_no_height_no
     assert summary["cte_lane_rms_m"] <= 2.0
 
 
+@pytest.mark.slow
+def test_a_gust_in_a_downwind_turn_leaves_the_trmpc_on_its_lanes():
+    """8 m/s from the west, moderate turbulence, seed 1: a 6 m/s side gust in the turn onto the first
+    lane. With the sideslip from the wind estimate's lag (4.5 m/s that was not there) the lateral MPC
+    held the wings level against a -31 deg roll reference and entered the lane 32 m off: lane CTE RMS
+    2.74 m; the lateral accelerometer's sideslip keeps it at 0.16 m."""
+    sil, summary, lost, crash = _fly("trmpc", (0.0, 8.0, 0.0), "moderate", seed=1)
+    assert sil.complete and crash is None and lost <= 15.0
+    assert summary["cte_lane_rms_m"] <= 1.0
+    assert summary["cte_lane_max_m"] <= 5.0
+    assert summary["coverage_pct"] >= 97.0
+
+
+@pytest.mark.slow
+def test_the_pid_holds_height_through_a_downdraft_in_a_turn():
+    """8 m/s from the south-west, moderate turbulence, seed 2: a 4-6 m/s downdraft for 15 s in a
+    turn. Without the Dutch-roll damper the yaw rang at +-100 deg/s with the aileron saturated both
+    ways and the PID lost 17.0 m."""
+    wind = (5.656854, 5.656854, 0.0)  # from 225 deg: the air moves north-east
+    sil, summary, lost, crash = _fly("pid", wind, "moderate", seed=2)
+    assert sil.complete and crash is None
+    assert lost <= 12.0, lost
+    assert summary["coverage_pct"] >= 95.0
+
+
 def test_the_pid_baseline_flies_a_still_air_plan_through_a_5_mps_wind():
-    # its roll loop once fed back the air-relative sideslip, which a gust moves directly: the
-    # aircraft diverged and crashed here; the envelope's own recoveries are tests/autopilot/test_envelope.py
+    # an earlier roll loop fed back the air-relative sideslip unfiltered, at -0.53 rad/(m/s): a gust
+    # drove the aileron to its limit, and the aircraft diverged and crashed here; the envelope's own
+    # recoveries are tests/autopilot/test_envelope.py
     wind = (0.0, 5.0, 0.0)  # 5 m/s from the west, light turbulence
     calm = (0.0, 0.0, 0.0)  # the still-air plan: the wider turns it needs in this wind are not planned
     sil, _, lost, crash = _fly("pid", wind, plan_wind=calm)
