@@ -125,7 +125,8 @@ def vertex_models(airframe_name: str) -> dict[str, list[tuple[np.ndarray, np.nda
 
 
 def side_force(af) -> SideForce:
-    """The airframe's side-force coefficients per unit sideslip velocity and yaw rate (artifact.py)."""
+    """The airframe's side-force coefficients per unit sideslip velocity, roll rate and yaw rate
+    (artifact.SideForce)."""
     lat = af.lateral
     return SideForce(
         per_v_m2pkg=af.wing_area_m2 * lat["c_y_beta"] / af.mass_kg,
