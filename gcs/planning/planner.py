@@ -128,8 +128,7 @@ class _Design:
     wind: wind_mod.WindForecast | None
 
     def lanes_for(self, bearing_deg: float) -> wind_mod.LaneGeometry:
-        """The lanes of ``bearing_deg``, their trigger shortened for the forecast's turbulence (a
-        calm forecast's too: gusts need no mean wind)."""
+        """The lanes of ``bearing_deg``, their trigger shortened for the forecast's turbulence."""
         s, cov = self.scenario, self.cov
         if self.wind is None:
             geometry = wind_mod.LaneGeometry(
@@ -155,11 +154,20 @@ class _Design:
 
 
 def _design(scenario: Scenario, cov: Coverage) -> _Design:
-    """The still-air design, or the wind recipe when the scenario has a forecast of some wind."""
-    wind = scenario.wind if scenario.wind is not None and scenario.wind.speed_mps > 0 else None
+    """The still-air design, or the wind recipe when the scenario has a forecast of some wind or of
+    moderate or severe turbulence (wind.GUSTY_TURBULENCE).
+
+    A calm forecast of such turbulence is planned as a forecast of 0 m/s with its error margins:
+    gusts crab the aircraft as a wind of the margin's speed from any direction would and roll it at
+    the shots (the lanes), and need bank in reserve and a lead-in (the turns).
+    """
+    forecast = scenario.wind
+    calm = forecast is None or forecast.speed_mps == 0
+    if calm and scenario.angle_wind:
+        raise PlanningError("lanes along the wind (--angle wind) need a wind forecast (--wind N,E,D)")
+    gusty = forecast is not None and forecast.turbulence in wind_mod.GUSTY_TURBULENCE
+    wind = None if forecast is None or (calm and not gusty) else forecast
     if wind is None:
-        if scenario.angle_wind:
-            raise PlanningError("lanes along the wind (--angle wind) need a wind forecast (--wind N,E,D)")
         radius = turn_radius_m(scenario.airspeed_mps, scenario.max_wind_mps, scenario.max_bank_deg)
         return _Design(scenario, cov, radius, scenario.band_m, scenario.band_m, None)
     wind.check(scenario.airspeed_mps, scenario.max_bank_deg)

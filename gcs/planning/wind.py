@@ -66,6 +66,11 @@ CRAB_SAMPLES = 64
 #: 98.7-98.9 %, moderate /2 the 8 m/s plans from 95.5-99.3 % to 98.5-100 % (/3 gains a still-air plan
 #: in moderate turbulence 2 points more, at 1.5 times the photos); severe is not measured
 GUST_TRIGGER_DIVISOR = {"none": 1, "light": 2, "moderate": 2, "severe": 3}
+#: turbulence a calm forecast is planned for as a forecast of 0 m/s with its error margins
+#: (planner._design): moderate took the paper's field from 93.0-95.6 % to 98.6-100 % and lane CTE RMS
+#: from 0.86-0.97 m to 0.08-0.17 m (seeds 1-3), at 1.85 times the flight time; light stays with the
+#: still-air plan (98.7-98.8 % in its time; the margins' plan covered 99.7-100 %)
+GUSTY_TURBULENCE = frozenset({"moderate", "severe"})
 
 
 @dataclass(frozen=True)

@@ -241,28 +241,48 @@ def _trigger_distances(plan) -> list[float]:
     return [m.param1 for m in plan.items if m.command == TRIGGER and m.param1 > 0]
 
 
-@pytest.mark.parametrize("wind", [None, WindForecast.blowing_from(8.0, 315.0)])
-def test_turbulence_shortens_the_trigger_and_nothing_else(wind):
-    """A light or moderate forecast halves the trigger distance of the still-air and the windy plan
-    alike, severe takes a third; lanes and path stay as they are (more photos cost no time)."""
-    base = wind or WindForecast(0.0, 0.0)
-    plans = {
-        level: _plan(dataclasses.replace(base, turbulence=level))
-        for level in ("none", "light", "moderate", "severe")
-    }
+@pytest.mark.parametrize(
+    "wind, levels",
+    [
+        (WindForecast(0.0, 0.0), (("light", 2),)),
+        (WindForecast.blowing_from(8.0, 315.0), (("light", 2), ("moderate", 2), ("severe", 3))),
+    ],
+)
+def test_turbulence_shortens_the_trigger_and_nothing_else(wind, levels):
+    """A light or moderate forecast halves the trigger distance of the windy plan, severe takes a
+    third, and light halves the still-air plan's; lanes and path stay as they are (more photos cost
+    no time)."""
+    plans = {level: _plan(dataclasses.replace(wind, turbulence=level)) for level in ("none", *dict(levels))}
     calm = _trigger_distances(plans["none"])
     assert calm
-    for level, divisor in (("light", 2), ("moderate", 2), ("severe", 3)):
+    for level, divisor in levels:
         assert _trigger_distances(plans[level]) == pytest.approx([d / divisor for d in calm], abs=0.01)
         lanes = [(m.command, m.x, m.y) for m in plans[level].items if m.command != TRIGGER]
         assert lanes == [(m.command, m.x, m.y) for m in plans["none"].items if m.command != TRIGGER]
         assert plans[level].summary["photos"] > (divisor - 0.5) * plans["none"].summary["photos"]
 
 
+@pytest.mark.parametrize("level", ["moderate", "severe"])
+def test_a_calm_forecast_of_strong_turbulence_plans_for_gusts_from_any_direction(level):
+    """Moderate or severe turbulence in still air is planned as a 0 m/s forecast with its margins:
+    lanes spaced for the margin's crab and the roll at the shots, turns with bank in reserve, a
+    lead-in; and the turbulence's trigger."""
+    still = _plan(None)
+    gusty = _plan(WindForecast(0.0, 0.0, turbulence=level))
+    wind = gusty.summary["wind"]
+    assert wind is not None and min(wind["crab_deg"]) == pytest.approx(
+        math.degrees(math.asin(2.0 / VA)), abs=0.01
+    )
+    assert max(wind["lane_spacing_m"]) < still.summary["lane_spacing_m"] - 1.0
+    assert gusty.turn_radius_m > still.turn_radius_m and wind["lead_in_m"] > still.scenario.band_m
+    divisor = wind_mod.GUST_TRIGGER_DIVISOR[level]
+    assert _trigger_distances(gusty)[0] <= _trigger_distances(still)[0] / divisor + 0.01
+
+
 def test_the_camera_minimum_interval_bounds_the_turbulence_trigger():
     calm = _trigger_distances(_plan(None))[0]
     # 13.5 m/s (still air, no max wind) x 1 s: no shorter than 13.5 m, never longer than before
-    slow = _plan(WindForecast(0.0, 0.0, turbulence="moderate"), min_trigger_interval_s=1.0)
+    slow = _plan(WindForecast(0.0, 0.0, turbulence="light"), min_trigger_interval_s=1.0)
     assert _trigger_distances(slow)[0] == pytest.approx(max(calm / 2, min(calm, VA * 1.0)), abs=0.01)
 
 
@@ -272,11 +292,11 @@ def test_fly_plans_for_the_turbulence_it_flies_in_and_plan_takes_it_on_the_comma
         return settings_from(args, time.localtime()).plan_turbulence()
 
     assert turbulence() is None and turbulence("--turbulence", "moderate") == "moderate"
-    flown = mission_source.load(None, None, None, None, "moderate").items
+    flown = mission_source.load(None, None, None, None, "light").items
     assert _trigger_distances(plan_survey(default_scenario()))[0] / 2 == pytest.approx(
         [m.param1 for m in flown if m.command == TRIGGER and m.param1 > 0][0], abs=0.01
     )
-    assert main(["--turbulence", "moderate", "--out", str(tmp_path / "o"), "--json"]) == 0
+    assert main(["--turbulence", "light", "--out", str(tmp_path / "o"), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["trigger"]["distance_m"] == pytest.approx(10.0)
 
 
