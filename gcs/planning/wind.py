@@ -28,7 +28,8 @@ The recipe (derived in the wind-guidance spec, sections 3 and 4):
   crabbed lane a pitch moves the footprint across the track too: the same flight's shots re-projected
   level covered 100 % against 92.5 % as flown. More frames per point cost no flight time: halving the
   distance took the TRMPC's and LQR's 8 m/s moderate flights from 95.5-99.3 % to 98.6-100 %
-  (seeds 1-3, 8 directions, benchmarks/wind_matrix.py). Lane spacing is left as it is.
+  (seeds 1-3, 8 directions, benchmarks/wind_matrix.py). Lane spacing is left as it is, but for a
+  calm forecast of GUSTY_TURBULENCE, which is planned as a 0 m/s forecast with its margins.
 
 Bearings are compass bearings (degrees clockwise from north); a lane is flown both ways.
 """
