@@ -38,8 +38,9 @@ def _state(t) -> VehicleState:
     return VehicleState(**{f.name: getattr(t, f.name) for f in fields(VehicleState)})
 
 
-def fly(ctrl, cfg: PlantConfig, refs: tuple[float, float, float]) -> int:
-    """Fly one run; returns the MPC-rate ticks whose (u, alpha, theta, q | v, p, r, phi) left X."""
+def fly(ctrl, cfg: PlantConfig, refs: tuple[float, float, float]) -> tuple[int, bool]:
+    """Fly one run; returns (the MPC-rate ticks whose (u, alpha, theta, q | v, p, r, phi) left X,
+    whether the aircraft crashed)."""
     plant = Plant(load_airframe("mh850"), cfg)
     trim, lon, lat = ctrl.artifact.trim, ctrl.artifact.lon, ctrl.artifact.lat
     outside = 0
@@ -60,7 +61,7 @@ def fly(ctrl, cfg: PlantConfig, refs: tuple[float, float, float]) -> int:
         plant.step(cmd.elevon_right_rad, cmd.elevon_left_rad, cmd.throttle, duration=BOARD_DT)
         if plant.truth.crashed:
             break
-    return outside
+    return outside, bool(plant.truth.crashed)
 
 
 def main(argv: list[str]) -> int:
@@ -76,6 +77,7 @@ def main(argv: list[str]) -> int:
         default=None,
         help="observer gain L of the offset-free estimate (0: off; default the controller's)",
     )
+    p.add_argument("--artifact", default=None, help="a design artifact instead of the shipped one")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     rng = np.random.default_rng(2024)
@@ -85,7 +87,7 @@ def main(argv: list[str]) -> int:
     kinds = [("trmpc", v) for v in VARIANTS.names] + [("pid", None), ("lqr", None)]
     out = {}
     for kind, variant in kinds:
-        ctrl = make_controller(kind, variant=variant or "mayne", weights=args.weights)
+        ctrl = make_controller(kind, variant=variant or "mayne", weights=args.weights, artifact=args.artifact)
         if args.disturbance_gain is not None and hasattr(ctrl, "tracking"):
             ctrl.tracking.gain = args.disturbance_gain
         totals: dict = {"x_outside_ticks": 0, "crashed": 0, "fallbacks": 0, "solves": 0}
@@ -99,7 +101,9 @@ def main(argv: list[str]) -> int:
                 turbulence=args.turbulence,
             )
             refs = (ctrl.artifact.trim.airspeed_mps + dv, 100.0 + dh, phi)
-            totals["x_outside_ticks"] += fly(ctrl, cfg, refs)
+            outside, crashed = fly(ctrl, cfg, refs)
+            totals["x_outside_ticks"] += outside
+            totals["crashed"] += crashed
             totals["fallbacks"] += ctrl.status.qp_fallbacks
             totals["solves"] += ctrl.status.qp_solves
             for axis, f in ctrl.status.axes.items():
@@ -121,12 +125,13 @@ def main(argv: list[str]) -> int:
         if not args.json:
             line = (
                 f"{name:14s} X-outside ticks {totals['x_outside_ticks']:5d}  fallbacks {totals['fallbacks']}"
+                f"  crashed {totals['crashed']}"
             )
             for axis in ("lon", "lat"):
                 if axis in totals:
                     a = totals[axis]
                     pct = a["containment_pct"]
-                    tube = "-" if pct is None else f"{pct:.1f} %"
+                    tube = "-" if pct is None else f"{pct:.2f} %"
                     line += f"  {axis}: tube {tube} X {a['x']} U {a['u']}"
                     line += f" fb {a['fallbacks']} soft {a['soft']}"
             print(line)

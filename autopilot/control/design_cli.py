@@ -50,6 +50,11 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _g(values) -> str:
+    """A vector at two significant digits."""
+    return "[" + ", ".join(f"{v:.2g}" for v in values) + "]"
+
+
 #: targets sampled over Theta per axis by --check (seeded): enough to catch a set that does not hold
 CHECK_TARGETS = 6
 
@@ -140,6 +145,12 @@ def main(argv: list[str]) -> int:
                 f"  tube S: {s['tube_rows']} rows (RPI polytope); terminal set: {s['terminal_rows']} rows, "
                 f"k* = {s['terminal_k_star']} (every target in Theta); chisci's: {s['chisci_terminal_rows']} "
                 f"rows, k* = {s['chisci_terminal_k_star']}",
+                file=sys.stderr,
+            )
+            print(
+                f"  W the tube is sized for ({s['w_source']}) {_g(s['w_design'])}; "
+                f"paper's W {_g(s['w_paper'])}, as the sampled model "
+                f"meets it {_g(s['w_paper_sampled'])}",
                 file=sys.stderr,
             )
             spread = ", ".join(f"{k} +-{v:.2g} %" for k, v in s["certified_spread_pct"].items())

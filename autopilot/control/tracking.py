@@ -16,10 +16,14 @@ trim mismatch (density, airspeed), mass and inertia offsets, a steady wind's eff
 state measured, the augmented observer reduces to a filter on the one-step prediction error
 e_k = x_k - (A x_{k-1} + B u_{k-1}), u_{k-1} the input actually applied (after every clip):
 
-    d_k = d_{k-1} + L clip(e_k - d_{k-1}, +-d_limit),   d clipped to +-d_limit,
+    d_k = d_{k-1} + L_k clip(e_k - d_{k-1}, +-d_limit),   d clipped to +-d_limit,
 
 (L = ``DISTURBANCE_GAIN`` per MPC tick on the longitudinal axis, ``LATERAL_GAIN_RATIO`` L on the
-lateral one). The innovation clip keeps one nonlinear transient from
+lateral one; L_k = max(L, 1 / k) at the k-th update, :func:`effective_gain`: the running mean of the
+errors until it is as slow as L, the gain of a filter on a constant started from no prior, so an
+offset present from the first tick is estimated in a few ticks instead of 1 / L: at the start of a
+run with +-10 % spread it was up to 0.038 rad/s of one-step error on q, benchmarks/tube_residual.py).
+The innovation clip keeps one nonlinear transient from
 throwing the estimate; the estimate only moves on ticks whose period is the model's ts_s (the
 A, B of another period would predict something else). The target calculation then solves
 
@@ -80,6 +84,14 @@ def _target_matrix(axis: AxisDesign, c: np.ndarray) -> np.ndarray:
     return np.linalg.inv(np.vstack([top, bottom]))
 
 
+def effective_gain(gain: float, updates: int) -> float:
+    """The gain of the (updates + 1)-th update: max(gain, 1 / (updates + 1)), 0 if the estimator is
+    off (gain 0)."""
+    if gain == 0.0:
+        return 0.0
+    return max(gain, 1.0 / (updates + 1))
+
+
 class DisturbanceEstimator:
     """The constant state disturbance d of one axis (physical deviation units per MPC tick, the
     axis's state order), from the one-step prediction error of the design model (pure)."""
@@ -105,7 +117,8 @@ class DisturbanceEstimator:
         """One filter step with the previous state x_prev, the input u_prev applied since, and the
         state x now (all in the same coordinates); returns the new d."""
         innovation = np.clip(self.prediction_error(x_prev, u_prev, x) - self.d, -self.limit, self.limit)
-        self.d = np.clip(self.d + self.gain * innovation, -self.limit, self.limit)
+        gain = effective_gain(self.gain, self.updates)
+        self.d = np.clip(self.d + gain * innovation, -self.limit, self.limit)
         self.updates += 1
         return self.d
 
@@ -293,13 +306,14 @@ class Tracking:
         [e_lon; e_lat]: the same clip, gain and clip, on Python floats (9 of them: cheaper than the
         eight numpy calls of the vector form; conditional expressions, not min/max calls)."""
         lon, lat = self.est_lon, self.est_lat
-        key = (lon.gain, lat.gain, lon.limit, lat.limit)
+        g_lon, g_lat = effective_gain(lon.gain, lon.updates), effective_gain(lat.gain, lat.updates)
+        key = (g_lon, g_lat, lon.limit, lat.limit)
         cached = self._estimator_key
         if cached is None or not (
             key[0] == cached[0] and key[1] == cached[1] and key[2] is cached[2] and key[3] is cached[3]
         ):
             limits = lon.limit.tolist() + lat.limit.tolist()
-            gains = [lon.gain] * len(lon.limit) + [lat.gain] * len(lat.limit)
+            gains = [g_lon] * len(lon.limit) + [g_lat] * len(lat.limit)
             self._estimator_key, self._estimator_values = key, list(zip(limits, gains, strict=True))
         new = []
         for e, d, (lim, g) in zip(

@@ -41,6 +41,7 @@ from autopilot.control.api import AxisFigures, VehicleState
 from autopilot.control.artifact import Artifact, AxisDesign, mpc_axes
 from autopilot.control.base import BaseController, RateGate
 from autopilot.control.qp.problem import SLACK_TOL, MpcProblem, QpBackend, QpData
+from autopilot.control.shaping import ReferenceRamp
 from autopilot.control.tracking import Tracking
 
 #: index of h~ in the longitudinal state
@@ -50,6 +51,13 @@ ALTITUDE_WINDOW_FRACTION = 0.7
 #: an input this far (rad, throttle fraction) past U counts as on it: mayne's plan may put v0 on
 #: V's bound and K (x - z0) on its margin h_KF, whose sum is U's bound up to rounding
 U_ROUNDING = 1e-9
+#: mayne's cost on the nominal's offset from the measured state, (z0 - x)' W0 (z0 - x) with
+#: W0 = INITIAL_STATE_WEIGHT x P (scaled): the tube sized for the measured model error is wide (phi
+#: +-0.15 rad), and with the nominal cost alone the QP parks z0 on the target and leaves x - z0 to
+#: the weak tube gain (lane cross-track RMS 0.45 m instead of 0.04 m); with it the nominal follows x
+#: unless a constraint needs it elsewhere in the tube, and x - z0 in F stays a hard constraint. Only
+#: for a design with the measured W: the paper's thin tube leaves z0 no room to park
+INITIAL_STATE_WEIGHT = 10.0
 
 
 @dataclass(frozen=True)
@@ -88,7 +96,11 @@ def tube_rows(axis: AxisDesign) -> tuple[np.ndarray, np.ndarray]:
 class AxisMpc:
     """The MPC of one axis in scaled coordinates; all inputs and outputs are physical deviations."""
 
-    def __init__(self, axis: AxisDesign, variant: TubeVariant, backend: type[QpBackend]):
+    def __init__(
+        self, axis: AxisDesign, variant: TubeVariant, backend: type[QpBackend], initial_weight: float = 0.0
+    ):
+        """``initial_weight``: c of the cost c (z0 - x)' P (z0 - x) of a variant with its own nominal
+        (0: none; the controller gives INITIAL_STATE_WEIGHT to a design with the measured W)."""
         self.axis, self.variant = axis, variant
         self.dx = axis.x_max
         self.du = 0.5 * (axis.u_max - axis.u_min)
@@ -114,6 +126,7 @@ class AxisMpc:
             free_initial=variant.own_nominal,
             tube_box=axis.f_support / self.dx,
             tube_rows=None if rows is None else (rows[0] @ dxm, rows[1]),
+            initial_weight=initial_weight * p_s if variant.own_nominal and initial_weight > 0 else None,
         )
         self.backend = backend(self.prob)
         big_n = axis.horizon
@@ -376,8 +389,14 @@ class TrmpcController(BaseController):
         self.variant = variant
         self.name = name
         self.tracking = Tracking(artifact)
-        self.lon = AxisMpc(lon, variant, backend)
-        self.lat = AxisMpc(lat, variant, backend)
+        #: the rate-limited references the MPC tracks (shaping.py), for a design whose W was measured
+        #: with them (design/weights.py ``design_w``: "measured"); a design on the paper's W flies the
+        #: references as given
+        measured = artifact.summary.get("lon", {}).get("w_source") == "measured"
+        self.ramp = ReferenceRamp() if measured else None
+        weight = INITIAL_STATE_WEIGHT if measured else 0.0
+        self.lon = AxisMpc(lon, variant, backend, weight)
+        self.lat = AxisMpc(lat, variant, backend, weight)
         self.gate = RateGate(artifact.lon.ts_s)
         # The altitude error the QP sees stays inside the window the hard QP is feasible from at trim,
         # with room for the other states being off trim while the aircraft climbs: a reference step
@@ -388,6 +407,8 @@ class TrmpcController(BaseController):
 
     def _reset_inner(self) -> None:
         self.tracking.reset()
+        if self.ramp is not None:
+            self.ramp.reset()
         self.gate.reset()
         self.lon.reset()
         self.lat.reset()
@@ -403,6 +424,12 @@ class TrmpcController(BaseController):
         if period is None:
             return self._held
         trim = self.artifact.trim
+        if self.ramp is not None:
+            airspeed_ref, altitude_ref, roll_ref = self.ramp.step(
+                (state.airspeed_mps, state.altitude_m, state.roll_rad),
+                (airspeed_ref, altitude_ref, roll_ref),
+                period,
+            )
         tg = self.tracking.targets(state, airspeed_ref, altitude_ref, roll_ref, period, applied=self._held)
         if self._anchor is not None:
             self.lon.shift_h(tg.h_anchor - self._anchor)

@@ -3,7 +3,10 @@ tube-MPC axes, and the artifact with a hash of its inputs.
 
 The design condition is the one the default flight flies: 13.5 m/s (the paper's airspeed) at the
 air density of the plant's default home altitude plus its default altitude above home (the survey
-altitude), AMSL; the robust gain sees the 2^3 vertices of +-10 % airspeed, mass and inertia.
+altitude), AMSL; the robust gain sees the 2^3 vertices of +-10 % airspeed, mass and inertia. The
+tube is sized for the design W (weights.py ``design_w``): for the mh850 default design the one-step
+model error measured on the plant flying that condition, which contains the paper's W as the sampled
+model meets it; the paper's W otherwise. Both are reported in the summary.
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ AILERON_BUDGET_RAD = math.radians(7.0)
 #: the elevator budget
 ROLL_LIMIT_RAD = math.radians(35.0)
 #: bump when the design code changes in a way that changes artifacts
-DESIGN_VERSION = 3
+DESIGN_VERSION = 4
 
 
 def design_airspeed(airframe_name: str) -> float:
@@ -53,7 +56,10 @@ def design_airspeed(airframe_name: str) -> float:
     return DESIGN_AIRSPEED_MPS.get(airframe_name, REFERENCE_AIRSPEED_MPS)
 
 
-def _settings(weights: str, q_lat_phi: float = 1.0, airspeed: float = REFERENCE_AIRSPEED_MPS) -> dict:
+def _settings(
+    weights: str, q_lat_phi: float = 1.0, airspeed: float = REFERENCE_AIRSPEED_MPS, airframe: str = "mh850"
+) -> dict:
+    w_long, w_lat, _ = wts.design_w(airframe, weights)
     settings = {
         "version": DESIGN_VERSION,
         "weights": weights,
@@ -68,6 +74,8 @@ def _settings(weights: str, q_lat_phi: float = 1.0, airspeed: float = REFERENCE_
         "lat_x_max": wts.LAT_X_MAX.tolist(),
         "w_long": wts.W_LONG_PAPER.tolist(),
         "w_lat": wts.W_LAT_PAPER.tolist(),
+        "w_long_design": w_long.tolist(),
+        "w_lat_design": w_lat.tolist(),
         "bandwidths": dataclasses.asdict(LoopBandwidths()),
         "target_disturbance_limit": DISTURBANCE_LIMIT_FRACTION,
     }
@@ -140,7 +148,10 @@ def input_hash(airframe, weights: str, q_lat_phi: float = 1.0) -> str:
     # the battery (sim/battery.py) plays no part in the control design
     params = {k: v for k, v in dataclasses.asdict(airframe).items() if k not in ("source", "battery")}
     blob = json.dumps(
-        {"airframe": params, "settings": _settings(weights, q_lat_phi, design_airspeed(airframe.name))},
+        {
+            "airframe": params,
+            "settings": _settings(weights, q_lat_phi, design_airspeed(airframe.name), airframe.name),
+        },
         sort_keys=True,
         default=repr,
     )
@@ -208,9 +219,12 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
         return lambda z, lo, hi: terminal.lat_targets(model.Ad, model.Bd, z, lo, hi, d_limit, roll)[:2]
 
     axes, summary = {}, {}
-    for name, states, inputs, x_max, w_max in (
-        ("lon", wts.LON_STATES, wts.LON_INPUTS, wts.LON_X_MAX, wts.W_LONG_PAPER),
-        ("lat", wts.LAT_STATES, wts.LAT_INPUTS, wts.LAT_X_MAX, wts.W_LAT_PAPER),
+    # the tube is sized for the design W (weights.design_w): the measured one-step model error where
+    # it has been measured, the paper's W otherwise
+    w_long, w_lat, w_source = wts.design_w(af.name, weights)
+    for name, states, inputs, x_max, w_max, w_paper in (
+        ("lon", wts.LON_STATES, wts.LON_INPUTS, wts.LON_X_MAX, w_long, wts.W_LONG_PAPER),
+        ("lat", wts.LAT_STATES, wts.LAT_INPUTS, wts.LAT_X_MAX, w_lat, wts.W_LAT_PAPER),
     ):
         u_min, u_max = u_boxes[name]
         q, r = weight_set.physical(name, x_max, 0.5 * (u_max - u_min), q_lat_phi)
@@ -230,6 +244,11 @@ def design(airframe_name: str = "mh850", weights: str = "default", q_lat_phi: fl
             HORIZON,
             targets(name, model, x_max),
         )
+        summary[name]["w_design"] = w_max.tolist()
+        summary[name]["w_source"] = w_source
+        summary[name]["w_paper"] = w_paper.tolist()
+        # the paper's W as the sampled error dynamics meet it (it lands at the start of the period)
+        summary[name]["w_paper_sampled"] = (np.abs(model.Ad) @ w_paper).tolist()
     for name in ("lon", "lat"):
         summary[name]["certified_spread_pct"] = _certified_spread_pct(af, airspeed, name, axes[name])
     summary.update(models_seconds=t_models, seconds=time.perf_counter() - t0)

@@ -22,9 +22,48 @@ LON_X_MAX = np.array([4.0, 0.12, 0.5, 1.5, 20.0])
 #: m/s, rad/s, rad/s, rad
 LAT_X_MAX = np.array([6.0, 2.0, 1.0, 0.6])
 
-#: the paper's additive disturbance boxes W (Section V)
+#: the paper's additive disturbance boxes W (Section V): what the plant adds to its state once per
+#: 0.1 s (sim/plant.py ``paper_disturbance``)
 W_LONG_PAPER = np.array([1e-2, 1e-6, 1e-6, 1e-6, 1e-3])
 W_LAT_PAPER = np.array([1e-2, 1e-6, 1e-6, 1e-6])
+
+#: The design W (version 4 on): the one-step error w_k = x_{k+1} - (A x_k + B u_k + d_k) of the
+#: design's linear model with the offset-free estimate d, as measured on the nonlinear plant, per
+#: state, rounded up to two significant digits. The paper's W is not what the tube's error dynamics
+#: see: it lands on the state at the start of each 0.1 s period, so the sampled model meets it as
+#: A_d W (q, p, r: 500 to 1650 x the paper's 1e-6 in level flight with nothing else), and the linear
+#: model at the design point misses the +-10 % airspeed, mass and inertia spread (the roll effectiveness
+#: alone: 0.04 rad/s of p on a roll-in), the turn (Euler-angle and load-factor coupling the
+#: level-flight model lacks) and the non-equilibrium start of a spread plant before d has converged.
+#: Measured on runs disjoint from the acceptance Monte Carlo's (seeds 1000..1059, manoeuvre seed 7),
+#: 3 m/s wind, +-10 % spread, the paper's W, flying the version-3 design (the paper's W) with the
+#: references shaped at a 20 deg/s roll rate (shaping.py) and the running-mean start of d:
+#:   python benchmarks/tube_residual.py --runs 60 --spread 0.1 --wind 3 --seeds-from 1000 --manoeuvre-seed 7
+#: (max over the phases start/step/level/turn; u, h from the paper's W itself, alpha, q and p from the
+#: start and roll-in transients). Flown as shipped (60 deg/s roll, the version-4 tube, mayne's cost on
+#: z0 - x) the same runs stay inside it in level flight and turns (99.7-100 % of ticks), exceed it in
+#: the first second (p, phi up to 4.5 x, u, theta, h up to 1.7 x) and in steps (u, h up to 2.1 x):
+#: w in W on 98.3 % of ticks; the tube still contained x - z on every tick of the 200-run Monte Carlo
+#: (docs/architecture.md). The paper's W stays reported next to it (``cropwing design``).
+W_LONG_FLOWN = np.array([0.021, 0.0052, 0.0074, 0.035, 0.014])
+W_LAT_FLOWN = np.array([0.031, 0.041, 0.0090, 0.0030])
+
+#: airframes whose design W has been measured (the weights above); the MH850 with the default weights
+MEASURED_W_AIRFRAMES = ("mh850",)
+
+
+def design_w(airframe: str, weights: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """(W_long, W_lat, source) the tube of (airframe, weight set) is sized for: the measured W of
+    the MH850 with the default weights ("measured"); the paper's W otherwise ("paper"). The paper's
+    weight set is the paper's design as written, W included: its elevator moves up to 18 deg per MPC
+    tick, the surfaces slew for several physics steps and the one-step model error reaches 0.33 rad/s
+    on q (benchmarks/tube_residual.py --weights paper), a W for which no tube leaves a non-empty Z. The
+    Aerosonde's measured error (p 0.11 rad/s at the roll-in, u 0.068 m/s at the start of a +-10 %
+    airspeed spread at 22 m/s) empties its Z too, so it keeps the paper's W: both fly a tube that
+    the measured error leaves, and their containment is reported as measured."""
+    if airframe in MEASURED_W_AIRFRAMES and weights == "default":
+        return W_LONG_FLOWN, W_LAT_FLOWN, "measured"
+    return W_LONG_PAPER, W_LAT_PAPER, "paper"
 
 
 def unscale(w_scaled: np.ndarray, scale: np.ndarray) -> np.ndarray:

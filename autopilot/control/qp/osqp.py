@@ -25,6 +25,9 @@ class _Sparse:
         self.nz, self.nd = nz, big_n * m
         nv = nz + self.nd + ns
         pz = [prob.q] * big_n + [prob.p]
+        w0 = prob.initial_weight
+        if w0 is not None:  # (z_0 - x)' W0 (z_0 - x): W0 on z_0, the linear part per solve (``solve``)
+            pz[0] = prob.q + w0
         blocks = pz + [prob.r] * big_n + ([prob.slack_weight * np.eye(ns)] if ns else [])
         # The objective divided by the cost's scale (the same minimiser): under the Table I weights
         # the condensed Hessian's largest eigenvalue is 1e5..1e9 and ADMM, whose step rho is of
@@ -33,6 +36,7 @@ class _Sparse:
         pmat = sp.block_diag(blocks, format="csc") * (2.0 * scale)
         q = np.zeros(nv)
         q[nz + self.nd :] = prob.penalty * scale
+        self.q = q
         # Dynamics: -dz_{i+1} + A dz_i + B dv_i = 0 (rows 1..N); row 0 is -dz_0.
         ax = sp.kron(sp.eye(big_n + 1), -sp.eye(n)) + sp.kron(sp.eye(big_n + 1, k=-1), prob.a)
         bu = sp.kron(sp.vstack([sp.csc_matrix((1, big_n)), sp.eye(big_n)]), prob.b)
@@ -113,7 +117,13 @@ class _Sparse:
         bounds and still be far from the optimal move."""
         try:
             lo, hi = self.bounds(data)
-            self.solver.update(l=lo, u=hi)
+            w0 = self.prob.initial_weight
+            if w0 is None:
+                self.solver.update(l=lo, u=hi)
+            else:
+                q = self.q.copy()
+                q[: self.prob.n] = -2.0 * self.scale * (w0 @ data.dz0)
+                self.solver.update(q=q, l=lo, u=hi)
         except Exception:  # noqa: BLE001 - a solver failure must never reach the flight loop
             return None, None, 0.0
         spent = 0.0

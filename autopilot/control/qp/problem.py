@@ -103,7 +103,8 @@ class MpcProblem:
 
     free_initial: z_0 is a decision variable with x - z_0 in F, F outer-bounded by its box hull
     ``tube_box`` (n half-widths, scaled; simple bounds on z_0) and, if given, ``tube_rows`` = (D, h):
-    {e : D e <= h} (D acting on scaled e; general rows). soft: the
+    {e : D e <= h} (D acting on scaled e; general rows); ``initial_weight`` W0 (n x n, scaled), if
+    given, adds (z_0 - x)' W0 (z_0 - x) to the cost. soft: the
     state and terminal rows get the slack variables of the module docstring (False: the hard problem,
     for tests and comparisons).
     """
@@ -121,12 +122,18 @@ class MpcProblem:
         free_initial: bool = False,
         tube_box: np.ndarray | None = None,
         tube_rows: tuple[np.ndarray, np.ndarray] | None = None,
+        initial_weight: np.ndarray | None = None,
         soft: bool = True,
     ):
         n, m = b.shape
         big_n = horizon
         self._args = (a, b, q, r, p, hf, horizon)
-        self._options = {"free_initial": free_initial, "tube_box": tube_box, "tube_rows": tube_rows}
+        self._options = {
+            "free_initial": free_initial,
+            "tube_box": tube_box,
+            "tube_rows": tube_rows,
+            "initial_weight": initial_weight,
+        }
         if big_n < 2:
             raise ValueError(f"MPC horizon must be >= 2 (got {big_n})")
         if free_initial and tube_box is None:
@@ -163,6 +170,14 @@ class MpcProblem:
         g = np.hstack([gamma, phi]) if free_initial else gamma
         h_d = 2.0 * (g.T @ qbar @ g)
         h_d[:nd, :nd] += 2.0 * rbar
+        w0 = None
+        #: W0 of the (z_0 - x)' W0 (z_0 - x) cost, None without one (scaled)
+        self.initial_weight = None
+        if free_initial and initial_weight is not None:
+            # (z_0 - x)' W0 (z_0 - x): the nominal stays at the measured state unless a constraint
+            # needs it elsewhere in the tube
+            w0 = self.initial_weight = np.asarray(initial_weight, float)
+            h_d[nd : nd + n, nd : nd + n] += 2.0 * w0
         h_d = 0.5 * (h_d + h_d.T)
         self.penalty = PENALTY_FACTOR * float(np.linalg.eigvalsh(h_d).max())
         self.slack_weight = QUADRATIC_SLACK * self.penalty
@@ -175,6 +190,8 @@ class MpcProblem:
         self.f_of_x = np.zeros((self.n_vars, n))
         if not free_initial:
             self.f_of_x[:nd] = 2.0 * gamma.T @ qbar @ phi
+        elif w0 is not None:
+            self.f_of_x[nd : nd + n] = -2.0 * w0
         # state rows: stages 0..N with a free z_0, 1..N otherwise
         first = 0 if free_initial else 1
         self.stages = list(range(first, big_n + 1))

@@ -5,9 +5,10 @@ fallbacks.
 What is guaranteed is asserted: at the design point (trim, the design's altitude and airframe, no
 parametric spread, the paper's additive W) the tube of ``mayne`` and ``paper`` contains every
 measured error, with no X or U violation and no fallback. With the +-10 % spread of airspeed, mass
-and inertia, which the additive W does not cover (the design certifies no spread), containment is
-measured and recorded, not asserted; what still holds there (surface travel, QPs solved, every tick
-measured) is asserted."""
+and inertia the shipped tube is sized for the one-step model error measured on other seeds
+(design/weights.py ``W_*_FLOWN``): there ``mayne``'s containment is asserted at >= 99.9 % per axis
+with no X or U violation and no fallback (issue 11's acceptance), the other variants' is recorded;
+what holds for every variant (surface travel, QPs solved, every tick measured) is asserted."""
 
 import math
 
@@ -48,9 +49,10 @@ def test_the_tube_contains_the_error_at_the_design_point(variant):
 
 
 def test_chisci_one_step_error_is_measured_not_assumed():
-    """chisci claims F_1 = W for the one-step error; the nonlinear plant's model error alone exceeds
-    the paper's W (1e-6 entries), so containment is well below 100 % even at the design point."""
-    ctrl = make_controller("trmpc", variant="chisci")
+    """chisci claims F_1 = W for the one-step error; with a design on the paper's W (the paper's
+    weight set keeps it) the nonlinear plant's model error alone exceeds its 1e-6 entries, so
+    containment is well below 100 % even at the design point."""
+    ctrl = make_controller("trmpc", variant="chisci", weights="paper")
     _fly(ctrl, 0, 0.0, (0.0, 0.0, 0.0))
     for fig in ctrl.status.axes.values():
         assert fig.tube_ticks == MPC_TICKS - 1
@@ -98,3 +100,7 @@ def test_two_hundred_seeded_runs_with_spread(record_property):
         assert clips == 0 and worst_surface <= math.radians(25) + 1e-12, variant
         assert solves == RUNS * 2 * MPC_TICKS, variant
         assert fallbacks <= 0.01 * solves, variant
+        if variant == "mayne":  # the robust variant on the tube sized for the measured model error
+            for axis, (tube_ticks, contained, xv, uv, fb, _) in totals.items():
+                assert contained >= 0.999 * tube_ticks, (axis, contained / tube_ticks)
+                assert xv == uv == fb == 0, axis

@@ -105,12 +105,14 @@ def test_a_ten_percent_heavier_aircraft_flies_without_offset_and_inside_the_tube
     record_property("h_error_without_estimate_m", h_err_off)
     record_property("lon_containment_second_half", second["lon"])
     record_property("lon_containment_second_half_without_estimate", second_off["lon"])
-    # without the estimate the heavier aircraft settles ~0.3 m low and x - z leaves the tube at
-    # every tick (the constant offset is 3-12 tube widths); with it the offset goes
+    # without the estimate the heavier aircraft settles ~0.3 m low; with it the offset goes. On the
+    # paper's W x - z then also leaves the tube at every tick (the constant offset is 3-12 tube
+    # widths); the shipped tube, sized for the measured model error, holds it either way
     assert h_err_off > 0.1
     assert h_err < 0.01 and v_err < 0.01
     assert h_err < 0.1 * h_err_off
-    assert second_off["lon"] < 0.5
+    if ctrl.artifact.summary["lon"].get("w_source") != "measured":
+        assert second_off["lon"] < 0.5
     assert second["lon"] >= 0.99
     assert second["lat"] >= second_off["lat"]
     for c in (ctrl, off):

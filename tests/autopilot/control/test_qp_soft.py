@@ -10,7 +10,7 @@ import pytest
 from autopilot.control.artifact import load
 from autopilot.control.qp.problem import FEASIBILITY_TOL, SLACK_TOL
 from autopilot.control.registry import BACKENDS, VARIANTS
-from autopilot.control.trmpc import AxisMpc, tube_rows
+from autopilot.control.trmpc import INITIAL_STATE_WEIGHT, AxisMpc, tube_rows
 
 
 def _states(ax, rng, count, reach):
@@ -155,3 +155,54 @@ def test_the_cached_affine_bounds_are_the_bounds_term_by_term(variant):
                 finite = np.abs(direct) < 1e19
                 np.testing.assert_array_equal(np.abs(cached) < 1e19, finite)
                 np.testing.assert_allclose(cached[finite], direct[finite], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("axis", ["lon", "lat"])
+def test_mayne_with_its_initial_state_weight_is_exact_and_the_backends_agree(axis):
+    """With the cost INITIAL_STATE_WEIGHT (z0 - x)' P (z0 - x) the flight uses on the shipped design:
+    the soft QP is the hard one where that is feasible (the penalty still exceeds every multiplier
+    sum), x - z0 stays in the tube, z0 sits closer to x than without the weight, and Clarabel and
+    OSQP (which builds its own sparse cost) find DAQP's first move. OSQP's ADMM stalls on a few of
+    these longitudinal QPs with or without the weight (3 of 40 on the version-4 design): its answers
+    are compared where it returns one, and its failures counted."""
+    ax = getattr(load(), axis)
+    weighted = {
+        b: AxisMpc(ax, VARIANTS["mayne"], BACKENDS[b], INITIAL_STATE_WEIGHT)
+        for b in ("daqp", "osqp", "clarabel")
+    }
+    plain = AxisMpc(ax, VARIANTS["mayne"], BACKENDS["daqp"])
+    prob = weighted["daqp"].prob
+    groups = prob.slack_groups()
+    zero_x, zero_u = np.zeros(len(ax.x_max)), np.zeros(len(ax.u_max))
+    rng = np.random.default_rng(12)
+    hard_feasible = closer = osqp_failures = 0
+    for x in _states(ax, rng, 40, 0.5):
+        mpc = weighted["daqp"]
+        data = mpc._data(x, zero_x, zero_u)
+        res = mpc.backend.solve(data)
+        assert res.dv is not None, x
+        e = x - prob.initial_state(data, res.dv) * mpc.dx
+        assert np.all(np.abs(e) <= ax.f_support + FEASIBILITY_TOL * mpc.dx), x
+        free = plain.backend.solve(plain._data(x, zero_x, zero_u))
+        e_free = x - plain.prob.initial_state(data, free.dv) * plain.dx
+        closer += bool(np.max(np.abs(e) / ax.f_support) <= np.max(np.abs(e_free) / ax.f_support) + 1e-9)
+        for other in ("osqp", "clarabel"):
+            got = weighted[other].backend.solve(data)
+            if got.dv0 is None and other == "osqp":
+                osqp_failures += 1
+                continue
+            assert got.dv0 is not None, (other, x)
+            assert np.max(np.abs(got.dv0 - res.dv0)) <= 1e-3, (other, x, got.dv0, res.dv0)
+        hard = _hard_solution(prob, data)
+        if hard is None:
+            continue
+        hard_feasible += 1
+        y_hard, lam = hard
+        assert max(float(np.sum(lam[g])) for g in groups) < prob.penalty, x
+        assert prob.max_slack(res.dv) <= SLACK_TOL, x
+        np.testing.assert_allclose(
+            res.dv[: prob.n_dv + prob.n_z0], y_hard[: prob.n_dv + prob.n_z0], atol=1e-6
+        )
+    assert hard_feasible >= 20
+    assert closer == 40
+    assert osqp_failures <= 4

@@ -71,8 +71,10 @@ def test_terminal_sets_hold_at_sampled_targets_and_the_zero_target_set_does_not(
     ax = AXES[name]
     counts = verify.terminal_counts(ax, count=8, seed=11)
     assert counts["new"] == 8, counts  # invariant under A + B K_lqr and inside Z x V at every target
-    # A_t Z_f + A_K^N W in Z_f, inside X - F_N, U - K F_N; with the default weights at every target
-    assert counts["chisci"] == counts["chisci_targets"] == 8, counts
+    # A_t Z_f + A_K^N W in Z_f, inside X - F_N, U - K F_N, wherever its slice is not empty; with
+    # the measured W (version 4) the stage-wise tightening leaves it empty at some targets of Theta
+    # (chisci's QP is soft there)
+    assert counts["chisci"] == counts["chisci_targets"] >= 1, counts
     # what changed: version 2's set, made at the zero target and shifted, fails at some of them
     assert counts["old"] < 8, counts
 
