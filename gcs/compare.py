@@ -39,8 +39,10 @@ from gcs.tlog import read_tlog
 
 PROG = "cropwing compare"
 #: factor on Q_lat(4,4) of the retuned HIL run (benchmarks/retune_sweep.py compares candidates on
-#: the default survey at 0.1 s board delay by lane roll RMS and coverage against SIL)
-DEFAULT_RETUNE_PHI = 0.25
+#: the default survey at 0.1 s board delay by lane roll RMS and coverage against SIL: on the design
+#: with the measured W, 0.5 gives 1.8 deg and 98.6 % against SIL's 0.9 deg and 99.8 %; 0.25 and
+#: 0.35 give 5.6 and 3.0 deg, 0.7 and 1 (no retune) ring at 6.5-7.8 deg and cover 79-81 %)
+DEFAULT_RETUNE_PHI = 0.5
 
 
 def retune_factor(text: str) -> float | None:
