@@ -30,7 +30,9 @@ def test_the_vehicle_flies_its_airframes_design_and_cruise_airspeed(airframe):
 
 
 def test_an_airframe_without_a_design_is_refused():
-    # the zagi trims nowhere within the elevon budget at +-10 % spread: no design ships for it
+    # the zagi (B&M's data, first-edition propeller) trims level at 230 m only between 11.6 and
+    # 13.55 m/s (elevons past -25 deg below, throttle past 1 above), narrower than a +-10 % airspeed
+    # spread, with 19-24 deg of its 25 deg elevons spent on pitch trim: no design ships for it
     with pytest.raises(BuildError, match="zagi"):
         build_vehicle(VehicleConfig(airframe="zagi"))
 
