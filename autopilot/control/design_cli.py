@@ -84,7 +84,7 @@ def main(argv: list[str]) -> int:
             file=sys.stderr,
         )
         return 2
-    from autopilot.control.design.build import design
+    from autopilot.control.design.build import SPREAD, design
     from autopilot.control.design.check import first_difference
     from autopilot.control.design.sets import DesignError
     from autopilot.control.design.verify import PROPERTIES
@@ -153,8 +153,16 @@ def main(argv: list[str]) -> int:
                 f"meets it {_g(s['w_paper_sampled'])}",
                 file=sys.stderr,
             )
-            spread = ", ".join(f"{k} +-{v:.2g} %" for k, v in s["certified_spread_pct"].items())
+            certified = s["certified_spread_pct"]
+            spread = ", ".join(f"{k} +-{v:.2g} %" for k, v in certified.items())
             print(f"  spread the tube certifies (W covers the model error): {spread}", file=sys.stderr)
+            short = [k for k, v in certified.items() if v < 100.0 * SPREAD]
+            if short:
+                print(
+                    f"  not certified: +-{100.0 * SPREAD:.0f} % of {', '.join(short)} (the design's vertices"
+                    " and the sim's default spread); flights with it measure containment instead",
+                    file=sys.stderr,
+                )
             if "properties" in result:
                 props = result["properties"][axis]
                 counts = props["terminal_targets"]

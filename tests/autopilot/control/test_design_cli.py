@@ -44,6 +44,20 @@ def test_check_matches_shipped_artifact_and_prints_one_json_object(weights):
     assert out["seconds"] > 0  # how long it takes is benchmarks/trmpc_solve.py's business, not a test's
 
 
+def test_the_report_says_the_spread_certified_and_that_ten_percent_is_not(tmp_path, capsys):
+    """The default design's W certifies about +-1 % of V and J (design/spread.py): the report says
+    so per axis and says the +-10 % flown is outside the certificate."""
+    assert main(["--out", str(tmp_path / "a.json")]) == 0
+    err = capsys.readouterr().err
+    art = json.loads((tmp_path / "a.json").read_text())
+    for axis in ("lon", "lat"):
+        certified = art["summary"][axis]["certified_spread_pct"]
+        assert set(certified) == {"V", "m", "J"} and 0 < min(certified.values()) < 10
+        assert "W the tube is sized for (measured)" in err
+    assert err.count("spread the tube certifies") == 2
+    assert err.count("not certified: +-10 % of V") == 2
+
+
 def test_check_detects_a_stale_artifact(tmp_path, capsys):
     assert main(["--out", str(tmp_path / "a.json"), "--json"]) == 0
     capsys.readouterr()
