@@ -53,7 +53,7 @@ def test_the_report_says_the_spread_certified_and_that_ten_percent_is_not(tmp_pa
     for axis in ("lon", "lat"):
         certified = art["summary"][axis]["certified_spread_pct"]
         assert set(certified) == {"V", "m", "J"} and 0 < min(certified.values()) < 10
-        assert "W the tube is sized for (measured)" in err
+    assert err.count("W the tube is sized for (measured)") == 2
     assert err.count("spread the tube certifies") == 2
     assert err.count("not certified: +-10 % of V") == 2
 
